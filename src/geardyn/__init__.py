@@ -1,0 +1,37 @@
+"""geardyn: nonlinear dynamics of gear transmissions with backlash.
+
+The front door::
+
+    import geardyn
+    model = geardyn.GearModel.seed_study(Omega=0.61)     # Table 1, phi = pi preset
+    orbit = geardyn.shoot(model, [0.8, 0.0])             # period-1 orbit, Floquet multipliers
+    res = geardyn.strobe(model, y0_batch, periods=100)   # exact stroboscopic map, in parallel
+"""
+
+from .floquet import escape_type, flip_test, fold_test, is_stable, multipliers, ns_test
+from .model import PARAMETERS, GearModel
+from .reference import reference_map
+from .shooting import PeriodicOrbit, characterise, orbit_label, shoot
+from .stroboscopic import Propagators, StrobeResult, propagators, strobe
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "PARAMETERS",
+    "GearModel",
+    "PeriodicOrbit",
+    "Propagators",
+    "StrobeResult",
+    "characterise",
+    "escape_type",
+    "flip_test",
+    "fold_test",
+    "is_stable",
+    "multipliers",
+    "ns_test",
+    "orbit_label",
+    "propagators",
+    "reference_map",
+    "shoot",
+    "strobe",
+]

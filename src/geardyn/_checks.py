@@ -1,0 +1,56 @@
+"""Argument checks shared by the public functions (clear errors naming the value and rule)."""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+
+def require_model(model):
+    from .model import GearModel
+
+    if not isinstance(model, GearModel):
+        raise TypeError(f"model must be a geardyn.GearModel, got {type(model).__name__}")
+    return model
+
+
+def as_states(y0, name: str = "y0") -> tuple[np.ndarray, bool]:
+    """Return ``(states (m, 2) float64 C-contiguous, was_single)`` from shape (2,) or (m, 2)."""
+    try:
+        arr = np.asarray(y0, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be an array of floats of shape (2,) or (m, 2), "
+                        f"got {y0!r}") from exc
+    single = arr.ndim == 1
+    if single:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] < 1:
+        raise ValueError(f"{name} must have shape (2,) or (m, 2) with m >= 1, "
+                         f"got shape {np.shape(y0)}")
+    if not np.all(np.isfinite(arr)):
+        bad = arr[~np.all(np.isfinite(arr), axis=1)][0]
+        raise ValueError(f"{name} must be finite, got the state {bad.tolist()}")
+    return np.ascontiguousarray(arr), single
+
+
+def as_count(value, name: str, minimum: int = 1) -> int:
+    """A whole number >= ``minimum`` (bools and non-integral floats are refused)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        else:
+            raise TypeError(f"{name} must be an integer, got {value!r}")
+    value = int(value)
+    if value < minimum:
+        raise ValueError(f"{name} must be >= {minimum}, got {value}")
+    return value
+
+
+def as_positive(value, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a real number, got {value!r}")
+    v = float(value)
+    if not (np.isfinite(v) and v > 0):
+        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+    return v

@@ -1,0 +1,150 @@
+"""The gear-pair model of the seed study (dimensionless single-degree-of-freedom form).
+
+.. math::
+
+    y_1' = y_2, \\qquad
+    y_2' = W_m + W_e \\Omega^2 \\cos(\\Omega\\tau + \\varphi) - 2\\zeta\\cos\\beta\\, y_2
+           - (1 + \\chi\\cos\\Omega\\tau)\\cos\\beta\\, f(y_1),
+
+with the dead zone ``f(y) = y - b`` (``y > b``), ``0`` (``|y| <= b``), ``y + b`` (``y < -b``).
+The stroboscopic section is ``tau = 0 mod T``, ``T = 2 pi / Omega``.
+
+The phase convention
+--------------------
+The seed writes the transmission error as ``e(t) = E sin(omega_m t + phi)`` but forces with
+``+ We Omega^2 cos(Omega tau + phi)`` and never states ``phi``; the sign of ``m_e e''`` is lost
+on the way.  Taken literally (``phi = 0``) the model period-doubles near ``Omega = 1.40`` for
+``b = 0.6`` and shows no chaos; the seed's claims (period doubling near 1.11, chaos in
+1.32-1.82) appear with ``phi = pi``, i.e. ``e'' = -E omega^2 sin(...)`` projected with the
+opposite sign.  ``phi`` is therefore an explicit field; ``GearModel()`` is the model as written
+(``phi = 0``) and ``GearModel.seed_study()`` is the preset the study runs on (``phi = pi``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from numbers import Real
+
+import numpy as np
+
+from .kernels.layout import N_PARAMS, P_B, P_CHI, P_COSB, P_OMEGA, P_PHI, P_WE, P_WM, P_ZETA
+
+#: validation rules: field -> (predicate, rule text)
+_RULES = {
+    "zeta": (lambda v: v >= 0.0, "zeta >= 0"),
+    "Wm": (lambda v: True, "finite"),
+    "We": (lambda v: True, "finite"),
+    "chi": (lambda v: 0.0 <= v < 1.0, "0 <= chi < 1"),
+    "beta_deg": (lambda v: 0.0 <= v < 90.0, "0 <= beta_deg < 90"),
+    "b": (lambda v: v >= 0.0, "b >= 0"),
+    "Omega": (lambda v: v > 0.0, "Omega > 0"),
+    "phi": (lambda v: True, "finite"),
+}
+
+#: the model fields, in order (also the parameters continuation and sweeps may vary)
+PARAMETERS = tuple(_RULES)
+
+
+def _check_real(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, Real | np.floating | np.integer):
+        raise TypeError(f"GearModel.{name} must be a real number, got {value!r} "
+                        f"({type(value).__name__})")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"GearModel.{name} must be finite, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class GearModel:
+    """Dimensionless helical gear pair with backlash (seed, eq. of section 1.2; Table 1).
+
+    Parameters
+    ----------
+    zeta : damping ratio (>= 0).
+    Wm : dimensionless mean load.
+    We : dimensionless transmission-error amplitude.
+    chi : mesh-stiffness fluctuation coefficient, ``0 <= chi < 1``.
+    beta_deg : helix angle in degrees, ``0 <= beta < 90``.
+    b : half backlash (>= 0).
+    Omega : excitation (mesh) frequency ratio (> 0).
+    phi : phase of the transmission-error forcing (radians); see the module docstring.
+    """
+
+    zeta: float = 0.04
+    Wm: float = 0.15
+    We: float = 0.15
+    chi: float = 0.1
+    beta_deg: float = 21.0
+    b: float = 0.6
+    Omega: float = 1.2
+    phi: float = 0.0
+
+    def __post_init__(self):
+        for name, (ok, rule) in _RULES.items():
+            v = _check_real(name, getattr(self, name))
+            if not ok(v):
+                raise ValueError(f"GearModel.{name} = {v!r} violates the rule {rule}")
+            object.__setattr__(self, name, v)
+
+    @classmethod
+    def seed_study(cls, **changes) -> GearModel:
+        """The preset of the seed study: Table 1 with ``phi = pi`` (see module docstring)."""
+        return cls(**{"phi": math.pi, **changes})
+
+    def replace(self, **changes) -> GearModel:
+        """A copy with some fields changed (validated). Unknown names raise ``TypeError``."""
+        unknown = set(changes) - set(PARAMETERS)
+        if unknown:
+            raise TypeError(f"unknown GearModel field(s) {sorted(unknown)}; "
+                            f"fields are {list(PARAMETERS)}")
+        return dataclasses.replace(self, **changes)
+
+    # -- derived quantities -------------------------------------------------------------------
+    @property
+    def cos_beta(self) -> float:
+        return math.cos(math.radians(self.beta_deg))
+
+    @property
+    def period(self) -> float:
+        """Excitation period ``T = 2 pi / Omega`` (dimensionless time)."""
+        return 2.0 * math.pi / self.Omega
+
+    @property
+    def trace(self) -> float:
+        """Trace of the Jacobian of the vector field, the same in every region: -2 zeta cos b."""
+        return -2.0 * self.zeta * self.cos_beta
+
+    def liouville_det(self, n: int = 1) -> float:
+        """Liouville's formula: ``det M = exp(-2 zeta cos(beta) n T)`` for any n periods."""
+        return math.exp(self.trace * n * self.period)
+
+    @property
+    def params(self) -> np.ndarray:
+        """The kernel parameter vector (see ``geardyn.kernels.layout``)."""
+        p = np.empty(N_PARAMS)
+        p[P_ZETA] = self.zeta
+        p[P_WM] = self.Wm
+        p[P_WE] = self.We
+        p[P_CHI] = self.chi
+        p[P_COSB] = self.cos_beta
+        p[P_B] = self.b
+        p[P_OMEGA] = self.Omega
+        p[P_PHI] = self.phi
+        return p
+
+    def force(self, y1):
+        """The dead-zone function ``f(y1)`` of half-width ``b`` (vectorised)."""
+        y = np.asarray(y1, dtype=float)
+        return np.where(y > self.b, y - self.b, np.where(y < -self.b, y + self.b, 0.0))
+
+    def rhs(self, tau, y):
+        """The vector field ``(y1', y2')`` at time ``tau`` (vectorised over trailing axes)."""
+        y1, y2 = y[0], y[1]
+        cb = self.cos_beta
+        kappa = 1.0 + self.chi * np.cos(self.Omega * tau)
+        acc = (self.Wm + self.We * self.Omega**2 * np.cos(self.Omega * tau + self.phi)
+               - 2.0 * self.zeta * cb * y2 - kappa * cb * self.force(y1))
+        return np.array([y2, acc])

@@ -1,0 +1,159 @@
+"""Periodic orbits by shooting: Newton's method on ``G(y0) = P^n(y0) - y0``.
+
+The Jacobian is ``DG = M - I`` with the exact monodromy ``M = D P^n`` of the non-smooth flow
+(product of the regions' state-transition matrices between located crossings).  Steps are
+damped by backtracking on ``|G|``; failure is a reported status, never an exception from the
+kernel or an endless loop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _checks
+from .floquet import is_stable, multipliers
+from .kernels import layout as L
+from .model import GearModel
+from .stroboscopic import DEFAULT_BOUND, map_orbit
+
+
+@dataclass(frozen=True)
+class PeriodicOrbit:
+    """A fixed point of ``P^n`` and what characterises it.
+
+    Attributes
+    ----------
+    model, y0, period : the model, the state on the section tau = 0 and the multiplicity n.
+    monodromy, multipliers, stable : ``D P^n`` at ``y0``, its eigenvalues (by decreasing
+        modulus) and whether all lie inside the unit circle.
+    label : ``"n-p-q"`` (impacts with y = b and y = -b over the n periods), prefixed with "U"
+        when unstable, as in the seed.
+    p, q : impact counts over the n periods.
+    grazing_plus, grazing_minus : signed distance ``y1 - b`` (``y1 + b``) at the velocity turning
+        point nearest to ``y1 = b`` (``-b``); continuous through grazing, zero at grazing.
+    turning_points : (k, 2) array of (tau, y1) of every velocity turning point over n periods.
+    y1_min, y1_max : extrema of y1 over the orbit.
+    converged, iterations, residual, message : the Newton status.
+    """
+
+    model: GearModel
+    y0: np.ndarray
+    period: int
+    monodromy: np.ndarray
+    multipliers: np.ndarray
+    stable: bool
+    label: str
+    p: int
+    q: int
+    grazing_plus: float
+    grazing_minus: float
+    turning_points: np.ndarray = field(repr=False)
+    y1_min: float
+    y1_max: float
+    converged: bool
+    iterations: int
+    residual: float
+    message: str
+
+    @property
+    def poincare_points(self) -> np.ndarray:
+        """The n points of the orbit on the section (y0 first)."""
+        _, _, _, _, pts = map_orbit(self.model, self.y0, self.period, monodromy=False)
+        return np.vstack((self.y0, pts[:-1]))
+
+
+def orbit_label(period: int, p: int, q: int, stable: bool) -> str:
+    return f"{'' if stable else 'U'}{period}-{p}-{q}"
+
+
+def characterise(model: GearModel, y0, period: int, *, converged=True, iterations=0,
+                 residual=0.0, message="", n_steps=None) -> PeriodicOrbit:
+    """Evaluate multipliers, label and grazing data of the (assumed periodic) orbit from y0."""
+    y0 = np.asarray(y0, dtype=float)
+    _, jac, st, log, _ = map_orbit(model, y0, period, monodromy=True, n_steps=n_steps)
+    mults = multipliers(jac)
+    stable = is_stable(mults)
+    p, q = int(st[L.ST_P]), int(st[L.ST_Q])
+    tps = log[log[:, 3] == L.EV_TURNING][:, :2]
+    return PeriodicOrbit(model=model, y0=y0.copy(), period=period, monodromy=jac,
+                         multipliers=mults, stable=stable, label=orbit_label(period, p, q, stable),
+                         p=p, q=q, grazing_plus=float(st[L.ST_GPLUS]),
+                         grazing_minus=float(st[L.ST_GMINUS]), turning_points=tps,
+                         y1_min=float(st[L.ST_YMIN]), y1_max=float(st[L.ST_YMAX]),
+                         converged=converged, iterations=iterations, residual=residual,
+                         message=message)
+
+
+def shoot(model: GearModel, guess, period: int = 1, *, tol: float = 1e-11,
+          max_iter: int = 60, bound: float = DEFAULT_BOUND,
+          n_steps: int | None = None) -> PeriodicOrbit:
+    """Find an n-periodic orbit near ``guess`` (a state (2,) on the section tau = 0).
+
+    Damped Newton on ``P^n(y) - y = 0`` with Jacobian ``M - I``.  Converged when
+    ``|G|_inf <= tol (1 + |y|_inf)``.  The returned orbit always carries the status
+    (``converged``, ``iterations``, ``residual``, ``message``); when not converged, its other
+    fields describe the last iterate.
+    """
+    _checks.require_model(model)
+    y, single = _checks.as_states(guess, "guess")
+    if not single:
+        raise ValueError(f"guess must be one state of shape (2,), got shape {np.shape(guess)}")
+    y = y[0]
+    period = _checks.as_count(period, "period", 1)
+    tol = _checks.as_positive(tol, "tol")
+    max_iter = _checks.as_count(max_iter, "max_iter", 1)
+
+    def residual_of(state):
+        x, jac, st, _, _ = map_orbit(model, state, period, monodromy=True, bound=bound,
+                                     log_capacity=0, n_steps=n_steps)
+        return x - state, jac, int(st[L.ST_STATUS])
+
+    g, jac, status = residual_of(y)
+    if status != L.STATUS_OK:
+        return characterise(model, y, period, converged=False, iterations=0,
+                            residual=float("inf"), message=_status_text(status), n_steps=n_steps)
+    norm = float(np.max(np.abs(g)))
+    message = f"no convergence in {max_iter} iterations"
+    converged = False
+    it = 0
+    for it in range(1, max_iter + 1):
+        if norm <= tol * (1.0 + float(np.max(np.abs(y)))):
+            converged, message, it = True, "converged", it - 1
+            break
+        a = jac - np.eye(2)
+        if abs(np.linalg.det(a)) < 1e-14 * max(1.0, np.abs(a).max() ** 2):
+            message = "singular Jacobian M - I (multiplier at +1)"
+            break
+        dy = np.linalg.solve(a, -g)
+        lam = 1.0
+        while True:
+            y_try = y + lam * dy
+            g_try, jac_try, status = residual_of(y_try)
+            n_try = float(np.max(np.abs(g_try))) if status == L.STATUS_OK else float("inf")
+            if n_try < (1.0 - 0.25 * lam) * norm or (n_try < norm and lam < 1.0 / 64):
+                break
+            lam *= 0.5
+            if lam < 1.0 / 1024:
+                break
+        if not n_try < norm:
+            if norm <= 1e3 * tol * (1.0 + float(np.max(np.abs(y)))):
+                converged, message = True, "converged (at rounding level)"
+            else:
+                message = "line search failed: no decrease of |P^n(y) - y|"
+            break
+        y, g, jac, norm = y_try, g_try, jac_try, n_try
+    else:
+        if norm <= tol * (1.0 + float(np.max(np.abs(y)))):
+            converged, message = True, "converged"
+    return characterise(model, y, period, converged=converged, iterations=it, residual=norm,
+                        message=message, n_steps=n_steps)
+
+
+def _status_text(status: int) -> str:
+    if status == L.STATUS_DIVERGENT:
+        return "trajectory diverged"
+    if status == L.STATUS_EVENT_OVERFLOW:
+        return "chattering: too many crossings in one step"
+    return f"kernel status {status}"

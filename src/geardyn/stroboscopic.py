@@ -1,0 +1,141 @@
+"""The exact stroboscopic (Poincaré, period-T) map of a ``GearModel``.
+
+``strobe(model, y0, periods)`` is the front end; ``Propagators`` (cached per model and grid)
+holds the exact region propagators that every compiled consumer uses.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from . import _checks
+from .kernels import layout as L
+from .kernels.periodmap import orbit_map, strobe_batch
+from .kernels.tables import build_tables
+from .model import GearModel
+
+#: largest step (in tau) of the default grid: keeps crossing detection local
+MAX_STEP = 0.25
+MIN_STEPS = 16
+TAYLOR_DEGREE = 22
+TAIL_TOLERANCE = 1e-17
+DEFAULT_BOUND = 1e6
+
+
+@dataclass(frozen=True, eq=False)
+class Propagators:
+    """Exact affine step propagators of the three regions on a uniform grid of one period.
+
+    ``coef[k, r, n]`` are the Taylor coefficients (in theta = (tau - tau_k) / h) of the 2x3
+    matrix ``[Phi | c]`` of step ``k`` in region ``r``; ``endmap[k, r]`` is its value at the
+    step end.  See ``geardyn.kernels.tables``.
+    """
+
+    model: GearModel
+    coef: np.ndarray
+    endmap: np.ndarray
+    h: float
+    n_steps: int
+    tail: float
+
+    @property
+    def args(self):
+        """The positional kernel arguments ``(coef, endmap, h, b)``."""
+        return self.coef, self.endmap, self.h, self.model.b
+
+
+def default_steps(model: GearModel) -> int:
+    return max(MIN_STEPS, math.ceil(model.period / MAX_STEP))
+
+
+@lru_cache(maxsize=512)
+def propagators(model: GearModel, n_steps: int | None = None) -> Propagators:
+    """Build (and cache) the propagators of ``model`` on ``n_steps`` steps per period.
+
+    The step count is doubled until the Taylor tail is below ``TAIL_TOLERANCE`` (large damping
+    or stiffness need shorter steps for the fixed series degree).
+    """
+    _checks.require_model(model)
+    n = default_steps(model) if n_steps is None else _checks.as_count(n_steps, "n_steps", 2)
+    params = model.params
+    while True:
+        coef, endmap, h, tail = build_tables(params, n, TAYLOR_DEGREE)
+        if tail <= TAIL_TOLERANCE or n > 1_000_000:
+            break
+        n *= 2
+    return Propagators(model, coef, endmap, float(h), n, float(tail))
+
+
+@dataclass(frozen=True)
+class StrobeResult:
+    """Result of ``strobe``.  Arrays have a leading batch axis unless a single state was given.
+
+    Attributes
+    ----------
+    y : end states, shape (2,) or (m, 2).
+    poincare : states after each of the last ``record`` periods, (record, 2) or (m, record, 2).
+    monodromy : product of the state-transition matrices over all periods, or None.
+    p, q : impacts (entries into y1 > b and into y1 < -b) over all periods.
+    y1_min, y1_max : extrema of y1 over all periods (exact turning points included).
+    status : 0 ok, 1 divergent (left ``|y| <= bound``), 2 chattering (too many events per step).
+    """
+
+    y: np.ndarray
+    poincare: np.ndarray
+    monodromy: np.ndarray | None
+    p: np.ndarray
+    q: np.ndarray
+    y1_min: np.ndarray
+    y1_max: np.ndarray
+    status: np.ndarray
+
+    @property
+    def divergent(self):
+        return self.status == L.STATUS_DIVERGENT
+
+
+def strobe(model: GearModel, y0, periods: int = 1, *, monodromy: bool = False,
+           record: int = 0, bound: float = DEFAULT_BOUND,
+           n_steps: int | None = None) -> StrobeResult:
+    """Apply the stroboscopic map ``P: y(0) -> y(T)`` ``periods`` times, exactly.
+
+    ``y0`` is one state (shape (2,)) or a batch (m, 2); batches run in parallel over states.
+    With ``monodromy=True`` the product of the state-transition matrices (the Jacobian of
+    ``P^periods``) is returned as well.  ``record`` keeps the states after each of the last
+    ``record`` periods.  Trajectories leaving ``|y1|, |y2| <= bound`` are flagged divergent.
+    """
+    _checks.require_model(model)
+    states, single = _checks.as_states(y0)
+    periods = _checks.as_count(periods, "periods", 1)
+    record = _checks.as_count(record, "record", 0)
+    if record > periods:
+        raise ValueError(f"record must be <= periods ({periods}), got {record}")
+    bound = _checks.as_positive(bound, "bound")
+    prop = propagators(model, n_steps)
+    y_end, poin, mono, st = strobe_batch(*prop.args, states, periods, record, bool(monodromy),
+                                         bound)
+    p = st[:, L.ST_P].astype(np.int64)
+    q = st[:, L.ST_Q].astype(np.int64)
+    status = st[:, L.ST_STATUS].astype(np.int64)
+    fields = [y_end, poin, mono if monodromy else None, p, q, st[:, L.ST_YMIN],
+              st[:, L.ST_YMAX], status]
+    if single:
+        fields = [f if f is None else f[0] for f in fields]
+    return StrobeResult(*fields)
+
+
+def map_orbit(model: GearModel, y0: np.ndarray, periods: int, *, monodromy: bool = True,
+              bound: float = DEFAULT_BOUND, log_capacity: int = 4096,
+              n_steps: int | None = None):
+    """Single-trajectory map with the full event log (turning points and crossings).
+
+    Returns the raw kernel tuple ``(y_end, jac, stats, log, poincare)``; used by shooting and
+    continuation (which need the turning points for grazing distances).
+    """
+    prop = propagators(model, n_steps)
+    return orbit_map(*prop.args, np.ascontiguousarray(y0, dtype=float), periods,
+                     monodromy, bound, log_capacity)
