@@ -1,0 +1,53 @@
+"""From a real helical gear pair to the dimensionless model, and back to engineering units.
+
+::
+
+    from geardyn.gears import HelicalPair, OperatingPoint, simulate, response
+
+    pair = HelicalPair.seed_table2()                      # 25/46 teeth, mn 3 mm, beta 21 deg
+    op = OperatingPoint(torque_Nm=28.0, speed_rpm=9000.0, backlash_um=12.0,
+                        te_amplitude_um=1.5, zeta=0.04, bc_um=10.0)
+    model = op.to_model(pair)                             # a geardyn.GearModel
+    out = response(simulate(model), op.scaling(pair))     # Kv, DTE in um, impacts, ...
+
+Modules: ``geometry`` (``HelicalPair``: ISO 21771 geometry, ISO 6336-1 method B stiffness,
+inertias), ``fluctuation`` (contact-line length and ``chi``), ``operating`` (``OperatingPoint``,
+``Conventions``, ``Scaling``, ``from_model``), ``outputs`` (trajectories, ``Response``, speed
+sweeps).  See ``docs/gears.md``.
+"""
+
+from .fluctuation import contact_line_length, fluctuation_harmonic, fluctuation_peak
+from .geometry import HelicalPair
+from .operating import Conventions, OperatingPoint, Scaling, from_model, torque_of_Wm
+from .outputs import (
+    Response,
+    SpeedSweep,
+    Trajectory,
+    response,
+    run_up_down,
+    simulate,
+    speed_sweep,
+    static_state,
+    sweep_models,
+)
+
+__all__ = [
+    "Conventions",
+    "HelicalPair",
+    "OperatingPoint",
+    "Response",
+    "Scaling",
+    "SpeedSweep",
+    "Trajectory",
+    "contact_line_length",
+    "fluctuation_harmonic",
+    "fluctuation_peak",
+    "from_model",
+    "response",
+    "run_up_down",
+    "simulate",
+    "speed_sweep",
+    "static_state",
+    "sweep_models",
+    "torque_of_Wm",
+]

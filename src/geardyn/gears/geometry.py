@@ -1,0 +1,580 @@
+"""A real helical gear pair: ISO 21771 geometry, ISO 6336-1 (method B) stiffness, inertias.
+
+Units: lengths of the gear geometry in millimetres, angles in degrees for the fields and in
+both degrees (``*_deg``) and radians (``*_rad``) for derived angles, stiffness per unit face
+width in N/(mm um) (ISO's unit), the mean mesh stiffness in N/m, inertias in kg m^2, masses in
+kg, frequencies in rad/s (``omega_*``) or Hz (``*_hz``).  Subscript 1 is the pinion (driver),
+2 the gear.
+
+Geometry (ISO 21771; external pair; basic rack ``ha* = 1``, ``hf* = 1.25`` unless given; no
+tip shortening):
+
+* transverse module ``mt = mn / cos(beta)``; transverse pressure angle
+  ``alpha_t = atan(tan(alpha_n) / cos(beta))``; base helix angle
+  ``beta_b = asin(sin(beta) cos(alpha_n))``;
+* reference (pitch) diameters ``d = z mt``; base diameters ``db = d cos(alpha_t)``; tip
+  ``da = d + 2 mn (ha* + x)``; root ``df = d - 2 mn (hf* - x)``;
+* working transverse pressure angle from
+  ``inv(alpha_wt) = inv(alpha_t) + 2 tan(alpha_n) (x1 + x2) / (z1 + z2)``, ``inv a = tan a - a``;
+  centre distance ``a = (d1 + d2) cos(alpha_t) / (2 cos(alpha_wt))`` (``(d1 + d2) / 2`` without
+  profile shift);
+* transverse base pitch ``p_bt = pi mt cos(alpha_t)``;
+* length of path of contact
+  ``g_alpha = sqrt(ra1^2 - rb1^2) + sqrt(ra2^2 - rb2^2) - a sin(alpha_wt)``;
+* contact ratios ``eps_alpha = g_alpha / p_bt``, ``eps_beta = b sin(beta) / (pi mn)``,
+  ``eps_gamma = eps_alpha + eps_beta``.
+
+Stiffness (ISO 6336-1, method B):
+
+* virtual numbers of teeth ``zn = z / (cos^2(beta_b) cos(beta))``;
+* flexibility ``q' = C1 + C2/zn1 + C3/zn2 + C4 x1 + C5 x1/zn1 + C6 x2 + C7 x2/zn2 + C8 x1^2
+  + C9 x2^2`` (mm um / N), theoretical single stiffness ``c'th = 1 / q'``;
+* single stiffness ``c' = c'th CM CR CB ER cos(beta)``, ``CM = 0.8``;
+  ``CR = 1`` (solid blank) or ``1 + ln(bs/b) / (5 exp(sR / (5 mn)))`` (web blank, ``bs/b``
+  clipped to [0.2, 1.2], ``sR/mn`` to >= 1); ``CB = [1 + 0.5 (1.2 - hfP/mn)][1 - 0.02 (20 deg
+  - alpha_n)]``; ``ER = E / 206000 MPa``; for a line load ``w = Ft KA / b < 100 N/mm`` times
+  ``(w / 100)^0.25`` (``c_prime_at``);
+* mesh stiffness ``c_gamma_alpha = c' (0.75 eps_alpha + 0.25)``,
+  ``c_gamma_beta = 0.85 c_gamma_alpha``; mean mesh stiffness ``k = c_gamma_alpha b``.
+
+Dynamics: solid-disk inertias ``I = rho pi r^4 b / 2`` on the reference radius (or given
+values), equivalent mass ``me = I1 I2 / (I1 rb2^2 + I2 rb1^2)`` (seed, section 1.1), natural
+frequency ``omega_n = sqrt(k / me)``.  The mesh-stiffness fluctuation ``chi`` comes from the
+contact-line length (``geardyn.gears.fluctuation``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from . import _validate as V
+from . import fluctuation as _fl
+
+__all__ = ["HelicalPair", "involute", "inverse_involute"]
+
+#: ISO 6336-1 method B flexibility constants C1..C9 (mm um / N)
+ISO_Q_CONSTANTS = (0.04723, 0.15551, 0.25791, -0.00635, -0.11654, -0.00193, -0.24188,
+                   0.00529, 0.00182)
+#: ISO 6336-1 correction factor between theoretical and measured stiffness
+C_M = 0.8
+#: reference Young's modulus of steel in ISO 6336-1 (MPa)
+E_STEEL = 206000.0
+#: line load (N/mm) above which ISO 6336-1 applies no load correction to c'
+FULL_STIFFNESS_LINE_LOAD = 100.0
+
+_OWNER = "HelicalPair"
+
+
+def involute(alpha: float) -> float:
+    """``inv(alpha) = tan(alpha) - alpha`` (radians)."""
+    return math.tan(alpha) - alpha
+
+
+def inverse_involute(value: float) -> float:
+    """The angle whose involute is ``value`` (Newton from Cheng's start; ``value >= 0``)."""
+    if value < 0.0:
+        raise ValueError(f"inverse_involute needs a value >= 0, got {value!r}")
+    if value == 0.0:
+        return 0.0
+    a = math.atan(1.440 * value ** (1.0 / 3.0))  # close start for value < ~1
+    for _ in range(60):
+        t = math.tan(a)
+        step = (t - a - value) / (t * t)
+        a -= step
+        a = min(max(a, 1e-12), math.pi / 2 - 1e-9)
+        if abs(step) < 1e-16:
+            break
+    return a
+
+
+@dataclass(frozen=True)
+class HelicalPair:
+    """An external helical (or spur, ``beta_deg = 0``) gear pair.
+
+    Parameters
+    ----------
+    z1, z2 : numbers of teeth of pinion and gear (whole numbers >= 5).
+    mn : normal module [mm].
+    alpha_n_deg : normal pressure angle [deg].
+    beta_deg : helix angle at the reference circle [deg], ``0 <= beta < 90``.
+    width : common face width b [mm].
+    x1, x2 : profile shift coefficients.
+    E : Young's modulus [MPa] (both gears of the same material).
+    nu : Poisson's ratio (kept for reference: method B's constants assume nu = 0.3).
+    density : mass density [kg/m^3].
+    blank : ``"solid"`` (CR = 1) or ``"web"`` (then ``web_width`` bs and ``rim_thickness`` sR
+        [mm] are required).
+    ha_star, hf_star : addendum and dedendum of the basic rack in modules (``hfP/mn``).
+    inertias : optional ``(I1, I2)`` [kg m^2] replacing the solid-disk estimate.
+
+    Impossible or out-of-scope geometry raises ``ValueError`` naming the value and the rule:
+    contact ratios below 1, undercut, pointed teeth, involute interference, no tip clearance.
+    """
+
+    z1: int
+    z2: int
+    mn: float
+    alpha_n_deg: float
+    beta_deg: float
+    width: float
+    x1: float = 0.0
+    x2: float = 0.0
+    E: float = E_STEEL
+    nu: float = 0.3
+    density: float = 7850.0
+    blank: str = "solid"
+    web_width: float | None = None
+    rim_thickness: float | None = None
+    ha_star: float = 1.0
+    hf_star: float = 1.25
+    inertias: tuple[float, float] | None = None
+
+    # -- construction and validation -----------------------------------------------------------
+    def __post_init__(self):
+        s = object.__setattr__
+        s(self, "z1", V.whole(_OWNER, "z1", self.z1, 5))
+        s(self, "z2", V.whole(_OWNER, "z2", self.z2, 5))
+        s(self, "mn", V.in_range(_OWNER, "mn", self.mn, 0.05, 100.0, "mm",
+                                 "the module is in millimetres (did you pass metres?)",
+                                 "the module is in millimetres (did you pass micrometres?)"))
+        s(self, "alpha_n_deg", V.in_range(_OWNER, "alpha_n_deg", self.alpha_n_deg, 5.0, 45.0,
+                                          "deg", "angles are in degrees",
+                                          "angles are in degrees, not radians or gradians"))
+        beta = V.real(_OWNER, "beta_deg", self.beta_deg)
+        if not 0.0 <= beta < 90.0:
+            raise ValueError(f"HelicalPair.beta_deg = {beta!r} violates the rule "
+                             f"0 <= beta_deg < 90 (a helix angle >= 90 deg has no teeth across "
+                             f"the face; give the left/right hand as a sign elsewhere)")
+        s(self, "beta_deg", beta)
+        s(self, "width", V.in_range(_OWNER, "width", self.width, 0.1, 5000.0, "mm",
+                                    "the face width is in millimetres (did you pass metres?)",
+                                    "the face width is in millimetres"))
+        for name in ("x1", "x2"):
+            s(self, name, V.in_range(_OWNER, name, getattr(self, name), -2.0, 2.0, "",
+                                     "profile shift is a coefficient (in modules)",
+                                     "profile shift is a coefficient (in modules), not mm"))
+        s(self, "E", V.in_range(_OWNER, "E", self.E, 1000.0, 2.0e6, "MPa",
+                                "E is in MPa (steel: 206000); did you pass GPa?",
+                                "E is in MPa (steel: 206000); did you pass Pa?"))
+        s(self, "nu", V.in_range(_OWNER, "nu", self.nu, 0.0, 0.5, "", hi_open=True))
+        s(self, "density", V.in_range(_OWNER, "density", self.density, 500.0, 25000.0,
+                                      "kg/m^3", "density is in kg/m^3 (steel: 7850); "
+                                      "did you pass g/cm^3?", "density is in kg/m^3"))
+        if self.blank not in ("solid", "web"):
+            raise ValueError(f"HelicalPair.blank = {self.blank!r} violates the rule "
+                             f"blank in ('solid', 'web')")
+        if self.blank == "web":
+            if self.web_width is None or self.rim_thickness is None:
+                raise ValueError("HelicalPair.blank = 'web' needs web_width (bs, mm) and "
+                                 "rim_thickness (sR, mm)")
+            s(self, "web_width", V.in_range(_OWNER, "web_width", self.web_width, 0.0,
+                                            self.width, "mm", lo_open=True))
+            s(self, "rim_thickness", V.in_range(_OWNER, "rim_thickness", self.rim_thickness,
+                                                0.0, 1.0e4, "mm", lo_open=True))
+        elif self.web_width is not None or self.rim_thickness is not None:
+            raise ValueError("HelicalPair.web_width / rim_thickness are only meaningful with "
+                             "blank = 'web'")
+        s(self, "ha_star", V.in_range(_OWNER, "ha_star", self.ha_star, 0.5, 1.5))
+        s(self, "hf_star", V.in_range(_OWNER, "hf_star", self.hf_star, self.ha_star, 2.0,
+                                      lo_open=True))
+        if self.inertias is not None:
+            try:
+                i1, i2 = self.inertias
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"HelicalPair.inertias must be a pair (I1, I2) in kg m^2, got "
+                                 f"{self.inertias!r}") from exc
+            s(self, "inertias", (V.in_range(_OWNER, "inertias[0]", i1, 0.0, 1e6, "kg m^2",
+                                            lo_open=True),
+                                 V.in_range(_OWNER, "inertias[1]", i2, 0.0, 1e6, "kg m^2",
+                                            lo_open=True)))
+        self._check_geometry()
+
+    def _check_geometry(self):
+        """Rules that make a pair impossible (or outside ISO method B)."""
+        for i, (z, x) in enumerate(((self.z1, self.x1), (self.z2, self.x2)), start=1):
+            xmin = self.undercut_limit(i)
+            if x < xmin - 1e-12:
+                raise ValueError(f"HelicalPair.x{i} = {x:g} violates the rule x{i} >= "
+                                 f"{xmin:.4f} (no undercut: x >= ha* - z sin^2(alpha_t) / "
+                                 f"(2 cos beta) for z{i} = {z}); increase the profile shift or "
+                                 f"the number of teeth")
+            sat = self.tip_thickness(i)
+            if sat <= 0.0:
+                raise ValueError(f"HelicalPair: the teeth of gear {i} are pointed (transverse "
+                                 f"tip thickness {sat:.4f} mm <= 0); reduce x{i} = {x:g}")
+            if self._root_diameter(i) <= 0.0:
+                raise ValueError(f"HelicalPair: root diameter of gear {i} is <= 0")
+        if self.tip_clearance < 0.0:
+            raise ValueError(f"HelicalPair: tip clearance {self.tip_clearance:.4f} mm < 0 "
+                             f"(x1 + x2 = {self.x1 + self.x2:g} needs tip shortening, which is "
+                             f"not modelled)")
+        # involute interference: each tip must end before the mate's tangent point T
+        lim = self.a * math.sin(self.alpha_wt_rad)
+        for i in (1, 2):
+            ra, rb = self._radii(i)
+            if math.sqrt(ra * ra - rb * rb) > lim * (1.0 + 1e-12):
+                other = 3 - i
+                raise ValueError(f"HelicalPair: involute interference: the tip of gear {i} "
+                                 f"reaches below the base circle of gear {other} "
+                                 f"(sqrt(ra{i}^2 - rb{i}^2) > a sin(alpha_wt))")
+        if self.eps_alpha < 1.0:
+            raise ValueError(f"HelicalPair: transverse contact ratio eps_alpha = "
+                             f"{self.eps_alpha:.4f} violates the rule eps_alpha >= 1 (ISO "
+                             f"6336-1 method B stiffness and this model need it)")
+        if self.eps_gamma < 1.0:  # pragma: no cover - implied by eps_alpha >= 1
+            raise ValueError(f"HelicalPair: total contact ratio {self.eps_gamma:.4f} < 1")
+
+    @classmethod
+    def seed_table2(cls, **changes) -> HelicalPair:
+        """The pair of the seed's Table 2: 25/46 teeth, mn = 3 mm, alpha_n = 20 deg, beta = 21
+        deg, b = 30 mm; steel E = 206000 MPa, nu = 0.3, rho = 7850 kg/m^3, solid blanks."""
+        base = dict(z1=25, z2=46, mn=3.0, alpha_n_deg=20.0, beta_deg=21.0, width=30.0,
+                    E=206000.0, nu=0.3, density=7850.0, blank="solid")
+        base.update(changes)
+        return cls(**base)
+
+    def replace(self, **changes) -> HelicalPair:
+        """A validated copy with some fields changed."""
+        names = {f.name for f in fields(self)}
+        unknown = set(changes) - names
+        if unknown:
+            raise TypeError(f"unknown HelicalPair field(s) {sorted(unknown)}")
+        return HelicalPair(**{**{n: getattr(self, n) for n in names}, **changes})
+
+    # -- angles ----------------------------------------------------------------------------------
+    @property
+    def alpha_n_rad(self) -> float:
+        return math.radians(self.alpha_n_deg)
+
+    @property
+    def beta_rad(self) -> float:
+        return math.radians(self.beta_deg)
+
+    @property
+    def mt(self) -> float:
+        """Transverse module ``mn / cos(beta)`` [mm] (ISO 21771)."""
+        return self.mn / math.cos(self.beta_rad)
+
+    @property
+    def alpha_t_rad(self) -> float:
+        """Transverse pressure angle ``atan(tan(alpha_n) / cos(beta))`` (ISO 21771)."""
+        return math.atan(math.tan(self.alpha_n_rad) / math.cos(self.beta_rad))
+
+    @property
+    def alpha_t_deg(self) -> float:
+        return math.degrees(self.alpha_t_rad)
+
+    @property
+    def beta_b_rad(self) -> float:
+        """Base helix angle ``asin(sin(beta) cos(alpha_n))`` (ISO 21771)."""
+        return math.asin(math.sin(self.beta_rad) * math.cos(self.alpha_n_rad))
+
+    @property
+    def beta_b_deg(self) -> float:
+        return math.degrees(self.beta_b_rad)
+
+    @property
+    def alpha_wt_rad(self) -> float:
+        """Working transverse pressure angle: ``inv(alpha_wt) = inv(alpha_t) + 2 tan(alpha_n)
+        (x1 + x2) / (z1 + z2)`` (equals ``alpha_t`` without profile shift)."""
+        xs = self.x1 + self.x2
+        if xs == 0.0:
+            return self.alpha_t_rad
+        inv = involute(self.alpha_t_rad) + 2.0 * math.tan(self.alpha_n_rad) * xs / (
+            self.z1 + self.z2)
+        return inverse_involute(inv)
+
+    @property
+    def alpha_wt_deg(self) -> float:
+        return math.degrees(self.alpha_wt_rad)
+
+    # -- diameters and distances (mm) ------------------------------------------------------------
+    @property
+    def d1(self) -> float:
+        """Reference (pitch) diameter of the pinion ``z1 mt`` [mm]."""
+        return self.z1 * self.mt
+
+    @property
+    def d2(self) -> float:
+        """Reference (pitch) diameter of the gear ``z2 mt`` [mm]."""
+        return self.z2 * self.mt
+
+    @property
+    def db1(self) -> float:
+        """Base diameter ``d1 cos(alpha_t)`` [mm]."""
+        return self.d1 * math.cos(self.alpha_t_rad)
+
+    @property
+    def db2(self) -> float:
+        """Base diameter ``d2 cos(alpha_t)`` [mm]."""
+        return self.d2 * math.cos(self.alpha_t_rad)
+
+    @property
+    def da1(self) -> float:
+        """Tip diameter ``d1 + 2 mn (ha* + x1)`` [mm] (no tip shortening)."""
+        return self.d1 + 2.0 * self.mn * (self.ha_star + self.x1)
+
+    @property
+    def da2(self) -> float:
+        """Tip diameter ``d2 + 2 mn (ha* + x2)`` [mm] (no tip shortening)."""
+        return self.d2 + 2.0 * self.mn * (self.ha_star + self.x2)
+
+    @property
+    def df1(self) -> float:
+        """Root diameter ``d1 - 2 mn (hf* - x1)`` [mm]."""
+        return self._root_diameter(1)
+
+    @property
+    def df2(self) -> float:
+        """Root diameter ``d2 - 2 mn (hf* - x2)`` [mm]."""
+        return self._root_diameter(2)
+
+    def _root_diameter(self, i: int) -> float:
+        d, x = (self.d1, self.x1) if i == 1 else (self.d2, self.x2)
+        return d - 2.0 * self.mn * (self.hf_star - x)
+
+    def _radii(self, i: int) -> tuple[float, float]:
+        """(tip radius, base radius) of gear i [mm]."""
+        return (self.da1 / 2, self.db1 / 2) if i == 1 else (self.da2 / 2, self.db2 / 2)
+
+    @property
+    def a0(self) -> float:
+        """Reference centre distance ``(d1 + d2) / 2`` [mm]."""
+        return 0.5 * (self.d1 + self.d2)
+
+    @property
+    def a(self) -> float:
+        """(Working) centre distance ``a0 cos(alpha_t) / cos(alpha_wt)`` [mm]."""
+        if self.x1 + self.x2 == 0.0:
+            return self.a0
+        return self.a0 * math.cos(self.alpha_t_rad) / math.cos(self.alpha_wt_rad)
+
+    @property
+    def tip_clearance(self) -> float:
+        """Smallest radial tip clearance ``a - (da_i + df_j) / 2`` [mm]."""
+        return min(self.a - 0.5 * (self.da1 + self.df2), self.a - 0.5 * (self.da2 + self.df1))
+
+    def undercut_limit(self, i: int) -> float:
+        """Smallest profile shift without undercut, ``ha* - z sin^2(alpha_t) / (2 cos beta)``
+        (rack-type cutter whose straight flank ends ``ha* mn`` above the reference line)."""
+        z = self.z1 if i == 1 else self.z2
+        return self.ha_star - z * math.sin(self.alpha_t_rad) ** 2 / (2.0 * math.cos(self.beta_rad))
+
+    def tip_thickness(self, i: int) -> float:
+        """Transverse tooth thickness on the tip circle [mm]:
+        ``s_at = da (s_t / d + inv(alpha_t) - inv(alpha_at))``, ``s_t = mt (pi/2 + 2 x tan
+        alpha_n)``, ``cos(alpha_at) = db / da``."""
+        d, db, da, x = ((self.d1, self.db1, self.da1, self.x1) if i == 1
+                        else (self.d2, self.db2, self.da2, self.x2))
+        st = self.mt * (0.5 * math.pi + 2.0 * x * math.tan(self.alpha_n_rad))
+        alpha_at = math.acos(db / da)
+        return da * (st / d + involute(self.alpha_t_rad) - involute(alpha_at))
+
+    @property
+    def p_bt(self) -> float:
+        """Transverse base pitch ``pi mt cos(alpha_t)`` [mm]."""
+        return math.pi * self.mt * math.cos(self.alpha_t_rad)
+
+    @property
+    def g_alpha(self) -> float:
+        """Length of path of contact
+        ``sqrt(ra1^2 - rb1^2) + sqrt(ra2^2 - rb2^2) - a sin(alpha_wt)`` [mm]."""
+        ra1, rb1 = self._radii(1)
+        ra2, rb2 = self._radii(2)
+        return (math.sqrt(ra1 * ra1 - rb1 * rb1) + math.sqrt(ra2 * ra2 - rb2 * rb2)
+                - self.a * math.sin(self.alpha_wt_rad))
+
+    # -- contact ratios --------------------------------------------------------------------------
+    @property
+    def eps_alpha(self) -> float:
+        """Transverse contact ratio ``g_alpha / p_bt``."""
+        return self.g_alpha / self.p_bt
+
+    @property
+    def eps_beta(self) -> float:
+        """Overlap ratio ``b sin(beta) / (pi mn)``."""
+        return self.width * math.sin(self.beta_rad) / (math.pi * self.mn)
+
+    @property
+    def eps_gamma(self) -> float:
+        """Total contact ratio ``eps_alpha + eps_beta``."""
+        return self.eps_alpha + self.eps_beta
+
+    # -- ISO 6336-1 method B stiffness -------------------------------------------------------
+    @property
+    def zn1(self) -> float:
+        """Virtual number of teeth ``z1 / (cos^2(beta_b) cos(beta))``."""
+        return self.z1 / (math.cos(self.beta_b_rad) ** 2 * math.cos(self.beta_rad))
+
+    @property
+    def zn2(self) -> float:
+        """Virtual number of teeth ``z2 / (cos^2(beta_b) cos(beta))``."""
+        return self.z2 / (math.cos(self.beta_b_rad) ** 2 * math.cos(self.beta_rad))
+
+    def _check_method_b(self):
+        if self.beta_deg > 45.0:
+            raise ValueError(f"HelicalPair.beta_deg = {self.beta_deg:g} is outside the rule "
+                             f"beta <= 45 deg of ISO 6336-1 method B stiffness")
+
+    @property
+    def q_prime(self) -> float:
+        """Minimum flexibility of a tooth pair ``q'`` [mm um / N] (ISO 6336-1 method B)."""
+        self._check_method_b()
+        c1, c2, c3, c4, c5, c6, c7, c8, c9 = ISO_Q_CONSTANTS
+        x1, x2, zn1, zn2 = self.x1, self.x2, self.zn1, self.zn2
+        return (c1 + c2 / zn1 + c3 / zn2 + c4 * x1 + c5 * x1 / zn1 + c6 * x2 + c7 * x2 / zn2
+                + c8 * x1 * x1 + c9 * x2 * x2)
+
+    @property
+    def c_th(self) -> float:
+        """Theoretical single stiffness ``c'th = 1 / q'`` [N / (mm um)]."""
+        return 1.0 / self.q_prime
+
+    @property
+    def C_R(self) -> float:
+        """Gear blank factor: 1 for solid blanks, ``1 + ln(bs/b) / (5 exp(sR / (5 mn)))`` for
+        web blanks (``bs/b`` clipped to [0.2, 1.2], ``sR/mn`` to >= 1)."""
+        if self.blank == "solid":
+            return 1.0
+        ratio = min(max(self.web_width / self.width, 0.2), 1.2)
+        sr = max(self.rim_thickness / self.mn, 1.0)
+        return 1.0 + math.log(ratio) / (5.0 * math.exp(sr / 5.0))
+
+    @property
+    def C_B(self) -> float:
+        """Basic rack factor ``[1 + 0.5 (1.2 - hfP/mn)] [1 - 0.02 (20 deg - alpha_n)]``."""
+        return (1.0 + 0.5 * (1.2 - self.hf_star)) * (1.0 - 0.02 * (20.0 - self.alpha_n_deg))
+
+    @property
+    def E_R(self) -> float:
+        """Material factor ``E / 206000 MPa``."""
+        return self.E / E_STEEL
+
+    @property
+    def c_prime(self) -> float:
+        """Single stiffness ``c' = c'th CM CR CB ER cos(beta)`` [N / (mm um)] for line loads
+        ``>= 100 N/mm`` (``c_prime_at`` applies the low-load correction)."""
+        return self.c_th * C_M * self.C_R * self.C_B * self.E_R * math.cos(self.beta_rad)
+
+    def line_load(self, torque_Nm: float, application_factor: float = 1.0) -> float:
+        """Line load ``w = Ft KA / b`` [N/mm], ``Ft = 2000 T1 / d1`` (T1 in N m, d1 in mm)."""
+        ft = 2000.0 * torque_Nm / self.d1
+        return ft * application_factor / self.width
+
+    @staticmethod
+    def load_factor(line_load: float, min_line_load: float = 1.0) -> float:
+        """ISO 6336-1 low-load correction ``(w / 100)^0.25`` for ``|w| < 100 N/mm`` (1 above).
+
+        ``|w|`` is floored at ``min_line_load`` (the ISO factor tends to 0 with the load, an
+        extrapolation this floor keeps finite for rattle studies near zero torque).
+        """
+        w = max(abs(line_load), min_line_load)
+        if w >= FULL_STIFFNESS_LINE_LOAD:
+            return 1.0
+        return (w / FULL_STIFFNESS_LINE_LOAD) ** 0.25
+
+    def c_prime_at(self, line_load: float, min_line_load: float = 1.0) -> float:
+        """Single stiffness at line load ``w`` [N/mm]: ``c' * load_factor(w)``."""
+        return self.c_prime * self.load_factor(line_load, min_line_load)
+
+    @property
+    def c_gamma_alpha(self) -> float:
+        """Mean mesh stiffness per unit width ``c' (0.75 eps_alpha + 0.25)`` [N / (mm um)]."""
+        return self.c_prime * (0.75 * self.eps_alpha + 0.25)
+
+    @property
+    def c_gamma_beta(self) -> float:
+        """Mesh stiffness for the face load factor ``0.85 c_gamma_alpha`` [N / (mm um)]."""
+        return 0.85 * self.c_gamma_alpha
+
+    @property
+    def mesh_stiffness(self) -> float:
+        """Mean mesh stiffness ``k = c_gamma_alpha b`` [N/m] (line load >= 100 N/mm)."""
+        return self.c_gamma_alpha * self.width * 1e6
+
+    def mesh_stiffness_at(self, line_load: float, min_line_load: float = 1.0) -> float:
+        """Mean mesh stiffness [N/m] at line load ``w`` [N/mm] (ISO low-load correction)."""
+        return self.mesh_stiffness * self.load_factor(line_load, min_line_load)
+
+    # -- stiffness fluctuation -------------------------------------------------------------------
+    def contact_line_length(self, s) -> np.ndarray:
+        """Total contact-line length ``L(s)`` [mm] at roll positions ``s`` [mm] along the path
+        of contact (exact; period ``p_bt``).  See ``geardyn.gears.fluctuation``."""
+        return _fl.contact_line_length(s, self.g_alpha, self.p_bt, self.width, self.beta_b_rad)
+
+    @property
+    def mean_contact_line_length(self) -> float:
+        """Mean total contact-line length ``b eps_alpha / cos(beta_b)`` [mm]."""
+        return self.width * self.eps_alpha / math.cos(self.beta_b_rad)
+
+    def fluctuation(self, method: str = "harmonic") -> float:
+        """Mesh-stiffness fluctuation ``chi`` from the contact-line length.
+
+        ``"harmonic"`` (default): relative first harmonic,
+        ``2 |sin(pi eps_alpha) sin(pi eps_beta)| / (pi^2 eps_alpha eps_beta)``;
+        ``"peak"``: half peak-to-peak over the mean.  Both vanish for integer ``eps_alpha`` or
+        ``eps_beta``.
+        """
+        if method == "harmonic":
+            return _fl.fluctuation_harmonic(self.eps_alpha,
+                                            self.eps_beta if self.beta_deg > 0 else 0.0)
+        if method == "peak":
+            return _fl.fluctuation_peak(self.g_alpha, self.p_bt, self.width, self.beta_b_rad)
+        raise ValueError(f"fluctuation method must be 'harmonic' or 'peak', got {method!r}")
+
+    @property
+    def chi(self) -> float:
+        """``fluctuation("harmonic")``."""
+        return self.fluctuation("harmonic")
+
+    # -- inertias, equivalent mass, natural frequency ----------------------------------------
+    def _disk_inertia(self, d_mm: float) -> float:
+        r = d_mm / 2000.0
+        return 0.5 * self.density * math.pi * r**4 * (self.width / 1000.0)
+
+    @property
+    def inertia1(self) -> float:
+        """Pinion inertia [kg m^2]: solid disk ``rho pi r1^4 b / 2`` on the reference radius
+        (or ``inertias[0]``)."""
+        return self.inertias[0] if self.inertias is not None else self._disk_inertia(self.d1)
+
+    @property
+    def inertia2(self) -> float:
+        """Gear inertia [kg m^2]: solid disk on the reference radius (or ``inertias[1]``)."""
+        return self.inertias[1] if self.inertias is not None else self._disk_inertia(self.d2)
+
+    @property
+    def equivalent_mass(self) -> float:
+        """``me = I1 I2 / (I1 rb2^2 + I2 rb1^2)`` [kg] (base radii in m; seed, section 1.1)."""
+        i1, i2 = self.inertia1, self.inertia2
+        rb1, rb2 = self.db1 / 2000.0, self.db2 / 2000.0
+        return i1 * i2 / (i1 * rb2 * rb2 + i2 * rb1 * rb1)
+
+    @property
+    def omega_n(self) -> float:
+        """Natural frequency ``sqrt(k / me)`` [rad/s] (full-load stiffness, ``Km = k``; the
+        operating point's value, with its conventions, is ``Scaling.omega_n``)."""
+        return math.sqrt(self.mesh_stiffness / self.equivalent_mass)
+
+    @property
+    def natural_frequency_hz(self) -> float:
+        return self.omega_n / (2.0 * math.pi)
+
+    def pitch_line_velocity(self, rpm: float) -> float:
+        """Pitch-line velocity ``pi d1 n1 / 60000`` [m/s] at pinion speed ``rpm``."""
+        return math.pi * self.d1 * rpm / 60000.0
+
+    def summary(self) -> dict[str, float]:
+        """Every derived quantity by name (units as in the property docstrings)."""
+        names = ["mt", "alpha_t_deg", "beta_b_deg", "alpha_wt_deg", "d1", "d2", "db1", "db2",
+                 "da1", "da2", "df1", "df2", "a", "p_bt", "g_alpha", "eps_alpha", "eps_beta",
+                 "eps_gamma", "zn1", "zn2", "q_prime", "c_th", "C_R", "C_B", "E_R", "c_prime",
+                 "c_gamma_alpha", "c_gamma_beta", "mesh_stiffness", "mean_contact_line_length",
+                 "chi", "inertia1", "inertia2", "equivalent_mass", "omega_n",
+                 "natural_frequency_hz"]
+        out = {n: float(getattr(self, n)) for n in names}
+        out["chi_peak"] = self.fluctuation("peak")
+        return out

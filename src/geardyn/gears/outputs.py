@@ -1,0 +1,345 @@
+"""Engineering outputs of a model trajectory, and run-up / run-down speed sweeps.
+
+A trajectory is computed exactly with the foundation kernels: ``geardyn.strobe`` discards the
+transient (whole periods, so the recorded window starts at the section ``tau = 0 mod T``),
+then ``geardyn.kernels.periodmap.sample_trajectory`` gives the exact state at every point
+``tau = j h`` of a fine grid and the event log (contact entries and exits with their exact
+times and crossing velocities, velocity turning points).
+
+Dimensionless outputs (``Response``), with ``f`` the dead zone and ``kappa = 1 + chi cos(Omega
+tau)``:
+
+* dynamic transmission error ``y1`` (physically ``x = bc y1``);
+* dynamic mesh force ``Fd / (Km bc) = kappa f(y1) + 2 zeta y2`` (physically
+  ``Fd = Km kappa f(x) + Cm x'``; the seed's bracket, i.e. the force before the projection by
+  ``cos``), its elastic part ``kappa f(y1)``, the static value ``Wm / cos`` (the mesh force at
+  rest: ``cos Km f = Fm``);
+* dynamic factor ``Kv = max Fd / F_static`` with and without the damping part;
+* fractions of time in separation (``|y1| <= b``) and back-side contact (``y1 < -b``), exact
+  from the crossing times;
+* impacts per mesh cycle (one excitation period is one mesh cycle) on the drive (``y1 = b``
+  upwards) and back (``y1 = -b`` downwards) side, and the impact velocities ``|y2|`` there
+  (physically ``bc omega_n |y2|``).
+
+With a ``Scaling`` the same quantities are available in physical units (``*_um``, ``*_N``,
+``*_m_s``, ``*_s``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import _checks
+from ..kernels import layout as L
+from ..kernels.periodmap import sample_trajectory
+from ..model import GearModel
+from ..stroboscopic import DEFAULT_BOUND, propagators, strobe
+from .geometry import HelicalPair
+from .operating import Conventions, OperatingPoint, Scaling
+
+__all__ = ["Response", "SpeedSweep", "Trajectory", "response", "run_up_down", "simulate",
+           "speed_sweep", "static_state", "sweep_models"]
+
+DEFAULT_STEPS = 256
+MAX_DETECTED_PERIOD = 8
+
+
+def static_state(model: GearModel) -> np.ndarray:
+    """Static equilibrium (no excitation): ``y1 = b + Wm / cos`` (``-b + Wm / cos`` for a
+    negative load), ``y2 = 0``."""
+    w = model.Wm / model.cos_beta
+    return np.array([model.b + w if w >= 0 else -model.b + w, 0.0])
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """A dense exact trajectory over ``n_periods`` excitation periods (after a transient).
+
+    ``tau`` (N,) and ``y`` (N, 2) on the grid ``tau = j h`` (``n_steps`` per period), starting at
+    ``tau = 0`` of the recorded window; ``events`` rows ``(tau, y1, y2, kind)`` (``EV_*`` kinds
+    of ``geardyn.kernels.layout``); ``status`` 0 ok, else divergent / chattering (``y`` then
+    holds NaN after the failure).
+    """
+
+    model: GearModel
+    tau: np.ndarray
+    y: np.ndarray
+    events: np.ndarray
+    n_periods: int
+    n_steps: int
+    status: int
+
+    @property
+    def y_end(self) -> np.ndarray:
+        return self.y[-1].copy()
+
+    @property
+    def poincare(self) -> np.ndarray:
+        """States at the sections ``tau = j T``, j = 0..n_periods."""
+        return self.y[:: self.n_steps]
+
+    @property
+    def ok(self) -> bool:
+        return self.status == L.STATUS_OK
+
+
+def simulate(model: GearModel, y0=None, *, transient: int = 200, periods: int = 32,
+             n_steps: int = DEFAULT_STEPS, bound: float = DEFAULT_BOUND) -> Trajectory:
+    """Discard ``transient`` periods from ``y0`` (default ``static_state``), then sample
+    ``periods`` periods exactly on ``n_steps`` grid points per period."""
+    _checks.require_model(model)
+    y = static_state(model) if y0 is None else _checks.as_states(y0)[0][0]
+    transient = _checks.as_count(transient, "transient", 0)
+    periods = _checks.as_count(periods, "periods", 1)
+    n_steps = _checks.as_count(n_steps, "n_steps", 2)
+    if transient > 0:
+        res = strobe(model, y, transient, bound=bound)
+        if res.status != L.STATUS_OK:
+            nan = np.full((1, 2), np.nan)
+            return Trajectory(model, np.zeros(1), nan, np.empty((0, 4)), periods, n_steps,
+                              int(res.status))
+        y = np.asarray(res.y, dtype=float)
+    prop = propagators(model, n_steps)
+    capacity = 64 * periods + 64
+    while True:
+        states, n_done, st, log = sample_trajectory(*prop.args, np.ascontiguousarray(y),
+                                                    periods, bound, capacity)
+        if int(st[L.ST_NLOG]) <= capacity:
+            break
+        capacity = int(st[L.ST_NLOG]) + 16
+    tau = np.arange(states.shape[0]) * prop.h
+    return Trajectory(model, tau, states, log, periods, prop.n_steps, int(st[L.ST_STATUS]))
+
+
+def _region_times(traj: Trajectory) -> tuple[float, float, float]:
+    """Exact time spent in (back, free, contact) from the crossing times of the event log."""
+    b = traj.model.b
+    total = traj.n_periods * traj.model.period
+    y1 = traj.y[0, 0]
+    r = L.REGION_CONTACT if y1 > b else (L.REGION_BACK if y1 < -b else L.REGION_FREE)
+    after = {L.EV_ENTER_CONTACT: L.REGION_CONTACT, L.EV_LEAVE_CONTACT: L.REGION_FREE,
+             L.EV_ENTER_BACK: L.REGION_BACK, L.EV_LEAVE_BACK: L.REGION_FREE}
+    times = [0.0, 0.0, 0.0]
+    t_prev = 0.0
+    for tau, _y1, _y2, kind in traj.events:
+        k = int(kind)
+        if k == L.EV_TURNING:
+            continue
+        times[r] += tau - t_prev
+        t_prev = tau
+        r = after[k]
+    times[r] += total - t_prev
+    return float(times[0] / total), float(times[1] / total), float(times[2] / total)
+
+
+def _detect_period(points: np.ndarray, tol: float) -> int:
+    """Smallest n <= MAX_DETECTED_PERIOD with P^n(x) = x over the record (0: none found)."""
+    m = points.shape[0]
+    for n in range(1, MAX_DETECTED_PERIOD + 1):
+        if m - n < max(2 * n, 4):
+            break
+        d = np.max(np.abs(points[n:] - points[:-n]))
+        if d <= tol:
+            return n
+    return 0
+
+
+@dataclass(frozen=True, eq=False)
+class Response:
+    """Engineering outputs of one trajectory (dimensionless; physical with a ``scaling``).
+
+    ``force_*`` are ``Fd / (Km bc)``; ``impact_velocities`` and ``back_impact_velocities`` are
+    the ``|y2|`` of every drive / back impact in the record.
+    """
+
+    model: GearModel
+    n_periods: int
+    status: int
+    period: int
+    y_mean: float
+    y_min: float
+    y_max: float
+    y_rms: float
+    force_max: float
+    force_elastic_max: float
+    force_static: float
+    Kv: float
+    Kv_elastic: float
+    separation_fraction: float
+    back_contact_fraction: float
+    contact_fraction: float
+    impacts_per_cycle: float
+    back_impacts_per_cycle: float
+    impact_velocity_max: float
+    back_impact_velocity_max: float
+    impact_velocities: np.ndarray = field(repr=False)
+    back_impact_velocities: np.ndarray = field(repr=False)
+    scaling: Scaling | None = field(default=None, repr=False)
+
+    #: the scalar fields collected by SpeedSweep
+    SCALARS = ("period", "y_mean", "y_min", "y_max", "y_rms", "force_max", "force_elastic_max",
+               "Kv", "Kv_elastic", "separation_fraction", "back_contact_fraction",
+               "contact_fraction", "impacts_per_cycle", "back_impacts_per_cycle",
+               "impact_velocity_max", "back_impact_velocity_max")
+
+    def _need(self) -> Scaling:
+        if self.scaling is None:
+            raise ValueError("physical outputs need a Scaling: response(traj, scaling)")
+        return self.scaling
+
+    @property
+    def dte_mean_um(self) -> float:
+        """Mean dynamic transmission error ``bc mean(y1)`` [um]."""
+        return self._need().bc_um * self.y_mean
+
+    @property
+    def dte_pp_um(self) -> float:
+        """Peak-to-peak dynamic transmission error [um]."""
+        return self._need().bc_um * (self.y_max - self.y_min)
+
+    @property
+    def dte_rms_um(self) -> float:
+        """RMS of the fluctuating part of the dynamic transmission error [um]."""
+        return self._need().bc_um * self.y_rms
+
+    @property
+    def force_max_N(self) -> float:
+        """Largest dynamic mesh force ``Km kappa f(x) + Cm x'`` [N]."""
+        s = self._need()
+        return s.Km * s.bc * self.force_max
+
+    @property
+    def force_static_N(self) -> float:
+        """Static mesh force ``Fm / cos`` [N]."""
+        s = self._need()
+        return s.Km * s.bc * self.force_static
+
+    @property
+    def impact_velocity_max_m_s(self) -> float:
+        """Largest drive-side impact velocity ``bc omega_n |y2|`` [m/s]."""
+        s = self._need()
+        return s.bc * s.omega_n * self.impact_velocity_max
+
+    @property
+    def back_impact_velocity_max_m_s(self) -> float:
+        s = self._need()
+        return s.bc * s.omega_n * self.back_impact_velocity_max
+
+
+def response(traj: Trajectory, scaling: Scaling | None = None) -> Response:
+    """The engineering outputs of ``traj`` (see the module docstring)."""
+    m = traj.model
+    nan = float("nan")
+    static = m.Wm / m.cos_beta
+    if not traj.ok:
+        e = np.empty(0)
+        blank = {n: nan for n in Response.SCALARS}
+        blank["period"] = 0
+        return Response(model=m, n_periods=traj.n_periods, status=traj.status,
+                        force_static=static, impact_velocities=e, back_impact_velocities=e,
+                        scaling=scaling, **blank)
+    y1 = traj.y[:, 0]
+    y2 = traj.y[:, 1]
+    kappa = 1.0 + m.chi * np.cos(m.Omega * traj.tau)
+    fel = kappa * m.force(y1)
+    ftot = fel + 2.0 * m.zeta * y2
+    # the last sample repeats the first phase: use the half-open window for averages
+    w = slice(0, y1.size - 1)
+    ev = traj.events
+    kinds = ev[:, 3].astype(np.int64) if ev.size else np.empty(0, dtype=np.int64)
+    turning = ev[kinds == L.EV_TURNING, 1] if ev.size else np.empty(0)
+    y_min = float(min(y1.min(), turning.min() if turning.size else np.inf))
+    y_max = float(max(y1.max(), turning.max() if turning.size else -np.inf))
+    v_in = np.abs(ev[kinds == L.EV_ENTER_CONTACT, 2]) if ev.size else np.empty(0)
+    v_back = np.abs(ev[kinds == L.EV_ENTER_BACK, 2]) if ev.size else np.empty(0)
+    f_back, f_free, f_contact = _region_times(traj)
+    scale = max(1.0, float(np.max(np.abs(traj.poincare))))
+    period = _detect_period(traj.poincare, 1e-7 * scale)
+    kv = float(ftot.max() / static) if static > 0 else nan
+    kv_el = float(fel.max() / static) if static > 0 else nan
+    return Response(
+        model=m, n_periods=traj.n_periods, status=traj.status, period=period,
+        y_mean=float(y1[w].mean()), y_min=y_min, y_max=y_max,
+        y_rms=float(np.sqrt(np.mean((y1[w] - y1[w].mean()) ** 2))),
+        force_max=float(ftot.max()), force_elastic_max=float(fel.max()), force_static=static,
+        Kv=kv, Kv_elastic=kv_el, separation_fraction=f_free, back_contact_fraction=f_back,
+        contact_fraction=f_contact, impacts_per_cycle=v_in.size / traj.n_periods,
+        back_impacts_per_cycle=v_back.size / traj.n_periods,
+        impact_velocity_max=float(v_in.max()) if v_in.size else 0.0,
+        back_impact_velocity_max=float(v_back.max()) if v_back.size else 0.0,
+        impact_velocities=v_in, back_impact_velocities=v_back, scaling=scaling)
+
+
+@dataclass(frozen=True, eq=False)
+class SpeedSweep:
+    """Outputs along a sequence of models (speeds), the state continued from one to the next.
+
+    ``values[name]`` is an array over the sweep for every ``Response.SCALARS`` name;
+    ``rpm`` is NaN for a sweep of bare models.  ``responses`` keeps the full ``Response``s.
+    """
+
+    Omega: np.ndarray
+    rpm: np.ndarray
+    values: dict[str, np.ndarray]
+    responses: list[Response] = field(repr=False)
+    end_state: np.ndarray = field(repr=False)
+
+    def __getattr__(self, name):
+        values = self.__dict__.get("values", {})
+        if name in values:
+            return values[name]
+        raise AttributeError(name)
+
+    def physical(self) -> dict[str, np.ndarray]:
+        """``dte_mean_um, dte_pp_um, dte_rms_um, force_max_N, force_static_N,
+        impact_velocity_max_m_s`` over the sweep (needs scalings)."""
+        names = ("dte_mean_um", "dte_pp_um", "dte_rms_um", "force_max_N", "force_static_N",
+                 "impact_velocity_max_m_s", "back_impact_velocity_max_m_s")
+        return {n: np.array([getattr(r, n) for r in self.responses]) for n in names}
+
+
+def sweep_models(models, y0=None, *, scalings=None, rpm=None, transient: int = 200,
+                 periods: int = 32, n_steps: int = DEFAULT_STEPS,
+                 bound: float = DEFAULT_BOUND) -> SpeedSweep:
+    """Run the models in order, each starting from the previous one's end state (run-up /
+    run-down hysteresis); a divergent point restarts the next from its static state."""
+    models = list(models)
+    if not models:
+        raise ValueError("sweep_models needs at least one model")
+    scalings = [None] * len(models) if scalings is None else list(scalings)
+    state = None if y0 is None else _checks.as_states(y0)[0][0]
+    out = []
+    for model, sc in zip(models, scalings, strict=True):
+        traj = simulate(model, state, transient=transient, periods=periods, n_steps=n_steps,
+                        bound=bound)
+        out.append(response(traj, sc))
+        state = traj.y_end if traj.ok else None
+    values = {n: np.array([getattr(r, n) for r in out], dtype=float) for n in Response.SCALARS}
+    rpm_arr = np.full(len(models), np.nan) if rpm is None else np.asarray(rpm, dtype=float)
+    end = state if state is not None else np.full(2, np.nan)
+    return SpeedSweep(np.array([m.Omega for m in models]), rpm_arr, values, out, end)
+
+
+def speed_sweep(pair: HelicalPair, op: OperatingPoint, conventions: Conventions | None = None,
+                *, rpm=None, y0=None, chi: float | None = None, **options) -> SpeedSweep:
+    """Outputs of ``pair`` at ``op`` over the pinion speeds ``rpm`` (default ``op.speeds``), in
+    the given order, continuing the state (``options``: transient, periods, n_steps, bound)."""
+    sc = op.scaling(pair, conventions)
+    speeds = op.speeds if rpm is None else np.atleast_1d(np.asarray(rpm, dtype=float))
+    models = [sc.model(float(r), op.backlash_um, op.te_amplitude_um, op.zeta,
+                       backlash_kind=op.backlash_kind, chi=chi) for r in speeds]
+    return sweep_models(models, y0, scalings=[sc] * len(models), rpm=speeds, **options)
+
+
+def run_up_down(pair: HelicalPair, op: OperatingPoint, conventions: Conventions | None = None,
+                *, rpm=None, **options) -> tuple[SpeedSweep, SpeedSweep]:
+    """Run-up over ascending speeds, then run-down over the same speeds descending, starting
+    from the run-up's end state.  Returns ``(up, down)`` (``down`` in descending order)."""
+    speeds = np.sort(op.speeds if rpm is None else np.atleast_1d(np.asarray(rpm, dtype=float)))
+    up = speed_sweep(pair, op, conventions, rpm=speeds, **options)
+    y0 = up.end_state if np.all(np.isfinite(up.end_state)) else None
+    down = speed_sweep(pair, op, conventions, rpm=speeds[::-1], y0=y0, **options)
+    return up, down
+
