@@ -21,7 +21,7 @@ so the fluctuation vanishes when ``eps_alpha`` or ``eps_beta`` is an integer.  F
 (``beta_b = 0``) the limit ``eps_beta -> 0`` gives ``2 |sin(pi eps_alpha)| / (pi eps_alpha)``.
 
 ``L(s)`` is piecewise linear with kinks only where a line end passes a corner of the
-rectangle, i.e. at ``s = 0, g_alpha, eps_beta p_bt, g_alpha + eps_beta p_bt (mod p_bt)``; its
+rectangle, i.e. at ``s = 0, g_alpha, -eps_beta p_bt, g_alpha - eps_beta p_bt (mod p_bt)``; its
 extrema (for the half peak-to-peak measure) are the values there.
 """
 
@@ -82,7 +82,7 @@ def fluctuation_harmonic(eps_alpha: float, eps_beta: float) -> float:
 def fluctuation_peak(g_alpha: float, p_bt: float, width: float, beta_b: float) -> float:
     """``chi`` as half the peak-to-peak of ``L`` relative to its mean (exact: kink values)."""
     span = width * math.tan(beta_b)
-    kinks = np.array([0.0, g_alpha, span, g_alpha + span])
+    kinks = np.array([0.0, g_alpha, -span, g_alpha - span])
     # evaluate just either side of every kink (L is continuous for beta_b > 0; for spur gears
     # it jumps, and both one-sided values are needed)
     if beta_b == 0.0:

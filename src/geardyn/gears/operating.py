@@ -59,7 +59,7 @@ __all__ = ["BACKLASH_KINDS", "Conventions", "OperatingPoint", "Scaling", "from_m
 BACKLASH_KINDS = ("normal", "transverse", "circumferential")
 #: plausibility limits used by the unit checks
 MAX_LINE_LOAD = 5000.0  # N/mm, far above any tooth strength
-MIN_LINE_LOAD = 0.01  # N/mm (a nonzero torque below this is almost surely in kN m)
+MIN_LINE_LOAD = 0.1  # N/mm (a nonzero torque below this is most likely in kN m)
 MAX_PITCH_LINE_VELOCITY = 200.0  # m/s
 MIN_OMEGA = 0.005  # mesh frequency / natural frequency (quasi-static below)
 MAX_OMEGA = 100.0
