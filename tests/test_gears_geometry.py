@@ -220,6 +220,6 @@ def test_type_errors_and_method_b_range():
         PAIR.replace(teeth=3)
     steep = HelicalPair.seed_table2(beta_deg=46.0)
     with pytest.raises(ValueError, match="beta <= 45"):
-        steep.c_prime
+        _ = steep.c_prime
     assert HelicalPair.seed_table2(z1=25.0).z1 == 25  # integral floats are accepted
     assert PAIR.replace(width=40.0).width == 40.0
