@@ -8,6 +8,7 @@ The front door::
     res = geardyn.strobe(model, y0_batch, periods=100)   # exact stroboscopic map, in parallel
 """
 
+from . import gears as gears  # physical front end: HelicalPair, OperatingPoint
 from .floquet import escape_type, flip_test, fold_test, is_stable, multipliers, ns_test
 from .model import PARAMETERS, GearModel
 from .reference import reference_map
