@@ -43,6 +43,7 @@ __all__ = ["Response", "SpeedSweep", "Trajectory", "response", "run_up_down", "s
            "speed_sweep", "static_state", "sweep_models"]
 
 DEFAULT_STEPS = 256
+_build_propagators = getattr(propagators, "__wrapped__", propagators)
 MAX_DETECTED_PERIOD = 8
 
 
@@ -101,7 +102,9 @@ def simulate(model: GearModel, y0=None, *, transient: int = 200, periods: int = 
             return Trajectory(model, np.zeros(1), nan, np.empty((0, 4)), periods, n_steps,
                               int(res.status))
         y = np.asarray(res.y, dtype=float)
-    prop = propagators(model, n_steps)
+    # dense grids are large (n_steps x 3 x 23 x 2 x 3 doubles, ~0.85 MB at 256 steps) and a
+    # sweep uses each model once: build them outside propagators()' 512-entry LRU cache
+    prop = _build_propagators(model, n_steps)
     capacity = 64 * periods + 64
     while True:
         states, n_done, st, log = sample_trajectory(*prop.args, np.ascontiguousarray(y),
