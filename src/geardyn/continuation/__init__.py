@@ -1,0 +1,170 @@
+"""Continuation of periodic orbits through SN, PD, NS, grazing and grazing-saddle-node points.
+
+``geardyn.continuation(model, param, start, stop, ...)`` (this module is callable) follows the
+n-periodic orbits of a ``GearModel`` (or any ``MapProblem``) in one parameter and returns a
+``Branch``; ``follow_cascade(branch)`` follows the branches born at its period doublings.
+
+Modules: ``problem`` (the maps), ``options`` (``ContinuationOptions``), ``points`` (corrected
+points, Newton corrector), ``events`` (detection and location), ``algorithm`` (the
+predictor-corrector loop), ``switching`` (PD branch switching, cascades), ``branch`` (the
+``Branch`` data, save/load), ``table`` (bifurcation tables), ``study`` (the seed's Figure-2
+study).
+"""
+
+from __future__ import annotations
+
+import sys
+import types
+
+import numpy as np
+
+from ..model import GearModel
+from ..shooting import PeriodicOrbit
+from . import study as study
+from .algorithm import continue_problem
+from .branch import Branch, BranchPoint, SpecialPoint
+from .options import ContinuationOptions
+from .problem import FixedPoint, GearProblem, LinearForcedProblem, MapEvaluation, MapProblem
+from .switching import CascadeResult, follow_cascade, switch_at_pd
+from .table import bifurcation_table, format_table, save_table
+
+__all__ = [
+    "Branch",
+    "BranchPoint",
+    "CascadeResult",
+    "ContinuationOptions",
+    "FixedPoint",
+    "GearProblem",
+    "LinearForcedProblem",
+    "MapEvaluation",
+    "MapProblem",
+    "SpecialPoint",
+    "bifurcation_table",
+    "continuation",
+    "follow_cascade",
+    "format_table",
+    "load_branch",
+    "save_table",
+    "switch_at_pd",
+]
+
+
+def continuation(model, param: str | None, start, stop, *, period: int | None = None,
+                 direction: int | None = None, bounds=None, options=None, **overrides) -> Branch:
+    """Follow a branch of n-periodic orbits in the parameter ``param`` from ``start`` to ``stop``.
+
+    Parameters
+    ----------
+    model : a ``GearModel`` (its field ``param`` is continued) or a ``MapProblem`` (then
+        ``param`` may be None or must equal ``problem.param``).
+    param : the parameter name ("Omega", "b", "Wm", "We", "zeta", "chi", "phi", "beta_deg").
+    start : a converged ``PeriodicOrbit`` (its model sets the start value); a state guess (shot
+        at ``model``); a ``BranchPoint`` (``branch.point(i)``, restart); or a PD
+        ``SpecialPoint`` (branch switching: the period-2n branch born there).
+    stop : the final parameter value.  The branch ends there, at ``bounds`` (default: the
+        interval between the start value and ``stop``), when it merges into a lower-period
+        branch, closes, or cannot go on (reason in ``branch.end_reason``).
+    period : n (default: the start orbit's period, or 1 for a guess).
+    direction : +1 / -1 (default: towards ``stop``; an inconsistent one is an error).
+    options : ``ContinuationOptions``; keywords override single fields (``step=1e-3``, ...).
+    """
+    if isinstance(model, MapProblem):
+        problem = model
+        if param is not None and param != problem.param:
+            raise ValueError(f"param {param!r} differs from the problem's parameter "
+                             f"{problem.param!r}")
+        if period is not None and int(period) != problem.period:
+            problem = problem.with_period(int(period))
+    elif isinstance(model, GearModel):
+        problem = None
+    else:
+        raise TypeError(f"model must be a geardyn.GearModel or a MapProblem, got "
+                        f"{type(model).__name__}")
+
+    if isinstance(start, SpecialPoint):
+        if problem is None:
+            problem = GearProblem(model, param, start.period)
+        if start.param != problem.param:
+            raise ValueError(f"the special point belongs to a branch in {start.param!r}, "
+                             f"not {problem.param!r}")
+        if start.kind == "PD":
+            if direction is not None:
+                raise ValueError("direction cannot be set when switching at a PD point: the "
+                                 "period-2n branch leaves it in the direction it has")
+            return switch_at_pd(problem.at(start.value), start, stop, bounds=bounds,
+                                options=options, **overrides)
+        start = BranchPoint(start.value, start.y0, start.period,
+                            np.full(problem.dim + 1, np.nan), start.param, problem)
+    if isinstance(start, PeriodicOrbit):
+        if not start.converged:
+            raise ValueError(f"the start orbit is not converged ({start.message!r}, residual "
+                             f"{start.residual:.3g}); shoot it again or pass a guess")
+        if period is not None and int(period) != start.period:
+            raise ValueError(f"period = {period} contradicts the start orbit's period "
+                             f"{start.period}")
+        if problem is None:
+            diff = [f for f in type(model).__dataclass_fields__
+                    if f != param and getattr(model, f) != getattr(start.model, f)]
+            if diff:
+                raise ValueError(f"the start orbit's model differs from model in {diff}; only "
+                                 f"the continued parameter {param!r} may differ")
+            problem = GearProblem(start.model, param, start.period)
+        start = BranchPoint(float(getattr(start.model, problem.param)), start.y0, start.period,
+                            np.full(problem.dim + 1, np.nan), problem.param, problem)
+    elif isinstance(start, BranchPoint):
+        if problem is None:
+            problem = GearProblem(model, param, start.period)
+        if start.param != problem.param:
+            raise ValueError(f"the branch point belongs to a branch in {start.param!r}, "
+                             f"not {problem.param!r}")
+    else:
+        if isinstance(start, str | bytes) or start is None:
+            raise TypeError(f"start must be a PeriodicOrbit, a state, a BranchPoint or a PD "
+                            f"SpecialPoint, got {start!r}")
+        try:
+            arr = np.asarray(start, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"start must be a PeriodicOrbit, a state, a BranchPoint or a PD "
+                            f"SpecialPoint, got {start!r}") from exc
+        if problem is None:
+            problem = GearProblem(model, param, 1 if period is None else period)
+        if arr.shape != (problem.dim,) or not np.all(np.isfinite(arr)):
+            raise ValueError(f"a start state must be {problem.dim} finite numbers, got "
+                             f"{start!r}")
+        start = _shoot_start(problem, arr)
+    return continue_problem(problem.at(start.value) if isinstance(start, BranchPoint) else
+                            problem, start, stop, direction=direction, bounds=bounds,
+                            options=options, **overrides)
+
+
+def _shoot_start(problem: MapProblem, guess: np.ndarray) -> BranchPoint:
+    """Converge a guess at the problem's parameter (damped shooting for the gear model)."""
+    if isinstance(problem, GearProblem):
+        from ..shooting import shoot
+
+        orb = shoot(problem.model, guess, period=problem.period)
+        if not orb.converged:
+            raise ValueError(f"the start guess {guess.tolist()} did not converge to a "
+                             f"{problem.period}-periodic orbit at {problem.param} = "
+                             f"{problem.value!r}: {orb.message}")
+        y0 = orb.y0
+    else:
+        y0 = guess
+    return BranchPoint(problem.value, y0, problem.period, np.full(problem.dim + 1, np.nan),
+                       problem.param, problem)
+
+
+def load_branch(path) -> Branch:
+    """Read a branch saved by ``Branch.save``."""
+    return Branch.load(path)
+
+
+class _CallableModule(types.ModuleType):
+    """Lets ``geardyn.continuation(...)`` call ``continuation`` while the package stays a module
+    (``geardyn.continuation.study``, ``.problem``, ... remain importable attributes)."""
+
+    def __call__(self, *args, **kwargs):
+        return continuation(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule
