@@ -8,7 +8,9 @@ The front door::
     res = geardyn.strobe(model, y0_batch, periods=100)   # exact stroboscopic map, in parallel
 """
 
+from . import continuation as continuation  # callable: geardyn.continuation(model, ...)
 from . import gears as gears  # physical front end: HelicalPair, OperatingPoint
+from .continuation import Branch, ContinuationOptions, SpecialPoint, follow_cascade
 from .floquet import escape_type, flip_test, fold_test, is_stable, multipliers, ns_test
 from .model import PARAMETERS, GearModel
 from .reference import reference_map
@@ -18,6 +20,11 @@ from .stroboscopic import Propagators, StrobeResult, propagators, strobe
 __version__ = "0.1.0"
 
 __all__ = [
+    "Branch",
+    "ContinuationOptions",
+    "SpecialPoint",
+    "continuation",
+    "follow_cascade",
     "PARAMETERS",
     "GearModel",
     "PeriodicOrbit",
