@@ -219,10 +219,21 @@ class Branch:
         return out
 
     def restart(self, index: int, stop: float, **kwargs) -> Branch:
-        """Continue again from point ``index`` towards ``stop`` (other keywords as for
-        ``continuation``)."""
+        """Continue again from point ``index``, in the branch's direction there (its stored
+        tangent), within the branch's bounds widened to ``stop`` (other keywords as for
+        ``continuation``; ``direction=+1/-1`` forces a direction)."""
         from .algorithm import continue_problem
 
+        if "bounds" not in kwargs:
+            s = float(stop)
+            kwargs["bounds"] = (min(self.bounds[0], s), max(self.bounds[1], s))
+        kwargs.setdefault("options", None)
+        if kwargs["options"] is None and self.options:
+            from .options import ContinuationOptions
+
+            opts = dict(self.options)
+            opts["detect"] = tuple(opts.get("detect", ()))
+            kwargs["options"] = ContinuationOptions(**opts)
         return continue_problem(self.problem, self.point(index), stop, **kwargs)
 
     # -- tables and plots ----------------------------------------------------------------------
