@@ -1,0 +1,25 @@
+"""Global dynamics: multi-initial-condition bifurcation diagrams, attractor census, hysteresis,
+parameter planes and the seed study's Figure 1.
+
+* ``bifurcation_diagram(model, param, values, ...)`` -> xarray Dataset (``sweep``)
+* ``census_table``, ``hysteresis_intervals``, ``coexistence_intervals`` (``census``)
+* ``parameter_plane`` (``plane``): attractor type and largest exponent over a 2-D plane
+* ``geardyn.diagram.study.run_figure1`` (imported lazily: it pulls in matplotlib)
+"""
+
+from .census import census_table, coexistence_intervals, hysteresis_intervals
+from .classify import CHAOS_MARGIN, MOTIONS
+from .plane import parameter_plane
+from .sweep import ChunkEvent, bifurcation_diagram, initial_conditions
+
+__all__ = [
+    "CHAOS_MARGIN",
+    "MOTIONS",
+    "ChunkEvent",
+    "bifurcation_diagram",
+    "census_table",
+    "coexistence_intervals",
+    "hysteresis_intervals",
+    "initial_conditions",
+    "parameter_plane",
+]

@@ -1,0 +1,207 @@
+"""Parameter planes: attractor type and largest exponent over a 2-D parameter grid.
+
+``parameter_plane(model, "Omega", x_values, "b", y_values)`` runs, for every ``y`` value, a
+multi-initial-condition diagram over ``x`` (grid initial conditions plus up and down sweeps in
+``x``; see ``bifurcation_diagram``) and reduces each point to what a design map needs:
+
+* ``n_attractors``: distinct attractors found (coexistence when > 1), ``hysteresis``: the sweeps
+  end on different attractors;
+* ``dominant_label`` / ``dominant_motion`` / ``dominant_period``: the attractor reached by most
+  grid initial conditions (the sweeps decide when there is no grid), its basin share
+  ``dominant_fraction``;
+* ``max_lle``: the largest exponent over all runs (per unit tau; > 0 somewhere means chaos is
+  reachable), ``lle_up`` / ``lle_down``: the sweeps' exponents, ``chaotic_fraction``: share of
+  grid initial conditions on chaotic attractors, ``max_period``: the largest period among the
+  periodic attractors, ``label_up`` / ``label_down``.
+
+Rows are resumable pieces of one ``ChunkStore`` when ``store=`` is given.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .. import _checks
+from ..storage import ChunkStore, canonical
+from . import census as C
+from .classify import CHAOS_MARGIN
+from .sweep import (
+    DEFAULT_BOUND,
+    MAX_TRANSIENT,
+    MemorySink,
+    assemble,
+    check_param,
+    check_values,
+    compute,
+    make_settings,
+)
+
+
+class _PrefixedSink:
+    """A view of a sink whose arrays and piece keys live under ``prefix/``."""
+
+    def __init__(self, sink, prefix: str):
+        self.sink = sink
+        self.prefix = prefix
+
+    def require_array(self, name, *a, **kw):
+        return self.sink.require_array(f"{self.prefix}/{name}", *a, **kw)
+
+    def write(self, name, region, data):
+        self.sink.write(f"{self.prefix}/{name}", region, data)
+
+    def read(self, name, region=Ellipsis):
+        return self.sink.read(f"{self.prefix}/{name}", region)
+
+    def is_done(self, key):
+        return self.sink.is_done(f"{self.prefix}/{key}")
+
+    def meta(self, key):
+        return self.sink.meta(f"{self.prefix}/{key}")
+
+    def mark_done(self, key, meta=None):
+        self.sink.mark_done(f"{self.prefix}/{key}", meta)
+
+
+def summarize_row(ds):
+    """Per-value design-map quantities of one 1-D diagram (dict of arrays over the values)."""
+    kind = ds["kind"].values
+    att = ds["attractor"].values
+    lab = ds["label"].values
+    mot = ds["motion"].values
+    per = ds["period"].values
+    lle = ds["lle"].values
+    grid = np.flatnonzero(kind == "grid")
+    up = np.flatnonzero(kind == "up")
+    down = np.flatnonzero(kind == "down")
+    n = att.shape[0]
+    out = {k: np.zeros(n, dtype=np.int64) for k in ("n_attractors", "dominant_period",
+                                                     "max_period")}
+    out.update({k: np.full(n, np.nan) for k in ("max_lle", "lle_up", "lle_down",
+                                                "dominant_fraction", "chaotic_fraction")})
+    out.update({k: np.full(n, "", dtype=object) for k in ("dominant_label", "dominant_motion",
+                                                           "label_up", "label_down")})
+    out["hysteresis"] = np.zeros(n, dtype=bool)
+    for i in range(n):
+        a = att[i]
+        ok = a >= 0
+        out["n_attractors"][i] = np.unique(a[ok]).size
+        if ok.any():
+            out["max_lle"][i] = np.nanmax(np.where(ok, lle[i], np.nan))
+        periodic = ok & (per[i] > 0)
+        out["max_period"][i] = int(per[i][periodic].max()) if periodic.any() else 0
+        pool = grid if grid.size else np.concatenate((up, down))
+        pa = a[pool]
+        pa = pa[pa >= 0]
+        if pa.size:
+            vals, counts = np.unique(pa, return_counts=True)
+            dom = vals[int(np.argmax(counts))]
+            r = int(np.flatnonzero(a == dom)[0])
+            out["dominant_label"][i] = lab[i, r]
+            out["dominant_motion"][i] = mot[i, r]
+            out["dominant_period"][i] = per[i, r]
+            out["dominant_fraction"][i] = counts.max() / pool.size
+        else:
+            out["dominant_label"][i] = out["dominant_motion"][i] = "divergent"
+        if grid.size:
+            out["chaotic_fraction"][i] = float(np.mean(mot[i, grid] == "chaotic"))
+        if up.size:
+            out["lle_up"][i] = lle[i, up[0]]
+            out["label_up"][i] = lab[i, up[0]]
+        if down.size:
+            out["lle_down"][i] = lle[i, down[0]]
+            out["label_down"][i] = lab[i, down[0]]
+        if up.size and down.size:
+            au, ad = a[up[0]], a[down[0]]
+            out["hysteresis"][i] = bool(au >= 0 and ad >= 0 and au != ad)
+    return out
+
+
+def parameter_plane(model, x_param: str = "Omega", x_values=None, y_param: str = "b",
+                    y_values=None, *, ics=None, grid=(3, 3), box=None, sweeps=("up", "down"),
+                    transient: int = 300, record: int = 64, lle_periods: int = 500,
+                    grid_lle_periods: int | None = None, max_period: int = 32,
+                    period_tol: float = 1e-6, settle_tol: float = 1e-10,
+                    chaos_margin: float = CHAOS_MARGIN, bound: float = DEFAULT_BOUND,
+                    chunk: int = 64, store=None, overwrite: bool = False, progress=False,
+                    max_transient: int = MAX_TRANSIENT):
+    """Map the plane ``x_param x y_param`` to attractor type and largest exponent.
+
+    Every row (one ``y`` value) is a ``bifurcation_diagram`` over ``x_values`` with the given
+    settings (sweeps run along ``x``).  Returns an xarray Dataset with dimensions
+    ``(y_param, x_param)`` and the variables described in the module docstring; settings in
+    ``attrs``.  ``progress``: True for a rich bar, or a callable receiving
+    ``(row, n_rows, ChunkEvent)``.
+    """
+    import xarray as xr
+
+    _checks.require_model(model)
+    x_param = check_param(x_param)
+    y_param = check_param(y_param)
+    if x_param == y_param:
+        raise ValueError(f"x_param and y_param must differ, both are {x_param!r}")
+    if x_values is None or y_values is None:
+        raise ValueError("x_values and y_values must be given")
+    yv = check_values(y_values, "y_values")
+    rows_settings = []
+    for y in yv:
+        try:
+            m = model.replace(**{y_param: float(y)})
+        except ValueError as exc:
+            raise ValueError(f"y_values: {exc}") from exc
+        rows_settings.append(make_settings(
+            m, x_param, x_values, ics=ics, grid=grid, box=box, sweeps=sweeps,
+            transient=transient, record=record, lle_periods=lle_periods,
+            grid_lle_periods=grid_lle_periods, max_period=max_period, period_tol=period_tol,
+            settle_tol=settle_tol, bound=bound, chunk=chunk, max_transient=max_transient))
+    plane_settings = {"kind": "parameter_plane", "x_param": x_param, "y_param": y_param,
+                      "rows": rows_settings}
+    sink = MemorySink() if store is None else ChunkStore(store, plane_settings,
+                                                         overwrite=overwrite)
+    bar = None
+    if progress is True:
+        from rich.progress import Progress
+
+        bar = Progress()
+        bar.start()
+        task = bar.add_task(f"{y_param} x {x_param} plane", total=len(yv))
+    t0 = time.perf_counter()
+    work = 0
+    summaries = []
+    try:
+        for j, s in enumerate(rows_settings):
+            cb = (lambda ev, j=j: progress(j, len(yv), ev)) if callable(progress) else None
+            work += compute(s, _PrefixedSink(sink, f"row{j}"), cb)
+            ds_row = assemble(s, _PrefixedSink(sink, f"row{j}"), chaos_margin=chaos_margin)
+            summaries.append(summarize_row(ds_row))
+            if bar is not None:
+                bar.update(task, advance=1)
+    finally:
+        if bar is not None:
+            bar.stop()
+    xv = np.array(rows_settings[0].values)
+    data = {}
+    for key in summaries[0]:
+        arr = np.stack([sm[key] for sm in summaries])
+        if arr.dtype == object:
+            arr = arr.astype(str)
+        data[key] = ((y_param, x_param), arr)
+    ds = xr.Dataset(data, coords={y_param: yv, x_param: xv})
+    import json
+
+    s0 = rows_settings[0]
+    ds.attrs.update({
+        "x_param": x_param, "y_param": y_param, "transient": s0.transient,
+        "record": s0.record, "lle_periods": s0.lle_periods,
+        "grid_lle_periods": s0.grid_lle_periods, "max_period": s0.max_period,
+        "period_tol": s0.period_tol, "settle_tol": s0.settle_tol, "n_ics": len(s0.ics),
+        "sweeps": list(s0.sweeps), "chaos_margin": float(chaos_margin),
+        "match_tol": C.MATCH_TOL, "cloud_tol": C.CLOUD_TOL, "periods_integrated": int(work),
+        "compute_seconds": time.perf_counter() - t0,
+        "settings_json": json.dumps(canonical(plane_settings), sort_keys=True),
+        **{f"model_{f}": float(getattr(model, f)) for f in
+           ("zeta", "Wm", "We", "chi", "beta_deg", "b", "Omega", "phi")},
+    })
+    return ds

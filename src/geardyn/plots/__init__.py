@@ -1,0 +1,1 @@
+"""Publication-quality figures (matplotlib, Agg-safe)."""

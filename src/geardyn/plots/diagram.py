@@ -1,0 +1,197 @@
+"""Figure 1 of the seed: multi-initial-condition bifurcation diagram over the largest exponent.
+
+``plot_diagram(ds)`` draws, on a shared parameter axis,
+
+* top: the Poincare points ``y1`` (section tau = 0 mod T) of every run -- grid initial
+  conditions as small grey dots, the up sweep in blue (right-pointing triangles) and the down
+  sweep in red (left-pointing triangles), so that hysteresis shows as blue/red disagreement;
+* bottom: the largest Lyapunov exponent of the up and down sweeps (per unit tau), the grid runs'
+  exponents as faint dots, the zero line, and chaotic intervals shaded in both panels.
+
+``save_figure(fig, stem, formats=("png", "pdf", "svg"))`` writes each format atomically.
+Scatter layers are rasterised inside vector outputs (a 1801-value diagram has millions of points;
+axes, labels and lines stay vector).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..storage import atomic_path
+
+GRID_COLOR = "0.55"
+UP_COLOR = "#1f5fbf"
+DOWN_COLOR = "#d62728"
+CHAOS_SHADE = "#f4d9a6"
+#: above this many Poincare points the top panel is drawn as pixel images
+RASTER_ABOVE = 300_000
+
+_LABELS = {"Omega": r"$\Omega$", "b": r"$b$", "zeta": r"$\zeta$", "Wm": r"$W_m$",
+           "We": r"$W_e$", "chi": r"$\chi$", "beta_deg": r"$\beta$ (deg)", "phi": r"$\varphi$"}
+
+
+def _style():
+    import matplotlib as mpl
+
+    return mpl.rc_context({
+        "font.size": 9, "axes.labelsize": 10, "axes.titlesize": 10, "legend.fontsize": 8,
+        "xtick.labelsize": 8, "ytick.labelsize": 8, "axes.linewidth": 0.8,
+        "xtick.direction": "in", "ytick.direction": "in", "xtick.top": True,
+        "ytick.right": True, "savefig.dpi": 300, "figure.dpi": 100,
+        "pdf.fonttype": 42, "svg.fonttype": "none",
+    })
+
+
+def _chaos_spans(vals, chaotic):
+    spans = []
+    i = 0
+    n = len(vals)
+    step = np.median(np.diff(vals)) if n > 1 else 0.0
+    while i < n:
+        if chaotic[i]:
+            j = i
+            while j + 1 < n and chaotic[j + 1]:
+                j += 1
+            spans.append((vals[i] - 0.5 * step, vals[j] + 0.5 * step))
+            i = j + 1
+        else:
+            i += 1
+    return spans
+
+
+def _raster_layers(ax, fig, layers, vals):
+    """Draw point layers as one pixel image each (fast and exact at print resolution: one
+    pixel column per parameter value at most), composited in zorder."""
+    from matplotlib.colors import to_rgba
+    from matplotlib.lines import Line2D
+    from scipy.ndimage import binary_dilation
+
+    ys = [L[1][np.isfinite(L[1])] for L in layers]
+    ys = np.concatenate([y for y in ys if y.size]) if any(y.size for y in ys) else np.zeros(1)
+    y0, y1 = float(ys.min()), float(ys.max())
+    pad = 0.03 * (y1 - y0 + 1e-9)
+    y0, y1 = y0 - pad, y1 + pad
+    x0, x1 = float(vals[0]), float(vals[-1])
+    if x1 == x0:
+        x0, x1 = x0 - 0.5, x1 + 0.5
+    width_in = fig.get_figwidth() * ax.get_position().width
+    height_in = fig.get_figheight() * ax.get_position().height
+    nx = int(min(max(len(vals), 200), 300 * width_in))
+    ny = int(300 * height_in)
+    handles = []
+    for X, Y, color, _size, dilate, label, _mk, z in layers:
+        ok = np.isfinite(Y)
+        H, _, _ = np.histogram2d(X[ok], Y[ok], bins=(nx, ny), range=((x0, x1), (y0, y1)))
+        mask = H.T > 0
+        if dilate:
+            mask = binary_dilation(mask, iterations=dilate)
+        img = np.zeros((ny, nx, 4))
+        img[mask] = to_rgba(color, 0.75 if label == "grid ICs" else 1.0)
+        ax.imshow(img, extent=(x0, x1, y0, y1), origin="lower", aspect="auto",
+                  interpolation="nearest", zorder=z)
+        handles.append(Line2D([], [], ls="", marker="s" if label != "grid ICs" else ".",
+                              ms=4, color=color, label=label))
+    ax.set_ylim(y0, y1)
+    return handles  # legend proxies
+
+
+def plot_diagram(ds, *, title: str | None = None, figsize=(7.0, 5.2), point_size: float = 0.6,
+                 show_grid_lle: bool = True, shade_chaos: bool = True, ylim=None,
+                 raster: bool | None = None):
+    """The Figure-1 panel pair of a bifurcation-diagram Dataset; returns the matplotlib figure.
+
+    ``raster``: draw the Poincare points as pixel images (default: when there are more than
+    ``RASTER_ABOVE`` points) instead of scatter markers.
+
+    Built without pyplot (headless-safe); works for any swept parameter."""
+    from matplotlib.figure import Figure  # no pyplot: no global state, any backend
+
+    param = ds.attrs["param"]
+    vals = ds[param].values
+    kind = ds["kind"].values
+    y1 = ds["y1"].values
+    lle = ds["lle"].values
+    motion = ds["motion"].values
+    with _style():
+        fig = Figure(figsize=figsize)
+        ax, bx = fig.subplots(2, 1, sharex=True,
+                              gridspec_kw={"height_ratios": [2.6, 1.0], "hspace": 0.06})
+        grid_runs = np.flatnonzero(kind == "grid")
+        sweeps = [(k, int(np.flatnonzero(kind == k)[0]), c, mk)
+                  for k, c, mk in (("up", UP_COLOR, ">"), ("down", DOWN_COLOR, "<"))
+                  if np.any(kind == k)]
+        layers = []  # (X, Y, color, size, dilate, label, marker, zorder)
+        if grid_runs.size:
+            X = np.broadcast_to(vals[:, None, None], (len(vals), grid_runs.size, y1.shape[2]))
+            layers.append((X, y1[:, grid_runs, :], GRID_COLOR, 0.8, 0, "grid ICs", ".", 1))
+        for k, r, color, mk in sweeps:
+            X = np.broadcast_to(vals[:, None], y1[:, r, :].shape)
+            # up: larger marks underneath, down: smaller on top -> where the sweeps agree the
+            # points are red on blue, hysteresis shows pure blue or pure red
+            layers.append((X, y1[:, r, :], color, 6.0 if k == "up" else 1.8,
+                           2 if k == "up" else 1, f"{k} sweep", mk, 2 if k == "up" else 3))
+        n_points = sum(int(np.isfinite(L[1]).sum()) for L in layers)
+        use_raster = raster is True or (raster is None and n_points > RASTER_ABOVE)
+        handles = None
+        if use_raster:
+            handles = _raster_layers(ax, fig, layers, vals)
+        else:
+            for X, Y, color, size, _d, label, mk, z in layers:
+                ok = np.isfinite(Y)
+                ax.scatter(X[ok], Y[ok], s=point_size * size, c=color, marker=mk, lw=0,
+                           alpha=0.6 if label == "grid ICs" else 1.0, rasterized=True,
+                           label=label, zorder=z)
+        for k, r, color, _mk in sweeps:
+            bx.plot(vals, lle[:, r], color=color, lw=0.8, label=f"{k} sweep",
+                    zorder=3 if k == "up" else 2)
+        if show_grid_lle and grid_runs.size:
+            X = np.broadcast_to(vals[:, None], (len(vals), grid_runs.size))
+            L = lle[:, grid_runs]
+            ok = np.isfinite(L)
+            bx.scatter(X[ok], L[ok], s=0.8, c=GRID_COLOR, marker=".", lw=0, alpha=0.4,
+                       rasterized=True, label="grid ICs", zorder=1)
+        bx.axhline(0.0, color="k", lw=0.6, zorder=0)
+        if shade_chaos:
+            chaotic = np.any(motion == "chaotic", axis=1)
+            for a, b in _chaos_spans(vals, chaotic):
+                for axx in (ax, bx):
+                    axx.axvspan(a, b, color=CHAOS_SHADE, lw=0, alpha=0.5, zorder=0)
+        ax.set_ylabel(r"Poincar$\mathrm{\acute{e}}$ section $y_1$")
+        bx.set_ylabel("largest LE")
+        bx.set_xlabel(_LABELS.get(param, param))
+        if len(vals) > 1:
+            ax.set_xlim(vals[0], vals[-1])
+        if ylim is not None:
+            ax.set_ylim(*ylim)
+        b = ds.attrs.get("model_b")
+        if title is None:
+            title = f"b = {b:g}" if (b is not None and param != "b") else None
+        if title:
+            ax.text(0.01, 1.02, title, transform=ax.transAxes, ha="left", va="bottom",
+                    fontsize=10, fontweight="bold")
+        leg = ax.legend(handles=handles, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=3,
+                        markerscale=1 if handles else 4, frameon=False, handletextpad=0.3,
+                        borderaxespad=0.2)
+        for h in leg.legend_handles:
+            h.set_alpha(1.0)
+        if len(vals) and np.isfinite(lle).any():
+            lo = np.nanpercentile(lle, 0.5)
+            hi = np.nanmax(lle)
+            pad = 0.08 * (hi - lo + 1e-9)
+            bx.set_ylim(lo - pad, hi + pad)
+        fig.align_ylabels((ax, bx))
+    return fig
+
+
+def save_figure(fig, stem, formats=("png", "pdf", "svg"), dpi: int = 300) -> list[Path]:
+    """Save ``fig`` as ``stem.<fmt>`` for every format, each atomically; returns the paths."""
+    stem = Path(stem)
+    out = []
+    for fmt in formats:
+        path = stem.parent / f"{stem.name}.{fmt}"  # stems may contain dots (b0.2)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight")
+        out.append(path)
+    return out

@@ -1,0 +1,279 @@
+"""Crash-safe storage: atomic file writes and a resumable chunked zarr store.
+
+Two building blocks, independent of what is stored:
+
+* ``atomic_write_bytes / atomic_write_text / atomic_write_json`` and the ``atomic_path`` context
+  manager (for writers that want a file name, e.g. ``savefig``): the data go to a temporary file
+  in the target's directory, are flushed and fsync'ed, and ``os.replace`` puts them in place.
+  A reader sees either the old file or the complete new one, never a torn one.
+  ``atomic_dir`` does the same for a directory tree (e.g. ``Dataset.to_zarr``).
+* ``ChunkStore``: a zarr group plus ``manifest.json``.  The manifest records the settings and
+  their content hash (``settings_hash``) and the keys of completed *pieces* with small metadata
+  (e.g. the state a parameter sweep continues from).  A piece is written region by region into
+  zarr arrays whose chunk boundaries it must respect (one piece never shares a zarr chunk with
+  another), and only then marked complete by an atomic rewrite of the manifest.  A process killed
+  at any moment leaves every piece either complete-and-marked or unmarked; unmarked pieces are
+  recomputed and overwritten on restart.  Opening a store with different settings is refused
+  (or, with ``overwrite=True``, starts afresh).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import hashlib
+import json
+import math
+import os
+import shutil
+import tempfile
+import uuid
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+
+import numpy as np
+
+MANIFEST = "manifest.json"
+FORMAT = "geardyn-chunkstore-1"
+
+
+# -- atomic writes ------------------------------------------------------------------------------
+def _fsync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:  # pragma: no cover - platforms without directory fds
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(fd)
+
+
+def _file_mode(path: Path) -> int:
+    """The mode a plain ``open(path, "w")`` would give (keep an existing file's mode)."""
+    try:
+        return os.stat(path).st_mode & 0o7777
+    except FileNotFoundError:
+        mask = os.umask(0)
+        os.umask(mask)
+        return 0o666 & ~mask
+
+
+@contextlib.contextmanager
+def atomic_path(path, suffix: str | None = None) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; on success it replaces ``path`` atomically.
+
+    The temporary name keeps the target's suffix (writers such as ``savefig`` choose the format
+    from it).  On an exception the temporary file is removed and ``path`` is untouched.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    sfx = path.suffix if suffix is None else suffix
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{sfx}", dir=path.parent)
+    os.close(fd)
+    tmp = Path(tmp)
+    try:
+        os.chmod(tmp, _file_mode(path))
+        yield tmp
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+        _fsync_dir(path.parent)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
+
+
+def atomic_write_bytes(path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (temporary file, fsync, ``os.replace``)."""
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        fh.write(data)
+    return Path(path)
+
+
+def atomic_write_text(path, text: str, encoding: str = "utf-8") -> Path:
+    return atomic_write_bytes(path, text.encode(encoding))
+
+
+def atomic_write_json(path, obj, **kw) -> Path:
+    """``json.dumps(canonical(obj))`` written atomically (floats round-trip exactly)."""
+    kw.setdefault("indent", 1)
+    kw.setdefault("sort_keys", True)
+    return atomic_write_text(path, json.dumps(canonical(obj), **kw) + "\n")
+
+
+@contextlib.contextmanager
+def atomic_dir(path) -> Iterator[Path]:
+    """Yield a temporary directory next to ``path`` that replaces ``path`` on success.
+
+    An existing ``path`` is first renamed aside, then the new tree is renamed in, then the old
+    one is deleted; a crash leaves either the old or the new tree under ``path`` (plus, at
+    worst, a hidden leftover that the next call ignores)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmpdir", dir=path.parent))
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    old = None
+    if path.exists():
+        old = path.parent / f".{path.name}.{uuid.uuid4().hex}.old"
+        os.replace(path, old)
+    os.replace(tmp, path)
+    _fsync_dir(path.parent)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+# -- content hashing ----------------------------------------------------------------------------
+def canonical(obj):
+    """A JSON-serialisable, order-stable form of ``obj`` (dataclasses, numpy, tuples, sets).
+
+    Non-finite floats become the strings ``"nan"``, ``"inf"``, ``"-inf"`` so that the JSON is
+    standard; finite floats are kept as floats (``repr`` round-trips them exactly)."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {"__type__": type(obj).__name__,
+                **{f.name: canonical(getattr(obj, f.name)) for f in dataclasses.fields(obj)}}
+    if isinstance(obj, Mapping):
+        return {str(k): canonical(v) for k, v in obj.items()}
+    if isinstance(obj, np.ndarray):
+        return {"__ndarray__": canonical(obj.tolist()), "dtype": str(obj.dtype),
+                "shape": list(obj.shape)}
+    if isinstance(obj, (list, tuple)):
+        return [canonical(v) for v in obj]
+    if isinstance(obj, (set, frozenset)):
+        return sorted(canonical(v) for v in obj)
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        if math.isfinite(v):
+            return v
+        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
+    if obj is None or isinstance(obj, str):
+        return obj
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"cannot hash settings value {obj!r} of type {type(obj).__name__}")
+
+
+def settings_hash(settings) -> str:
+    """SHA-256 of the canonical JSON of ``settings`` (hex)."""
+    text = json.dumps(canonical(settings), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+# -- the chunk store ----------------------------------------------------------------------------
+class SettingsMismatch(ValueError):
+    """The store at this path was created with other settings."""
+
+
+class ChunkStore:
+    """A resumable zarr group with a manifest of completed pieces (see the module docstring).
+
+    Parameters
+    ----------
+    path : directory of the store (created if missing).
+    settings : everything that determines the content (hashed; stored in the manifest).
+    overwrite : start afresh when the existing store has other settings (else
+        ``SettingsMismatch``).
+    """
+
+    def __init__(self, path, settings, *, overwrite: bool = False):
+        import zarr
+
+        self.path = Path(path)
+        self.settings = canonical(settings)
+        self.hash = settings_hash(settings)
+        manifest = self._read_manifest()
+        if manifest is not None and manifest.get("settings_hash") != self.hash:
+            if not overwrite:
+                raise SettingsMismatch(
+                    f"the store {self.path} holds results for other settings (hash "
+                    f"{manifest.get('settings_hash', '?')[:12]}, these are {self.hash[:12]}); "
+                    f"use another path or overwrite=True")
+            shutil.rmtree(self.path)
+            manifest = None
+        if manifest is None:
+            if self.path.exists() and any(self.path.iterdir()):
+                if not overwrite:
+                    raise SettingsMismatch(f"{self.path} exists, is not empty and is not a "
+                                           f"geardyn chunk store; use overwrite=True")
+                shutil.rmtree(self.path)
+            self.path.mkdir(parents=True, exist_ok=True)
+            manifest = {"format": FORMAT, "settings_hash": self.hash,
+                        "settings": self.settings, "pieces": {}}
+            self.group = zarr.open_group(str(self.path), mode="a")
+            self._manifest = manifest
+            self._write_manifest()
+        else:
+            self._manifest = manifest
+            self.group = zarr.open_group(str(self.path), mode="a")
+
+    # manifest --------------------------------------------------------------------------------
+    def _read_manifest(self):
+        f = self.path / MANIFEST
+        if not f.exists():
+            return None
+        with open(f, encoding="utf-8") as fh:
+            return json.load(fh)
+
+    def _write_manifest(self) -> None:
+        atomic_write_json(self.path / MANIFEST, self._manifest)
+
+    @property
+    def completed(self) -> dict:
+        """``{key: metadata}`` of the completed pieces."""
+        return dict(self._manifest["pieces"])
+
+    def is_done(self, key: str) -> bool:
+        return key in self._manifest["pieces"]
+
+    def meta(self, key: str):
+        return self._manifest["pieces"][key]
+
+    def mark_done(self, key: str, meta=None) -> None:
+        """Record piece ``key`` as complete (call after all its data are written)."""
+        self._manifest["pieces"][key] = canonical(meta if meta is not None else {})
+        self._write_manifest()
+
+    @property
+    def attrs(self) -> dict:
+        return self._manifest.setdefault("attrs", {})
+
+    def set_attrs(self, **attrs) -> None:
+        self._manifest.setdefault("attrs", {}).update(canonical(attrs))
+        self._write_manifest()
+
+    # arrays ----------------------------------------------------------------------------------
+    def require_array(self, name: str, shape, chunks, dtype, fill_value=None, dims=None):
+        """Create (or open, checking the layout) the zarr array ``name``."""
+        shape = tuple(int(s) for s in shape)
+        chunks = tuple(int(c) for c in chunks)
+        if name in self.group:
+            arr = self.group[name]
+            if tuple(arr.shape) != shape or tuple(arr.chunks) != chunks:
+                raise ValueError(f"array {name!r} in {self.path} has shape {arr.shape} / chunks "
+                                 f"{arr.chunks}, expected {shape} / {chunks}")
+            return arr
+        if fill_value is None:
+            fill_value = np.nan if np.dtype(dtype).kind == "f" else 0
+        kw = {}
+        if dims is not None:
+            kw["attributes"] = {"_ARRAY_DIMENSIONS": list(dims)}
+        return self.group.create_array(name, shape=shape, chunks=chunks, dtype=dtype,
+                                       fill_value=fill_value, **kw)
+
+    def write(self, name: str, region, data) -> None:
+        """Write ``data`` into ``region`` (a tuple of slices) of array ``name``."""
+        self.group[name][region] = data
+
+    def read(self, name: str, region=Ellipsis) -> np.ndarray:
+        return np.asarray(self.group[name][region])
