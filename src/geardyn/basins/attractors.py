@@ -1,0 +1,303 @@
+"""Attractors of the stroboscopic map: identification with the true map and shooting.
+
+An ``AttractorRegistry`` turns initial conditions into attractor indices and grows its list of
+``Attractor`` objects as it meets new ones:
+
+1. the states are iterated with the exact batched map in chunks; a state that comes within
+   ``match_tol`` of a known periodic attractor's Poincaré point is assigned to it;
+2. what is left after ``transient`` periods is recorded for ``record`` periods; the smallest
+   ``n <= max_period`` with ``|P^n(y) - y|`` below ``period_tol`` along the record gives a
+   candidate period, and ``geardyn.shoot`` (Newton on ``P^n(y) = y`` with the exact
+   monodromy) must converge to a *stable* orbit through the record for a new periodic
+   attractor (label ``n-p-q``, multipliers, Poincaré points) to be accepted;
+3. states that still show no period after ``chaos_periods`` more periods are sets without a
+   short period (chaotic when the largest Lyapunov exponent is positive): their cloud of
+   ``chaos_record`` Poincaré points is the attractor, and later records are matched to it by
+   occupancy of a fine grid around the cloud.
+
+Period-n orbits and chaotic sets are therefore single attractors however many cells or cell
+cycles they cover.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..kernels.invariant import lyapunov_batch
+from ..model import GearModel
+from ..shooting import PeriodicOrbit, shoot
+from ..stroboscopic import DEFAULT_BOUND, propagators, strobe
+
+DIVERGED = -2
+UNRESOLVED = -3
+SINK = -1
+
+#: outcome codes that are not attractors, and their names
+OUTCOME_NAMES = {SINK: "sink", DIVERGED: "diverged", UNRESOLVED: "unresolved"}
+
+
+@dataclass
+class Attractor:
+    """One attractor of the period map.
+
+    Attributes
+    ----------
+    index : position in the registry (the value in label grids).
+    label : ``"n-p-q"`` for a stable n-periodic orbit (impacts on y = b and y = -b over the n
+        periods, the seed's notation), ``"chaos"`` for a set with positive largest Lyapunov
+        exponent, ``"P>N"`` for a set with no period <= N and no positive exponent.  A second
+        distinct attractor with the same label gets a ``#2`` suffix.
+    kind : ``"periodic"`` or ``"chaotic"`` (no period found).
+    period : n, or 0 for a chaotic set.
+    points : Poincaré points (n, 2) of the orbit, or the cloud of a chaotic set.
+    point : a representative Poincaré point (the orbit point with the smallest y1).
+    multipliers : Floquet multipliers (periodic) or None.
+    lyapunov : largest Lyapunov exponent per unit tau (``ln|mu_max| / (n T)`` if periodic).
+    orbit : the converged ``PeriodicOrbit`` from shooting, or None.
+    p_mean, q_mean : impacts per excitation period.
+    fraction, fraction_se, n_cells : basin share of the window, binomial standard error
+        ``sqrt(f (1 - f) / N)``, number of cells (filled by ``basins``).
+    """
+
+    index: int
+    label: str
+    kind: str
+    period: int
+    points: np.ndarray = field(repr=False)
+    point: np.ndarray
+    multipliers: np.ndarray | None
+    lyapunov: float
+    orbit: PeriodicOrbit | None = field(default=None, repr=False)
+    p_mean: float = float("nan")
+    q_mean: float = float("nan")
+    fraction: float = float("nan")
+    fraction_se: float = float("nan")
+    n_cells: int = 0
+    _occ: tuple | None = field(default=None, repr=False)
+
+    @property
+    def stable(self) -> bool:
+        if self.multipliers is None:
+            return True
+        return bool(np.all(np.abs(self.multipliers) < 1.0))
+
+    @property
+    def base_label(self) -> str:
+        return self.label.split("#")[0]
+
+    def distance(self, y) -> np.ndarray:
+        """Distance of each state (m, 2) to the nearest of this attractor's points."""
+        y = np.atleast_2d(y)
+        d = np.linalg.norm(y[:, None, :] - self.points[None, :, :], axis=2)
+        return d.min(axis=1)
+
+    # -- occupancy of chaotic clouds ------------------------------------------------------
+    def _occupancy(self):
+        if self._occ is None:
+            pts = self.points
+            lo = pts.min(axis=0)
+            hi = pts.max(axis=0)
+            pad = 0.05 * (hi - lo) + 1e-9
+            lo, hi = lo - pad, hi + pad
+            n = 256
+            occ = np.zeros((n, n), dtype=bool)
+            idx = np.clip(((pts - lo) / (hi - lo) * n).astype(int), 0, n - 1)
+            occ[idx[:, 0], idx[:, 1]] = True
+            dil = occ.copy()
+            for s1 in (-1, 0, 1):
+                for s2 in (-1, 0, 1):
+                    dil |= np.roll(np.roll(occ, s1, 0), s2, 1)
+            self._occ = (lo, hi, n, dil)
+        return self._occ
+
+    def occupancy_share(self, y) -> float:
+        """Share of the states (m, 2) that fall in the (dilated) occupied cells of the cloud."""
+        lo, hi, n, occ = self._occupancy()
+        y = np.atleast_2d(y)
+        y = y[np.all(np.isfinite(y), axis=1)]
+        if len(y) == 0:
+            return 0.0
+        inside = np.all((y >= lo) & (y < hi), axis=1)
+        idx = np.clip(((y[inside] - lo) / (hi - lo) * n).astype(int), 0, n - 1)
+        return float(occ[idx[:, 0], idx[:, 1]].sum()) / len(y)
+
+
+class AttractorRegistry:
+    """Identifies attractors with the true map and shooting (see the module docstring)."""
+
+    def __init__(self, model: GearModel, *, transient: int = 400, chunk: int = 40,
+                 record: int = 64, max_period: int = 32, match_tol: float = 1e-5,
+                 period_tol: float = 1e-6, chaos_periods: int = 3000, chaos_record: int = 3000,
+                 bound: float = DEFAULT_BOUND):
+        if max_period > record // 2:
+            raise ValueError(f"max_period ({max_period}) must be <= record // 2 ({record // 2})")
+        self.model = model
+        self.transient = int(transient)
+        self.chunk = int(chunk)
+        self.record = int(record)
+        self.max_period = int(max_period)
+        self.match_tol = float(match_tol)
+        self.period_tol = float(period_tol)
+        self.chaos_periods = int(chaos_periods)
+        self.chaos_record = int(chaos_record)
+        self.bound = float(bound)
+        self.attractors: list[Attractor] = []
+        self.map_periods = 0  # periods mapped (number of states x periods), for statistics
+
+    def __len__(self):
+        return len(self.attractors)
+
+    def __iter__(self):
+        return iter(self.attractors)
+
+    def __getitem__(self, i) -> Attractor:
+        return self.attractors[i]
+
+    # -- matching ------------------------------------------------------------------------
+    def match_periodic(self, y) -> np.ndarray:
+        """Index of the periodic attractor within ``match_tol`` of each state, else -1."""
+        y = np.atleast_2d(y)
+        out = np.full(len(y), -1, dtype=np.int64)
+        for a in self.attractors:
+            if a.kind != "periodic":
+                continue
+            d = a.distance(y)
+            tol = self.match_tol * (1.0 + np.abs(a.points).max())
+            out[(out < 0) & (d < tol)] = a.index
+        return out
+
+    def match_record(self, rec) -> int:
+        """Attractor index whose points or cloud the record (k, 2) lies on, else -1."""
+        j = self.match_periodic(rec[-1:])[0]
+        if j >= 0:
+            return int(j)
+        for a in self.attractors:
+            if a.kind == "chaotic" and a.occupancy_share(rec) >= 0.9:
+                return a.index
+        return -1
+
+    # -- adding --------------------------------------------------------------------------
+    def _unique_label(self, label: str) -> str:
+        taken = {a.label for a in self.attractors}
+        if label not in taken:
+            return label
+        k = 2
+        while f"{label}#{k}" in taken:
+            k += 1
+        return f"{label}#{k}"
+
+    def add_periodic(self, orbit: PeriodicOrbit) -> int:
+        pts = orbit.poincare_points
+        j = self.match_periodic(pts[:1])[0]
+        if j >= 0:
+            return int(j)
+        k = int(np.argmin(pts[:, 0]))
+        mu = np.asarray(orbit.multipliers)
+        lle = float(np.log(np.max(np.abs(mu))) / (orbit.period * self.model.period))
+        a = Attractor(index=len(self.attractors), label=self._unique_label(orbit.label),
+                      kind="periodic", period=orbit.period, points=pts, point=pts[k].copy(),
+                      multipliers=mu, lyapunov=lle, orbit=orbit,
+                      p_mean=orbit.p / orbit.period, q_mean=orbit.q / orbit.period)
+        self.attractors.append(a)
+        return a.index
+
+    def add_chaotic(self, cloud: np.ndarray) -> int:
+        prop = propagators(self.model)
+        start = np.ascontiguousarray(cloud[-1:], dtype=float)
+        lle, pm, qm = lyapunov_batch(*prop.args, start, 0, 2000, self.bound)
+        lle = float(lle[0])
+        label = "chaos" if lle > 1e-3 else f"P>{self.max_period}"
+        k = int(np.argmin(cloud[:, 0]))
+        a = Attractor(index=len(self.attractors), label=self._unique_label(label),
+                      kind="chaotic", period=0, points=np.array(cloud), point=cloud[k].copy(),
+                      multipliers=None, lyapunov=lle, orbit=None, p_mean=float(pm[0]),
+                      q_mean=float(qm[0]))
+        self.attractors.append(a)
+        return a.index
+
+    def seed_orbit(self, guess, period: int = 1) -> int:
+        """Add the stable orbit that shooting finds from ``guess`` (or -1 if none)."""
+        orb = shoot(self.model, guess, period=period)
+        if orb.converged and orb.stable:
+            return self.add_periodic(orb)
+        return -1
+
+    # -- identification ------------------------------------------------------------------
+    def _detect_period(self, rec) -> int:
+        scale = 1.0 + np.abs(rec).max()
+        for n in range(1, self.max_period + 1):
+            if np.max(np.abs(rec[n:] - rec[:-n])) <= self.period_tol * scale:
+                return n
+        return 0
+
+    def _try_periodic(self, rec) -> int:
+        n = self._detect_period(rec)
+        if n == 0:
+            return -1
+        orb = shoot(self.model, rec[-1], period=n)
+        if not (orb.converged and orb.stable):
+            return -1
+        if np.min(np.linalg.norm(orb.poincare_points - rec[-1], axis=1)) > 1e-4 * (
+                1.0 + np.abs(rec).max()):
+            return -1
+        return self.add_periodic(orb)
+
+    def identify(self, states) -> np.ndarray:
+        """Attractor index of each state (m, 2) (``DIVERGED`` where the map diverged)."""
+        y = np.ascontiguousarray(np.atleast_2d(np.asarray(states, dtype=float)))
+        m = len(y)
+        out = np.full(m, UNRESOLVED, dtype=np.int64)
+        if m == 0:
+            return out
+        todo = np.arange(m)
+        x = y.copy()
+        # 1. chunks of the transient with matching against the known periodic attractors
+        done = 0
+        while len(todo) and done < self.transient:
+            if len(self.attractors):
+                j = self.match_periodic(x[todo])
+                hit = j >= 0
+                out[todo[hit]] = j[hit]
+                todo = todo[~hit]
+                if not len(todo):
+                    break
+            res = strobe(self.model, x[todo], periods=self.chunk, bound=self.bound)
+            self.map_periods += len(todo) * self.chunk
+            done += self.chunk
+            x[todo] = res.y
+            div = res.status != 0
+            out[todo[div]] = DIVERGED
+            todo = todo[~div]
+        # 2. records: period detection and shooting; 3. chaotic sets
+        for stage in (0, 1):
+            if not len(todo):
+                break
+            if stage == 0:
+                res = strobe(self.model, x[todo], periods=self.record, record=self.record,
+                             bound=self.bound)
+                self.map_periods += len(todo) * self.record
+            else:
+                periods = self.chaos_periods + self.chaos_record
+                res = strobe(self.model, x[todo], periods=periods, record=self.chaos_record,
+                             bound=self.bound)
+                self.map_periods += len(todo) * periods
+            x[todo] = res.y
+            keep = []
+            for k, i in enumerate(todo):
+                if res.status[k] != 0:
+                    out[i] = DIVERGED
+                    continue
+                rec = res.poincare[k]
+                j = self.match_record(rec)
+                if j < 0:
+                    j = self._try_periodic(rec[-self.record:])
+                if j < 0 and stage == 1:
+                    j = self.add_chaotic(rec)
+                if j >= 0:
+                    out[i] = j
+                else:
+                    keep.append(i)
+            todo = np.asarray(keep, dtype=np.int64)
+        return out

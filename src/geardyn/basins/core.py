@@ -1,0 +1,146 @@
+"""``basins()``: the basins of attraction of a model in a window, with saddles and manifolds."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from .. import _checks
+from ..model import GearModel
+from .attractors import DIVERGED, SINK, UNRESOLVED, AttractorRegistry
+from .grid import Grid, check_resolution, check_window
+from .manifolds import project_to_stable, sample_manifold, stable_manifold
+from .mappers import METHODS, RecurrenceMapper, make_mapper
+from .measures import basin_entropy, fractions
+from .result import BasinResult
+from .saddles import find_saddles
+
+#: a window that holds the attractors of the seed's two coexistence intervals (b = 0.6)
+DEFAULT_WINDOW = ((-1.5, 2.5), (-2.0, 2.0))
+
+
+def check_method(method) -> str:
+    if not isinstance(method, str):
+        raise TypeError(f"method must be a string, one of {list(METHODS)}, got {method!r}")
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}: choose one of {list(METHODS)}")
+    return method
+
+
+def exact_mapper(model, grid, registry, **options) -> RecurrenceMapper:
+    """A recurrence mapper whose labels are those of each point's own exact trajectory."""
+    return RecurrenceMapper(model, grid, registry, bas_hits=0, **options)
+
+
+def unstable_targets(mapper, saddle, delta) -> tuple:
+    """Attractors that the two branches of the unstable manifold of ``saddle.points[0]`` reach
+    (a flip saddle's branches swap every period, so both are followed with the map as is)."""
+    p, u = saddle.points[0], saddle.unstable_vectors[0]
+    lab = mapper.map_points(np.array([p + delta * u, p - delta * u]))
+    return tuple(int(v) for v in lab)
+
+
+def boundary_fraction(mapper, saddle, window, *, n: int = 60, eps: float, rng) -> float:
+    """Share of sampled stable-manifold points whose two sides (``+-eps`` along the normal) go
+    to different outcomes (NaN if no manifold point lies in the window).  The sampled points
+    are first projected exactly onto the manifold (``project_to_stable``)."""
+    pts, nrm = sample_manifold(saddle.manifold, window, n, rng, margin=10 * eps)
+    proj = [project_to_stable(mapper.model, saddle, x, v) for x, v in zip(pts, nrm, strict=True)]
+    keep = [i for i, q in enumerate(proj) if q is not None]
+    if not keep:
+        return float("nan")
+    pts = np.array([proj[i] for i in keep])
+    nrm = nrm[keep]
+    lab = mapper.map_points(np.vstack((pts + eps * nrm, pts - eps * nrm)))
+    k = len(pts)
+    return float(np.mean(lab[:k] != lab[k:]))
+
+
+def basins(model: GearModel, window=DEFAULT_WINDOW, resolution=(200, 200), method: str = "scm",
+           *, saddles: bool = True, manifolds: bool = True, saddle_periods=None,
+           saddle_guesses=None, seeds=None, registry: AttractorRegistry | None = None,
+           check_boundary: bool = True, entropy_box: int = 5, mapper_options=None,
+           manifold_options=None, seed: int = 0) -> BasinResult:
+    """Basins of attraction of ``model`` on a ``resolution`` grid of ``window``.
+
+    Parameters
+    ----------
+    model : the ``GearModel``.
+    window : ``((y1_min, y1_max), (y2_min, y2_max))`` on the section tau = 0.
+    resolution : ``(n1, n2)`` cells (an int for a square grid), each >= 2; grids that would
+        not fit in memory are refused before anything is allocated.
+    method : ``"scm"`` (simple cell mapping with true-map refinement) or ``"recurrence"``
+        (exact point mapping with cell bookkeeping); see ``geardyn.basins.mappers``.
+    saddles : search the saddle orbits in the window (periods ``saddle_periods``, default 1, 2
+        and the periods <= 4 of the attractors found; ``saddle_guesses`` adds starting points,
+        e.g. from continuation branches).
+    manifolds : grow the saddles' stable manifolds (``manifold_options`` go to
+        ``stable_branch``); ``check_boundary`` measures for each saddle the share of manifold
+        points whose two sides go to different attractors.
+    seeds : extra initial conditions for attractor identification (e.g. the previous
+        parameter value's attractors); ``registry`` shares attractors between calls.
+    entropy_box : box side (cells) of the basin entropy.
+    """
+    _checks.require_model(model)
+    method = check_method(method)
+    window = check_window(window)
+    resolution = check_resolution(resolution)
+    t_start = time.perf_counter()
+    grid = Grid.make(window, resolution)
+    if registry is None:
+        registry = AttractorRegistry(model)
+    elif registry.model != model:
+        raise ValueError("registry belongs to a different model")
+    mapper = make_mapper(method, model, grid, registry, seeds=seeds, **(mapper_options or {}))
+    labels = mapper.map_grid()
+    timings = dict(mapper.timings)
+    stats = {"cells": grid.n_cells, "kernel_maps": mapper.kernel_maps,
+             "identify_maps": registry.map_periods}
+    if method == "scm":
+        stats["periodic_groups"] = mapper.n_groups
+    # the attractor table of this result
+    present = sorted(int(v) for v in np.unique(labels) if v >= 0)
+    keys = list(range(len(registry))) + [SINK, DIVERGED, UNRESOLVED]
+    fr = fractions(labels, keys)
+    atts = []
+    for a in registry.attractors:
+        f, se, c = fr[a.index]
+        atts.append(dataclasses.replace(a, fraction=f, fraction_se=se, n_cells=c))
+    stats["attractors_in_grid"] = len(present)
+    outcomes = {name: fr[code] for code, name in
+                ((SINK, "sink"), (DIVERGED, "diverged"), (UNRESOLVED, "unresolved"))}
+    # saddles and their stable manifolds
+    found = []
+    if saddles:
+        t0 = time.perf_counter()
+        if saddle_periods is None:
+            saddle_periods = sorted({1, 2} | {a.period for a in atts if 0 < a.period <= 4})
+        found = find_saddles(model, window, periods=tuple(saddle_periods),
+                             guesses=saddle_guesses)
+        timings["saddles"] = time.perf_counter() - t0
+        exact = exact_mapper(model, grid, registry)
+        diag = float(np.hypot(window[0][1] - window[0][0], window[1][1] - window[1][0]))
+        rng = np.random.default_rng(seed)
+        for s in found:
+            s.unstable_targets = unstable_targets(exact, s, 1e-6 * diag)
+        if manifolds:
+            t0 = time.perf_counter()
+            for s in found:
+                s.manifold = stable_manifold(model, s, window, **(manifold_options or {}))
+            timings["manifolds"] = time.perf_counter() - t0
+            if check_boundary:
+                t0 = time.perf_counter()
+                for s in found:
+                    s.boundary_fraction = boundary_fraction(exact, s, window,
+                                                            eps=1e-4 * diag, rng=rng)
+                timings["boundary_check"] = time.perf_counter() - t0
+        # attractors met only by the saddle analysis are not in this grid's table
+        for a in registry.attractors[len(atts):]:
+            atts.append(dataclasses.replace(a, fraction=0.0, fraction_se=0.0, n_cells=0))
+    entropy = basin_entropy(labels, min(entropy_box, *grid.shape))
+    timings["total"] = time.perf_counter() - t_start
+    return BasinResult(model=model, grid=grid, method=method, labels=labels, attractors=atts,
+                       saddles=found, outcomes=outcomes, entropy=entropy, timings=timings,
+                       stats=stats)

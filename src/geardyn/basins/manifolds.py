@@ -1,0 +1,212 @@
+"""Stable manifolds of saddles by exact backward iteration of the period map.
+
+Backward integration here means iterating the *inverse* stroboscopic map: ``x = P^-N(y)`` is
+found by Newton's method on ``P^N(x) = y`` with the exact monodromy as Jacobian
+(``geardyn.kernels.invariant.preimage_path``), with continuation along the curve.  This is the
+exact backward-time flow map (the flow is a homeomorphism, so the preimage is unique and every
+solution is verified to ``tol``), it reuses the fast compiled forward kernel and it avoids the
+reversed-time integration of the anti-damped system with event location.
+
+Algorithm (one branch of the stable manifold of the saddle point ``p`` of ``P^n`` with stable
+eigenvector ``v`` and multiplier ``mu_s``; ``N = n``, or ``2n`` when ``mu_s < 0`` so that each
+branch maps to itself): a fundamental segment ``p + s v``, ``s`` from ``delta |mu|`` to
+``delta`` (``mu = mu_s^(N/n)``), is mapped backwards level by level; each level is refined by
+inserting mid-points of its targets wherever consecutive preimages are further apart than
+``ds``.  Inserted points are off the manifold by the interpolation error, which the inverse map
+contracts (the manifold attracts under backward iteration).  Points far outside the window are
+dropped.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..kernels.invariant import preimage_path
+from ..model import GearModel
+from ..shooting import characterise
+from ..stroboscopic import DEFAULT_BOUND, propagators
+from .saddles import Saddle
+
+
+def _box(window, pad):
+    (a1, b1), (a2, b2) = window
+    w1, w2 = b1 - a1, b2 - a2
+    return a1 - pad * w1, b1 + pad * w1, a2 - pad * w2, b2 + pad * w2
+
+
+def _inside(pts, box):
+    return ((pts[:, 0] >= box[0]) & (pts[:, 0] <= box[1]) & (pts[:, 1] >= box[2])
+            & (pts[:, 1] <= box[3]))
+
+
+def stable_branch(model: GearModel, saddle: Saddle, j: int, sign: float, window, *,
+                  delta: float | None = None, ds: float | None = None, max_levels: int = 14,
+                  max_points: int = 1200, pad: float = 0.5, tol: float = 1e-11,
+                  bound: float = DEFAULT_BOUND) -> np.ndarray:
+    """One branch (``sign`` = +-1) of the stable manifold at orbit point ``j``: a polyline
+    (k, 2) ordered from the saddle outwards, with NaN rows where it leaves the padded box."""
+    prop = propagators(model)
+    (a1, b1), (a2, b2) = window
+    diag = float(np.hypot(b1 - a1, b2 - a2))
+    delta = 1e-4 * diag if delta is None else float(delta)
+    ds = 0.01 * diag if ds is None else float(ds)
+    box = _box(window, pad)
+    p = saddle.points[j].copy()
+    v = saddle.stable_vectors[j]
+    n = saddle.period
+    mu = saddle.mu_s
+    big_n = n if mu > 0 else 2 * n
+    mu_n = abs(mu) if mu > 0 else mu * mu
+    mono = characterise(model, p, big_n).monodromy
+    s = delta * np.geomspace(mu_n, 1.0, 8)
+    targets = p + sign * s[:, None] * v[None, :]
+    anchor = (p.copy(), p.copy(), mono.copy())
+    pieces = [np.vstack((p, targets))]
+    total = len(targets) + 1
+    args = prop.args
+    for _level in range(max_levels):
+        xa, ya, ja = anchor
+        pre, ok, jac = preimage_path(*args, np.ascontiguousarray(targets), xa, ya, ja, big_n,
+                                     tol, bound, 12)
+        tg = list(targets)
+        pr = list(pre)
+        oks = list(ok)
+        jc = list(jac)
+        # refinement: insert target mid-points where the preimages are far apart
+        for _round in range(8):
+            new_tg, new_pr, new_ok, new_jc = [tg[0]], [pr[0]], [oks[0]], [jc[0]]
+            inserted = 0
+            for i in range(1, len(tg)):
+                if (oks[i] and oks[i - 1] and np.linalg.norm(pr[i] - pr[i - 1]) > ds
+                        and (_inside(np.array([pr[i], pr[i - 1]]), box).any())
+                        and total + inserted < max_points):
+                    mid = 0.5 * (tg[i] + tg[i - 1])
+                    xm, okm, jm = preimage_path(*args, mid[None, :], pr[i - 1], tg[i - 1],
+                                                jc[i - 1], big_n, tol, bound, 12)
+                    if okm[0]:
+                        new_tg.append(mid)
+                        new_pr.append(xm[0])
+                        new_ok.append(True)
+                        new_jc.append(jm[0])
+                        inserted += 1
+                new_tg.append(tg[i])
+                new_pr.append(pr[i])
+                new_ok.append(oks[i])
+                new_jc.append(jc[i])
+            tg, pr, oks, jc = new_tg, new_pr, new_ok, new_jc
+            total += inserted
+            if inserted == 0:
+                break
+        tg = np.array(tg)
+        pr = np.array(pr)
+        oks = np.array(oks)
+        jc = np.array(jc)
+        keep = oks & _inside(np.where(np.isfinite(pr), pr, 1e300), box)
+        if not keep.any():
+            break
+        level_pts = pr.copy()
+        level_pts[~keep] = np.nan
+        pieces.append(level_pts)
+        total += int(keep.sum())
+        # next level: the kept preimages, anchored at the last kept (x, y) pair
+        last = np.nonzero(keep)[0][-1]
+        anchor = (pr[last].copy(), tg[last].copy(), jc[last].copy())
+        # targets start right after the anchor's target: reorder so that continuation runs
+        # from the anchor outwards (the level's first point is next to the anchor's target)
+        targets = pr[keep]
+        if total >= max_points:
+            break
+    return _break_long(np.vstack(pieces), 2.0 * ds)
+
+
+def _break_long(pl, limit):
+    """Insert NaN rows between consecutive points further apart than ``limit`` (where the
+    refinement stopped), so that no chord across a fold is drawn or sampled."""
+    if len(pl) < 2:
+        return pl
+    step = np.linalg.norm(np.diff(pl, axis=0), axis=1)
+    cut = np.nonzero(step > limit)[0]
+    if not len(cut):
+        return pl
+    return np.insert(pl, cut + 1, np.nan, axis=0)
+
+
+def stable_manifold(model: GearModel, saddle: Saddle, window, **options) -> list[np.ndarray]:
+    """Both branches of the stable manifold at every point of the saddle orbit (list of
+    polylines; NaN rows separate pieces)."""
+    out = []
+    for j in range(saddle.period):
+        for sign in (1.0, -1.0):
+            out.append(stable_branch(model, saddle, j, sign, window, **options))
+    return out
+
+
+def project_to_stable(model: GearModel, saddle: Saddle, x, normal, *, k_max: int = 40,
+                      iterations: int = 8) -> np.ndarray | None:
+    """Move ``x`` along ``normal`` onto the stable manifold of the saddle orbit.
+
+    The forward orbit of a point on the stable manifold converges to the saddle.  With ``k``
+    the iterate of ``P^N`` (``N = n``) that comes closest to the saddle orbit, Newton solves
+    ``u . (P^(kN)(x + t normal) - p) = 0`` for ``t`` (``u`` the left eigenvector of the
+    unstable multiplier at the orbit point ``p`` that is approached, the derivative from the
+    exact monodromy).  Returns the projected point, or None when the orbit never comes close.
+    """
+    from ..stroboscopic import strobe
+
+    n = saddle.period
+    rec = strobe(model, np.asarray(x, dtype=float), k_max * n, record=k_max * n).poincare
+    pts = saddle.points
+    dist = np.linalg.norm(rec[:, None, :] - pts[None, :, :], axis=2)
+    flat = int(np.argmin(dist))
+    kk, jj = divmod(flat, len(pts))
+    periods = kk + 1
+    p = pts[jj]
+    mono = characterise(model, p, n).monodromy
+    w, vl = np.linalg.eig(mono.T)  # left eigenvectors
+    u = np.real(vl[:, int(np.argmax(np.abs(w)))])
+    t = 0.0
+    normal = np.asarray(normal, dtype=float)
+    for _ in range(iterations):
+        res = strobe(model, x + t * normal, periods, monodromy=True)
+        if res.status != 0:
+            return None
+        g = float(u @ (res.y - p))
+        dg = float(u @ res.monodromy @ normal)
+        if dg == 0.0:
+            return None
+        dt = -g / dg
+        t += dt
+        if abs(dt) < 1e-13 * (1.0 + abs(t)):
+            break
+    if abs(t) > 1e-2 * (1.0 + float(np.abs(x).max())):
+        return None
+    return x + t * normal
+
+
+def sample_manifold(polylines, window, n: int, rng, margin: float):
+    """Up to ``n`` points of the polylines inside the window (at least ``margin`` from its
+    edges) with unit normals from their neighbours."""
+    (a1, b1), (a2, b2) = window
+    pts, nrm = [], []
+    for pl in polylines:
+        for i in range(1, len(pl) - 1):
+            a, c = pl[i - 1], pl[i + 1]
+            x = pl[i]
+            if not (np.all(np.isfinite(a)) and np.all(np.isfinite(c)) and np.all(np.isfinite(x))):
+                continue
+            if not (a1 + margin < x[0] < b1 - margin and a2 + margin < x[1] < b2 - margin):
+                continue
+            t = c - a
+            nt = np.linalg.norm(t)
+            if nt == 0 or nt > 0.05 * np.hypot(b1 - a1, b2 - a2):
+                continue
+            pts.append(x)
+            nrm.append(np.array([-t[1], t[0]]) / nt)
+    if not pts:
+        return np.empty((0, 2)), np.empty((0, 2))
+    pts = np.array(pts)
+    nrm = np.array(nrm)
+    if len(pts) > n:
+        idx = rng.choice(len(pts), n, replace=False)
+        pts, nrm = pts[idx], nrm[idx]
+    return pts, nrm

@@ -1,0 +1,137 @@
+"""Simple cell mapping (Hsu) on a uniform grid of the stroboscopic section, in compiled code.
+
+The window ``[lo1, lo1 + n1 d1) x [lo2, lo2 + n2 d2)`` is cut into ``N = n1 n2`` cells, flat
+index ``c = i1 n2 + i2``; index ``N`` is the *sink cell* (everything that leaves the window, or
+diverges, and the sink itself).
+
+* ``scm_destinations`` maps every cell centre over one excitation period with the exact
+  ``advance_period`` (in parallel) and returns the image cell of each cell: the cell-to-cell
+  graph of simple cell mapping.
+* ``scm_solve`` unravels that graph in one O(N) sweep (Hsu's algorithm): every cell belongs to a
+  *group*; group 1 is the sink; groups >= 2 are the periodic groups (cycles of the graph, the
+  cell images of attractors, of pieces of attractors, and occasionally spurious cycles) and the
+  cells whose chains end in them (their domains of attraction).  ``step`` is the number of maps
+  a cell needs to reach its group's cycle.
+* ``cell_index`` locates a state in the grid (-1 outside, NaN-safe).
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from .layout import N_STATS
+from .periodmap import advance_period, reset_stats
+from .stepper import region_of
+
+SINK_GROUP = 1
+CHUNK = 256
+
+
+@njit(cache=True)
+def cell_index(y1, y2, lo1, lo2, d1, d2, n1, n2):
+    """Flat cell index of the state ``(y1, y2)``, or -1 if it lies outside the window."""
+    if not (y1 >= lo1 and y2 >= lo2):  # also catches NaN
+        return -1
+    if not (y1 < lo1 + n1 * d1 and y2 < lo2 + n2 * d2):
+        return -1
+    i1 = int((y1 - lo1) / d1)
+    i2 = int((y2 - lo2) / d2)
+    if i1 >= n1:
+        i1 = n1 - 1
+    if i2 >= n2:
+        i2 = n2 - 1
+    return i1 * n2 + i2
+
+
+@njit(parallel=True, cache=True)
+def scm_destinations(coef, endmap, h, b, lo1, lo2, d1, d2, n1, n2, bound, exterior):
+    """Image cell of every cell centre after one period (``N`` = sink: left the window or
+    diverged).  Runs in parallel over chunks of cells; the centres are never stored.
+
+    ``exterior`` > 0: an image outside the window is followed with the true map for up to
+    ``exterior`` more periods and the cell where it re-enters is the destination (a cell and
+    its re-entry cell lie in the same basin, so the graph stays exact at cell level while the
+    sink shrinks to the states that stay outside); ``exterior = 0`` is Hsu's classic sink.
+    """
+    n_cells = n1 * n2
+    dest = np.empty(n_cells, dtype=np.int64)
+    n_chunks = (n_cells + CHUNK - 1) // CHUNK
+    for ch in prange(n_chunks):
+        x = np.empty(2)
+        jac = np.eye(2)
+        st = np.empty(N_STATS)
+        log = np.empty((0, 4))
+        stop = min(n_cells, (ch + 1) * CHUNK)
+        for c in range(ch * CHUNK, stop):
+            i1 = c // n2
+            i2 = c - i1 * n2
+            x[0] = lo1 + (i1 + 0.5) * d1
+            x[1] = lo2 + (i2 + 0.5) * d2
+            reset_stats(st, x[0])
+            r = region_of(x[0], b)
+            r = advance_period(coef, endmap, h, b, x, r, jac, False, st, log, 0.0, bound)
+            k = -1
+            if r >= 0:
+                k = cell_index(x[0], x[1], lo1, lo2, d1, d2, n1, n2)
+                extra = 0
+                while k < 0 and extra < exterior:
+                    r = advance_period(coef, endmap, h, b, x, r, jac, False, st, log, 0.0,
+                                       bound)
+                    extra += 1
+                    if r < 0:
+                        break
+                    k = cell_index(x[0], x[1], lo1, lo2, d1, d2, n1, n2)
+            dest[c] = n_cells if k < 0 else k
+    return dest
+
+
+@njit(cache=True)
+def scm_solve(dest):
+    """Unravel the cell-to-cell graph ``dest`` (length N, values in 0..N; N = sink).
+
+    Returns ``(group, periodic, step, group_period, n_groups)``:
+    ``group[c]`` (N,) the group of cell c (1 = sink, >= 2 periodic groups), ``periodic[c]``
+    whether c lies on its group's cycle, ``step[c]`` the number of maps to reach the cycle,
+    ``group_period[g]`` the cycle length of group g (index 0 unused, sink = 1), ``n_groups``
+    the largest group number.
+    """
+    n = dest.shape[0]
+    group = np.zeros(n + 1, dtype=np.int64)
+    periodic = np.zeros(n + 1, dtype=np.bool_)
+    step = np.zeros(n + 1, dtype=np.int64)
+    path = np.empty(n + 1, dtype=np.int64)
+    gper = np.zeros(n + 2, dtype=np.int64)
+    group[n] = SINK_GROUP
+    periodic[n] = True
+    gper[SINK_GROUP] = 1
+    ng = SINK_GROUP
+    for z in range(n):
+        if group[z] != 0:
+            continue
+        length = 0
+        c = z
+        while group[c] == 0:
+            group[c] = -1  # on the current path
+            path[length] = c
+            length += 1
+            c = dest[c] if c < n else n
+        if group[c] == -1:
+            # a new cycle: c is on the current path
+            ng += 1
+            g = ng
+            k = length - 1
+            while path[k] != c:
+                k -= 1
+            gper[g] = length - k
+            for j in range(k, length):
+                periodic[path[j]] = True
+                step[path[j]] = 0
+            for j in range(k):
+                step[path[j]] = k - j
+        else:
+            g = group[c]
+            base = step[c]
+            for j in range(length):
+                step[path[j]] = base + length - j
+        for j in range(length):
+            group[path[j]] = g
+    return group[:n], periodic[:n], step[:n], gper[: ng + 1], ng

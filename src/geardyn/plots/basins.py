@@ -1,0 +1,161 @@
+"""Basin figures: one fixed colour per attractor label, attractors, saddles, stable manifolds.
+
+Colours come from ``label_colour(label)``: a fixed table for the labels of the seed study
+(1-0-0 blue, 1-1-1 cyan, 1-1-0 yellow as in the seed's figures; period-2 greens, period-4 dark
+green, chaos red) and a stable hash into a qualitative palette for any other label, so a label
+has the same colour in every panel and every figure.  Sink / diverged / unresolved cells are
+white / black / grey.
+"""
+
+from __future__ import annotations
+
+import zlib
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.colors import to_rgb  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
+
+FIXED_COLOURS = {
+    "1-0-0": "#1f5fd6",
+    "1-1-1": "#36d1e0",
+    "1-1-0": "#f2d21b",
+    "2-1-0": "#9ad96b",
+    "2-2-0": "#4fb04f",
+    "2-1-1": "#b5e8a0",
+    "2-2-1": "#7fbf3f",
+    "4-2-0": "#0f5a2a",
+    "4-3-0": "#2e7d32",
+    "4-4-0": "#1b4d3e",
+    "chaos": "#d62728",
+}
+PALETTE = ["#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#ff7f0e", "#17becf", "#7f7f7f",
+           "#aec7e8", "#ffbb78", "#98df8a", "#ff9896", "#c5b0d5", "#c49c94", "#f7b6d2"]
+OUTCOME_COLOURS = {-1: "#ffffff", -2: "#000000", -3: "#b0b0b0"}
+
+
+def label_colour(label: str):
+    """The fixed RGB colour of an attractor label (variants ``#k`` are shaded)."""
+    base, _, variant = label.partition("#")
+    if base in FIXED_COLOURS:
+        rgb = np.array(to_rgb(FIXED_COLOURS[base]))
+    else:
+        rgb = np.array(to_rgb(PALETTE[zlib.crc32(base.encode()) % len(PALETTE)]))
+    if variant:
+        k = int(variant) if variant.isdigit() else 2
+        rgb = rgb * (0.75 ** (k - 1))
+    return tuple(float(c) for c in rgb)
+
+
+def _rgb_image(result):
+    lab = result.labels
+    img = np.ones(lab.shape + (3,))
+    for code, col in OUTCOME_COLOURS.items():
+        img[lab == code] = to_rgb(col)
+    for a in result.attractors:
+        img[lab == a.index] = label_colour(a.label)
+    return img
+
+
+def plot_basins(result, ax=None, *, manifolds: bool = True, saddles: bool = True,
+                attractors: bool = True, legend: bool = True, title: str | None = None):
+    """Draw a ``BasinResult`` on ``ax`` (a new figure if None); returns the axes."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.0, 5.0), constrained_layout=True)
+    (a1, b1), (a2, b2) = result.window
+    ax.imshow(np.transpose(_rgb_image(result), (1, 0, 2)), origin="lower",
+              extent=(a1, b1, a2, b2), aspect="auto", interpolation="nearest")
+    handles = []
+    for a in result.attractors:
+        if a.n_cells == 0 and a.fraction == 0:
+            continue
+        col = label_colour(a.label)
+        handles.append(Patch(facecolor=col, edgecolor="k", lw=0.4,
+                             label=f"{a.label}  {100 * a.fraction:.1f}%"))
+        if attractors:
+            pts = a.points if a.kind == "periodic" else a.points[::max(1, len(a.points) // 800)]
+            ax.plot(pts[:, 0], pts[:, 1], "o" if a.kind == "periodic" else ".", ms=5 if
+                    a.kind == "periodic" else 1.5, mfc=col, mec="k", mew=0.8, ls="none")
+    if saddles:
+        for s in result.saddles:
+            if manifolds:
+                for pl in s.manifold:
+                    ax.plot(pl[:, 0], pl[:, 1], "-", color="k", lw=0.6, alpha=0.85)
+            ax.plot(s.points[:, 0], s.points[:, 1], "x", color="#e8112d", ms=7, mew=2)
+            ax.annotate(s.label, s.points[0], xytext=(4, 4), textcoords="offset points",
+                        fontsize=7, color="#e8112d")
+    ax.set_xlim(a1, b1)
+    ax.set_ylim(a2, b2)
+    ax.set_xlabel(r"$y_1$")
+    ax.set_ylabel(r"$y_2$")
+    if title is None:
+        title = rf"$\Omega$ = {result.model.Omega:g}, b = {result.model.b:g} ({result.method})"
+    ax.set_title(title, fontsize=9)
+    if legend and handles:
+        ax.legend(handles=handles, fontsize=7, loc="upper right", framealpha=0.85)
+    return ax
+
+
+def save_figure(fig, path, formats=("png", "svg")) -> list[Path]:
+    """Save ``fig`` as ``path`` with each suffix in ``formats``; returns the paths."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    out = []
+    for fmt in formats:
+        p = path.with_suffix("." + fmt)
+        fig.savefig(p, dpi=150)
+        out.append(p)
+    return out
+
+
+def basin_figure(result, path=None, formats=("png", "svg"), **kw):
+    """One basin plot; saved when ``path`` is given.  Returns ``(fig, paths)``."""
+    fig, ax = plt.subplots(figsize=(6.0, 5.0), constrained_layout=True)
+    plot_basins(result, ax, **kw)
+    paths = save_figure(fig, path, formats) if path is not None else []
+    return fig, paths
+
+
+def evolution_figure(results, path=None, formats=("png", "svg"), *, parameter="Omega",
+                     continuation=None, manifolds=True):
+    """One basin panel per result and a panel of basin fractions against the parameter.
+
+    Colours are the labels' fixed colours, so an attractor has one colour in every panel.
+    ``continuation`` (a ``BasinContinuation``) draws matched fraction curves with error bars;
+    without it the fractions are grouped by label.  Returns ``(fig, paths)``.
+    """
+    n = len(results)
+    fig, axes = plt.subplots(1, n + 1, figsize=(3.6 * (n + 1), 3.6), constrained_layout=True)
+    axes = np.atleast_1d(axes)
+    values = [getattr(r.model, parameter) for r in results]
+    for ax, r, v in zip(axes[:-1], results, values, strict=True):
+        plot_basins(r, ax, manifolds=manifolds, title=f"{parameter} = {v:g}")
+    ax = axes[-1]
+    if continuation is not None:
+        for j, name in enumerate(continuation.names):
+            f = continuation.fractions[:, j]
+            if not np.any(f > 0):
+                continue
+            ax.errorbar(continuation.values, f, yerr=continuation.fraction_se[:, j], marker="o",
+                        color=label_colour(name), mec="k", label=name, capsize=3)
+    else:
+        labels = sorted({a.label for r in results for a in r.attractors})
+        for lab in labels:
+            f = np.array([r.fraction(lab) for r in results])
+            se = np.array([(r.attractor(lab).fraction_se if r.attractor(lab) else 0.0)
+                           for r in results])
+            if not np.any(f > 0):
+                continue
+            ax.errorbar(values, f, yerr=se, marker="o", color=label_colour(lab), mec="k",
+                        label=lab, capsize=3)
+    ax.set_xlabel(parameter)
+    ax.set_ylabel("basin fraction")
+    ax.set_ylim(0, 1)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    paths = save_figure(fig, path, formats) if path is not None else []
+    return fig, paths
