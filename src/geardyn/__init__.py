@@ -8,6 +8,7 @@ The front door::
     res = geardyn.strobe(model, y0_batch, periods=100)   # exact stroboscopic map, in parallel
 """
 
+from . import basins as basins  # callable: geardyn.basins(model, window, resolution)
 from . import continuation as continuation  # callable: geardyn.continuation(model, ...)
 from . import gears as gears  # physical front end: HelicalPair, OperatingPoint
 from .continuation import Branch, ContinuationOptions, SpecialPoint, follow_cascade
@@ -20,6 +21,7 @@ from .stroboscopic import Propagators, StrobeResult, propagators, strobe
 __version__ = "0.1.0"
 
 __all__ = [
+    "basins",
     "Branch",
     "ContinuationOptions",
     "SpecialPoint",
