@@ -1,0 +1,61 @@
+"""Benchmark: 1000 x 1000 basins by simple cell mapping and by recurrence (printed only).
+
+Targets (issue 5): SCM <= 3 s and recurrence <= 30 s wall on the 2-core machine, after
+compilation.  The share of time in the map kernel is measured two ways: the wall time of the
+compiled mapping calls themselves, and (number of one-period maps) x (calibrated cost of one
+``advance_period`` per core) / (cores x wall).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numba
+import numpy as np
+
+import geardyn
+import geardyn.basins as gb
+from geardyn.kernels.periodmap import strobe_batch
+
+
+def _calibrate(model, n=100_000):
+    prop = geardyn.propagators(model)
+    rng = np.random.default_rng(0)
+    (a1, b1), (a2, b2) = gb.DEFAULT_WINDOW
+    y = np.ascontiguousarray(np.column_stack((rng.uniform(a1, b1, n), rng.uniform(a2, b2, n))))
+    strobe_batch(*prop.args, y[:64], 1, 0, False, 1e6)
+    t0 = time.perf_counter()
+    strobe_batch(*prop.args, y, 1, 0, False, 1e6)
+    return (time.perf_counter() - t0) / n  # wall seconds per map with all threads
+
+
+def main(resolution=(1000, 1000), omega=0.61):
+    model = geardyn.GearModel.seed_study(b=0.6, Omega=omega)
+    threads = numba.get_num_threads()
+    # compile / load caches and warm up on a small grid
+    for method in ("scm", "recurrence"):
+        gb.basins(model, gb.DEFAULT_WINDOW, (40, 40), method, saddles=False)
+    per_map = _calibrate(model)
+    print(f"bench_basins: Omega = {omega}, b = 0.6, window {gb.DEFAULT_WINDOW}, "
+          f"{resolution[0]} x {resolution[1]} cells, {threads} threads")
+    print(f"  one-period map: {1e6 * per_map:.2f} us wall per state with {threads} threads "
+          f"({1e6 * per_map * threads:.2f} us per core)")
+    for method, target in (("scm", 3.0), ("recurrence", 30.0)):
+        t0 = time.perf_counter()
+        r = gb.basins(model, gb.DEFAULT_WINDOW, resolution, method, saddles=False)
+        wall = time.perf_counter() - t0
+        maps = r.stats["kernel_maps"] + r.stats["identify_maps"]
+        kern = r.timings.get("map_kernel", 0.0)
+        share_calls = (kern + r.timings.get("identify", 0.0)) / wall
+        share_model = maps * per_map / wall
+        census = ", ".join(f"{lab} {100 * f:.2f}%" for lab, f, _ in r.census())
+        print(f"  {method:10s}: {wall:6.2f} s (target <= {target:g} s: "
+              f"{'met' if wall <= target else 'NOT met'}); {maps / r.grid.n_cells:.2f} "
+              f"period maps per cell; map-kernel share {100 * share_calls:.0f}% of wall "
+              f"(compiled calls), {100 * share_model:.0f}% (maps x calibrated cost)")
+        print(f"              stages {', '.join(f'{k} {v:.2f}s' for k, v in r.timings.items())}")
+        print(f"              census: {census}")
+
+
+if __name__ == "__main__":
+    main()
