@@ -1,0 +1,83 @@
+"""Dense trajectories: exact states on a fine uniform time grid plus the located events.
+
+The propagators are exact for any step, so dense output is simply the map on a finer grid:
+``simulate`` builds the propagators with ``samples_per_period`` steps and records every step end.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _checks
+from .kernels import layout as L
+from .kernels.periodmap import sample_trajectory
+from .model import GearModel
+from .stroboscopic import DEFAULT_BOUND, propagators, strobe
+
+EVENT_NAMES = {
+    L.EV_TURNING: "turning point",
+    L.EV_ENTER_CONTACT: "enter contact (y1 = b, upwards)",
+    L.EV_LEAVE_CONTACT: "leave contact (y1 = b, downwards)",
+    L.EV_ENTER_BACK: "enter back contact (y1 = -b, downwards)",
+    L.EV_LEAVE_BACK: "leave back contact (y1 = -b, upwards)",
+}
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Exact samples ``y[j] = (y1, y2)(tau[j])`` and the event log.
+
+    ``events`` has rows ``(tau, y1, y2, kind)`` with ``kind`` one of ``EVENT_NAMES``; crossing
+    rows carry the velocity at the crossing (impact velocity), turning points ``y2 = 0``.
+    ``status`` is 0, or 1 (divergent) / 2 (chattering) with the samples up to that point.
+    """
+
+    model: GearModel
+    tau: np.ndarray
+    y: np.ndarray
+    events: np.ndarray
+    status: int
+
+    @property
+    def poincare(self) -> np.ndarray:
+        """States at tau = k T (the stroboscopic points), the initial state first."""
+        return self.y[:: self.samples_per_period]
+
+    @property
+    def samples_per_period(self) -> int:
+        return int(round(self.model.period / (self.tau[1] - self.tau[0])))
+
+
+def simulate(model: GearModel, y0, periods: int = 1, *, samples_per_period: int = 256,
+             transient: int = 0, bound: float = DEFAULT_BOUND,
+             max_events: int = 100_000) -> Trajectory:
+    """Integrate ``periods`` periods (after discarding ``transient`` periods) with dense output.
+
+    Returns a ``Trajectory`` sampled ``samples_per_period`` times per period (exact states, not
+    interpolated), with every turning point and crossing of ``y1 = +-b`` located.
+    """
+    _checks.require_model(model)
+    states, single = _checks.as_states(y0)
+    if not single:
+        raise ValueError(f"y0 must be one state of shape (2,), got shape {np.shape(y0)}")
+    periods = _checks.as_count(periods, "periods", 1)
+    transient = _checks.as_count(transient, "transient", 0)
+    samples_per_period = _checks.as_count(samples_per_period, "samples_per_period", 2)
+    x = states[0]
+    if transient:
+        res = strobe(model, x, transient, bound=bound)
+        if res.status != L.STATUS_OK:
+            return Trajectory(model, np.array([0.0]), res.y[None, :], np.empty((0, 4)),
+                              int(res.status))
+        x = res.y
+    # exact propagators on a grid that is a multiple of the requested sampling
+    mult = -(-propagators(model).n_steps // samples_per_period)
+    prop = propagators(model, samples_per_period * mult)
+    stride = prop.n_steps // samples_per_period
+    ys, n_done, st, log = sample_trajectory(*prop.args, np.ascontiguousarray(x), periods, bound,
+                                            max_events)
+    tau = np.arange(n_done + 1) * prop.h
+    return Trajectory(model, tau[::stride], ys[: n_done + 1][::stride], log,
+                      int(st[L.ST_STATUS]))
