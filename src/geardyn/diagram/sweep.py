@@ -130,7 +130,7 @@ def check_values(values, name: str = "values") -> np.ndarray:
     if arr.size == 0:
         raise ValueError(f"{name} must not be empty")
     if not np.all(np.isfinite(arr)):
-        bad = arr[~np.isfinite(arr)][0]
+        bad = float(arr[~np.isfinite(arr)][0])
         raise ValueError(f"{name} must be finite, got {bad!r} at index "
                          f"{int(np.flatnonzero(~np.isfinite(arr))[0])}")
     if arr.size > 1 and not np.all(np.diff(arr) > 0):
@@ -209,10 +209,10 @@ def make_settings(model, param, values, *, ics=None, grid=(5, 5), box=None, rand
         ic = initial_conditions(model, grid=grid, box=box, random=random, seed=seed)
     elif isinstance(ics, numbers.Integral) and not isinstance(ics, bool):
         ic = initial_conditions(model, box=box, random=int(ics), seed=seed)
+    elif np.ndim(ics) == 2 and np.shape(ics)[0] == 0 and np.shape(ics)[1] == 2:
+        ic = np.empty((0, 2))  # sweeps only
     else:
         ic, _ = _checks.as_states(ics, "ics")
-        if np.asarray(ics).ndim == 1:
-            ic = ic.reshape(1, 2)
     if len(ic) == 0 and not sweeps:
         raise ValueError("nothing to run: no initial conditions and no sweeps")
     if sweep_start is None:

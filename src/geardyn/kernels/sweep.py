@@ -88,8 +88,31 @@ def detect_period(pts, n_max, tol):
                 ok = False
                 break
         if ok:
-            return n
+            return _converging_divisor(pts, n)
     return 0
+
+
+@njit(cache=True)
+def _converging_divisor(pts, n):
+    """``n`` or its smallest divisor ``d`` whose residual ``|x_{j+d} - x_j|`` clearly decays
+    over the window: a slowly converging d-cycle (a multiplier near -1, next to a period
+    doubling) closes with period 2d to tolerance before it closes with period d."""
+    m = pts.shape[0]
+    for d in range(1, n):
+        if n % d != 0:
+            continue
+        q = (m - d) // 4
+        if q < n:  # both quarter windows must cover a whole n-cycle
+            continue
+        first = 0.0
+        last = 0.0
+        for j in range(q):
+            first = max(first, abs(pts[j + d, 0] - pts[j, 0]), abs(pts[j + d, 1] - pts[j, 1]))
+            k = m - d - q + j
+            last = max(last, abs(pts[k + d, 0] - pts[k, 0]), abs(pts[k + d, 1] - pts[k, 1]))
+        if last < 0.8 * first:
+            return d
+    return n
 
 
 @njit(cache=True)

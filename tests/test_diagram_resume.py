@@ -1,0 +1,180 @@
+"""Resumable diagrams (interrupted in-process and by SIGKILL) and the storage helpers."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+
+from geardyn import GearModel
+from geardyn.diagram import bifurcation_diagram
+from geardyn.storage import (
+    ChunkStore,
+    SettingsMismatch,
+    atomic_path,
+    atomic_write_json,
+    atomic_write_text,
+    canonical,
+    settings_hash,
+)
+
+VALUES = np.round(np.linspace(0.55, 0.75, 12), 10)
+KW = {"grid": (2, 2), "transient": 200, "record": 32, "max_period": 8, "lle_periods": 100,
+      "chunk": 3}
+DATA_VARS = ("y1", "y2", "period", "label", "lle", "le2", "p", "q", "motion", "attractor",
+             "status", "work", "y1_end", "y2_end", "y1_min", "y1_max")
+
+
+class Stop(Exception):
+    pass
+
+
+def _assert_identical(a, b):
+    for v in DATA_VARS:
+        np.testing.assert_array_equal(a[v].values, b[v].values, err_msg=v)
+
+
+@pytest.fixture(scope="module")
+def reference():
+    m = GearModel.seed_study(b=0.6)
+    return bifurcation_diagram(m, "Omega", VALUES, **KW)
+
+
+def test_interrupted_run_resumes_bit_identical(tmp_path, reference):
+    m = GearModel.seed_study(b=0.6)
+    store = tmp_path / "d.zarr"
+
+    def stop_after_two(ev):
+        if ev.step == 1:
+            raise Stop
+
+    with pytest.raises(Stop):
+        bifurcation_diagram(m, "Omega", VALUES, store=store, progress=stop_after_two, **KW)
+    manifest = json.loads((store / "manifest.json").read_text())
+    done = set(manifest["pieces"])
+    assert done == {"grid/0", "up/0", "down/3", "grid/1", "up/1", "down/2"}
+    mtimes = {p: p.stat().st_mtime_ns for p in store.rglob("*") if p.is_file()
+              and p.name != "manifest.json"}
+    events = []
+    ds = bifurcation_diagram(m, "Omega", VALUES, store=store, progress=events.append, **KW)
+    assert [set(e.skipped) for e in events[:2]] == [{"grid/0", "up/0", "down/3"},
+                                                    {"grid/1", "up/1", "down/2"}]
+    assert [e.computed for e in events[:2]] == [(), ()]
+    assert all(e.computed and not e.skipped for e in events[2:])
+    # finished chunks were not rewritten
+    for p, t in mtimes.items():
+        assert p.stat().st_mtime_ns == t, p
+    _assert_identical(ds, reference)
+    assert ds.attrs["periods_this_call"] < ds.attrs["periods_integrated"]
+    # a third call computes nothing and still gives the same Dataset
+    again = bifurcation_diagram(m, "Omega", VALUES, store=store, **KW)
+    assert again.attrs["periods_this_call"] == 0
+    _assert_identical(again, reference)
+
+
+def test_killed_subprocess_resumes_bit_identical(tmp_path, reference):
+    store = tmp_path / "killed.zarr"
+    script = textwrap.dedent(f"""
+        import time, numpy as np
+        from geardyn import GearModel
+        from geardyn.diagram import bifurcation_diagram
+        m = GearModel.seed_study(b=0.6)
+        bifurcation_diagram(m, "Omega", np.array({VALUES.tolist()!r}), store={str(store)!r},
+                            progress=lambda ev: time.sleep(0.4), **{KW!r})
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", script])
+    manifest = store / "manifest.json"
+    t0 = time.time()
+    try:
+        while time.time() - t0 < 90:
+            if manifest.exists():
+                try:
+                    if json.loads(manifest.read_text())["pieces"]:
+                        break
+                except (json.JSONDecodeError, KeyError):  # pragma: no cover - atomic writes
+                    pytest.fail("torn manifest read")
+            if proc.poll() is not None:
+                break
+            time.sleep(0.05)
+        time.sleep(0.15)  # somewhere in the next step
+        killed = proc.poll() is None
+        if killed:
+            os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:  # pragma: no cover
+            proc.kill()
+    done = json.loads(manifest.read_text())["pieces"]
+    assert killed and 0 < len(done) < 12, "the child must be killed mid-run"
+    m = GearModel.seed_study(b=0.6)
+    events = []
+    ds = bifurcation_diagram(m, "Omega", VALUES, store=store, progress=events.append, **KW)
+    assert sum(len(e.skipped) for e in events) == len(done)
+    _assert_identical(ds, reference)
+
+
+def test_store_refuses_other_settings(tmp_path):
+    m = GearModel.seed_study(b=0.6)
+    store = tmp_path / "s.zarr"
+    small = dict(KW, chunk=6)
+    bifurcation_diagram(m, "Omega", VALUES[:6], store=store, **small)
+    with pytest.raises(SettingsMismatch, match="other settings"):
+        bifurcation_diagram(m, "Omega", VALUES[:6], store=store, **dict(small, transient=201))
+    ds = bifurcation_diagram(m, "Omega", VALUES[:6], store=store, overwrite=True,
+                             **dict(small, transient=201))
+    assert ds.attrs["transient"] == 201
+    (tmp_path / "junk").mkdir()
+    (tmp_path / "junk" / "file.txt").write_text("x")
+    with pytest.raises(SettingsMismatch, match="not a geardyn chunk store"):
+        ChunkStore(tmp_path / "junk", {"a": 1})
+
+
+def test_settings_hash_is_content_based():
+    a = {"x": 1.0, "y": (1, 2), "m": GearModel.seed_study()}
+    b = {"y": [1, 2], "m": GearModel.seed_study(), "x": 1.0}
+    assert settings_hash(a) == settings_hash(b)
+    assert settings_hash(a) != settings_hash({**a, "x": 1.0 + 1e-16 * 4})
+    assert canonical(np.array([1.0, np.nan])) == {"__ndarray__": [1.0, "nan"],
+                                                  "dtype": "float64", "shape": [2]}
+    with pytest.raises(TypeError, match="cannot hash"):
+        settings_hash({"f": object()})
+
+
+def test_atomic_writes(tmp_path):
+    f = tmp_path / "sub" / "a.json"
+    atomic_write_json(f, {"b": 0.1, "a": [1, 2]})
+    assert json.loads(f.read_text()) == {"a": [1, 2], "b": 0.1}
+    atomic_write_text(f, "new")
+    assert f.read_text() == "new"
+    with pytest.raises(RuntimeError), atomic_path(f) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("writer crashed")
+    assert f.read_text() == "new"  # untouched
+    assert sorted(p.name for p in f.parent.iterdir()) == ["a.json"]  # temp removed
+    with atomic_path(tmp_path / "x.png") as tmp:
+        assert tmp.suffix == ".png"
+        tmp.write_bytes(b"1")
+    assert (tmp_path / "x.png").read_bytes() == b"1"
+    mask = os.umask(0)
+    os.umask(mask)
+    assert (tmp_path / "x.png").stat().st_mode & 0o777 == 0o666 & ~mask  # not mkstemp's 0600
+
+
+def test_chunkstore_roundtrip(tmp_path):
+    st = ChunkStore(tmp_path / "c.zarr", {"n": 4})
+    st.require_array("a", (4, 3), (2, 3), "f8")
+    st.write("a", (slice(0, 2),), np.ones((2, 3)))
+    st.mark_done("a/0", {"carry": [0.1, 1 / 3]})
+    again = ChunkStore(tmp_path / "c.zarr", {"n": 4})
+    assert again.is_done("a/0") and not again.is_done("a/1")
+    assert again.meta("a/0")["carry"] == [0.1, 1 / 3]  # floats round-trip exactly
+    got = again.read("a")
+    np.testing.assert_array_equal(got[:2], 1.0)
+    assert np.all(np.isnan(got[2:]))
+    with pytest.raises(ValueError, match="expected"):
+        again.require_array("a", (4, 3), (1, 3), "f8")
