@@ -10,9 +10,12 @@ The front door::
 
 from . import basins as basins  # callable: geardyn.basins(model, window, resolution)
 from . import continuation as continuation  # callable: geardyn.continuation(model, ...)
+from . import diagram as diagram  # bifurcation diagrams, census, planes, Figure 1 (study)
 from . import gears as gears  # physical front end: HelicalPair, OperatingPoint
 from .continuation import Branch, ContinuationOptions, SpecialPoint, follow_cascade
+from .diagram import bifurcation_diagram, parameter_plane
 from .floquet import escape_type, flip_test, fold_test, is_stable, multipliers, ns_test
+from .lyapunov import LyapunovResult, lyapunov  # the function shadows the submodule name
 from .model import PARAMETERS, GearModel
 from .reference import reference_map
 from .shooting import PeriodicOrbit, characterise, orbit_label, shoot
@@ -26,6 +29,11 @@ __all__ = [
     "ContinuationOptions",
     "SpecialPoint",
     "continuation",
+    "diagram",
+    "bifurcation_diagram",
+    "parameter_plane",
+    "LyapunovResult",
+    "lyapunov",
     "follow_cascade",
     "PARAMETERS",
     "GearModel",
