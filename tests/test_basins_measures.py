@@ -1,6 +1,7 @@
 """Basin entropy, uncertainty exponent, continuation, plots and the study driver (issue 5)."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -99,3 +100,5 @@ def test_study_driver_writes_census_and_figures(tmp_path):
     assert all(t.verdict in ("agrees", "disagrees", "partly disagrees", "inconclusive")
                for t in st.trends)
     assert any(f.endswith(".nc") for f in st.files)
+    pngs = [f for f in st.files if f.endswith(".png") and "basins_" in f]
+    assert len(set(pngs)) == 2 and all(Path(f).exists() for f in pngs)

@@ -158,7 +158,7 @@ def run_basin_study(model: GearModel | None = None, omegas=SEED_OMEGAS, out_dir=
     census, cross, boundary, saddles = {}, {}, {}, {}
     for om in omegas:
         r = results[om]
-        tag = f"Omega_{om:.3f}"
+        tag = f"Omega_{om:.3f}".replace(".", "p")
         files.append(str(r.save(out / f"basins_{tag}.nc")))
         fig, paths = basin_figure(r, out / f"basins_{tag}", formats)
         files += [str(p) for p in paths]

@@ -103,10 +103,12 @@ def plot_basins(result, ax=None, *, manifolds: bool = True, saddles: bool = True
 def save_figure(fig, path, formats=("png", "svg")) -> list[Path]:
     """Save ``fig`` as ``path`` with each suffix in ``formats``; returns the paths."""
     path = Path(path)
+    if path.suffix.lstrip(".") in ("png", "svg", "pdf"):
+        path = path.with_suffix("")
     path.parent.mkdir(parents=True, exist_ok=True)
     out = []
     for fmt in formats:
-        p = path.with_suffix("." + fmt)
+        p = path.parent / f"{path.name}.{fmt}"  # names may contain dots (Omega_0.61)
         fig.savefig(p, dpi=150)
         out.append(p)
     return out
