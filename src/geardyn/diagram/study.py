@@ -46,6 +46,8 @@ SEED_CLAIMS = (
     Claim(0.2, "chaos starts", "~1.59", 1.59, "3.1"),
     Claim(0.2, "chaos ends", "~1.65", 1.65, "3.1"),
     Claim(0.2, "P-4 window after the chaos", "present", math.nan, "3.1"),
+    Claim(0.2, "further chaotic band starts", "not mentioned", math.nan, "-"),
+    Claim(0.2, "further chaotic band ends", "not mentioned", math.nan, "-"),
     Claim(0.2, "P-1 from", "> 1.94", 1.94, "3.1"),
     Claim(0.6, "PD P-1 -> P-2 (PD1)", "~1.106", 1.106, "3.2"),
     Claim(0.6, "P-2 window starts", "~1.11", 1.11, "3.1"),
@@ -58,6 +60,52 @@ SEED_CLAIMS = (
     Claim(0.6, "three P-1 attractors from (interval A)", "~0.567", 0.567, "3.2"),
     Claim(0.6, "three P-1 attractors until (interval A)", "~0.689", 0.689, "3.2"),
 )
+
+
+#: periodic windows narrower than this are merged into the surrounding chaotic band
+CHAOS_MERGE = 0.005
+
+
+def _sweep_chaos(ds):
+    """Chaotic bands of the union of the sweeps (a value counts when either sweep is
+    chaotic), windows narrower than ``CHAOS_MERGE`` merged."""
+    import pandas as pd
+
+    from .census import _intervals
+
+    param = ds.attrs["param"]
+    vals = ds[param].values
+    mot = ds["motion"].values
+    lle = ds["lle"].values
+    sw = np.isin(ds["kind"].values, ("up", "down"))
+    mask = np.any(mot[:, sw] == "chaotic", axis=1)
+    merged = []
+    for i, j in _intervals(vals, mask):
+        if merged and vals[i] - vals[merged[-1][1]] <= CHAOS_MERGE + 1e-12:
+            merged[-1] = (merged[-1][0], j)
+        else:
+            merged.append((i, j))
+    rows = [{"lo": float(vals[i]), "hi": float(vals[j]),
+             "max_lle": float(np.nanmax(np.where(mot[i:j + 1][:, sw] == "chaotic",
+                                                 lle[i:j + 1][:, sw], np.nan)))}
+            for i, j in merged]
+    return pd.DataFrame(rows, columns=["lo", "hi", "max_lle"])
+
+
+def _band(chaos, b, second=False):
+    """The band a claim refers to: the first (b = 0.2; ``second``: the next one at least
+    0.05 wide) or the widest (otherwise)."""
+    if len(chaos) == 0:
+        return None
+    if b == 0.2:
+        if not second:
+            return chaos.iloc[0]
+        rest = chaos.iloc[1:]
+        rest = rest[(rest.hi - rest.lo) >= 0.05]
+        return rest.iloc[0] if len(rest) else None
+    if second:
+        return None
+    return chaos.iloc[int(np.argmax((chaos.hi - chaos.lo).values))]
 
 
 def _fmt(v) -> str:
@@ -117,8 +165,9 @@ def measure_claims(datasets: dict, claims=SEED_CLAIMS):
         if c.b not in cache:
             ev = pd.concat([sweep_events(ds, "up"), sweep_events(ds, "down")],
                            ignore_index=True)
-            cache[c.b] = (ev, census_table(ds), chaos_intervals(ds, "any", merge_gap=0.02))
-        ev, tab, chaos = cache[c.b]
+            cache[c.b] = (ev, census_table(ds), _sweep_chaos(ds),
+                          chaos_intervals(ds, "any", merge_gap=CHAOS_MERGE))
+        ev, tab, chaos, chaos_any = cache[c.b]
         param = ds.attrs["param"]
         measured, how = None, ""
         if c.claim == "SN jump":
@@ -139,38 +188,37 @@ def measure_claims(datasets: dict, claims=SEED_CLAIMS):
             s, e, labels = _p2_window(ds)
             measured = s if c.claim == "P-2 window starts" else e
             how = f"up-sweep period-2 segment {_fmt(s)}-{_fmt(e)} ({', '.join(labels)})"
-        elif c.claim in ("chaos starts", "chaos ends"):
-            if len(chaos):
-                if c.b == 0.2:
-                    r = chaos.iloc[0]
-                    what = "first"
-                else:
-                    r = chaos.iloc[int(np.argmax((chaos.hi - chaos.lo).values))]
-                    what = "widest"
-                measured = float(r.lo if c.claim == "chaos starts" else r.hi)
-                how = (f"{what} chaotic band (some run chaotic; gaps <= 0.02 merged) "
-                       f"{r.lo:.4g}-{r.hi:.4g}, max lle {r.max_lle:.3g}")
+        elif c.claim in ("chaos starts", "chaos ends", "further chaotic band starts",
+                         "further chaotic band ends"):
+            further = c.claim.startswith("further")
+            r = _band(chaos, c.b, second=further)
+            if r is not None:
+                measured = float(r.lo if c.claim.endswith("starts") else r.hi)
+                what = "next" if further else ("first" if c.b == 0.2 else "widest")
+                inside = chaos_any[(chaos_any.hi >= r.lo) & (chaos_any.lo <= r.hi)]
+                how = (f"{what} chaotic band of the sweeps (windows < {CHAOS_MERGE:g} merged) "
+                       f"{r.lo:.4g}-{r.hi:.4g}, max lle {r.max_lle:.3g}; including grid runs "
+                       f"{inside.lo.min():.4g}-{inside.hi.max():.4g}")
             else:
-                how = "no chaotic run"
+                how = "no such chaotic band on the sweeps"
         elif c.claim == "P-4 window after the chaos":
-            if len(chaos):
-                band = chaos.iloc[0] if c.b == 0.2 else \
-                    chaos.iloc[int(np.argmax((chaos.hi - chaos.lo).values))]
+            band = _band(chaos, c.b)
+            if band is not None:
                 found = []
                 for sw in ("up", "down"):
                     for sg in segments(ds, sw):
                         lo, hi = sorted((sg["start"], sg["end"]))
-                        if sg["state"] == "P-4" and lo >= band.lo:
+                        if sg["state"] == "P-4" and hi >= band.hi - 0.02:
                             found.append((lo, hi, sw, sg["labels"]))
                 if found:
                     found.sort()
                     lo, hi, sw, labels = found[0]
                     measured = lo
-                    how = (f"first P-4 segment after the chaos onset: {sw} sweep "
+                    how = (f"first P-4 segment at the end of the band: {sw} sweep "
                            f"{lo:.4g}-{hi:.4g} ({', '.join(labels)}); "
                            f"{len(found)} P-4 segment(s) in all")
                 else:
-                    how = "no P-4 segment on either sweep after the chaos onset"
+                    how = "no P-4 segment on either sweep at the end of the band"
         elif c.claim == "P-1 from":
             segs = segments(ds, "up")
             last = segs[-1]
@@ -195,7 +243,7 @@ def measure_claims(datasets: dict, claims=SEED_CLAIMS):
                        f"{min(vals):.4g}-{max(vals):.4g}")
             else:
                 how = "never three coexisting period-1 attractors"
-        delta = (measured - c.seed_value) if (measured is not None
+        delta = round(measured - c.seed_value, 6) if (measured is not None
                                               and math.isfinite(c.seed_value)) else None
         rows.append({"b": c.b, "claim": c.claim, "source": f"seed {c.source}", "seed": c.seed,
                      "measured": measured, "delta": delta, "how": how})
