@@ -264,3 +264,21 @@ def test_run_figure1_small(tmp_path):
     assert seen and all(not ev.computed for ev in seen)
     np.testing.assert_array_equal(res2["datasets"][0.6].y1.values,
                                   res["datasets"][0.6].y1.values)
+
+
+def test_divergent_sweep_restarts_from_sweep_start_whatever_the_chunking():
+    m = GearModel.seed_study(b=0.6, Omega=1.2)
+    kw = dict(grid=(1, 1), transient=50, record=16, max_period=4, lle_periods=20, bound=5.0)
+    vals = [0.05, 0.1, 2.0, 3.0]
+    a = bifurcation_diagram(m, "We", vals, chunk=1, **kw)
+    b = bifurcation_diagram(m, "We", vals, chunk=4, **kw)
+    assert np.all(a.motion.values[2:] == "divergent")
+    assert np.all(a.motion.values[:2] != "divergent")  # the down sweep recovered
+    for v in ("y1", "lle", "status", "y1_end", "label"):
+        np.testing.assert_array_equal(a[v].values, b[v].values)
+    # after the divergent values the down sweep restarted from its start state (the static
+    # equilibrium, independent of We): the same as a fresh sweep over the remaining values
+    dn = int(np.flatnonzero(a.kind.values == "down")[0])
+    fresh = bifurcation_diagram(m, "We", vals[:2], ics=np.empty((0, 2)), sweeps=("down",),
+                                **kw)
+    np.testing.assert_array_equal(fresh.y1.values[:, 0], a.y1.values[:2, dn])

@@ -198,7 +198,7 @@ def parameter_plane(model, x_param: str = "Omega", x_values=None, y_param: str =
         "grid_lle_periods": s0.grid_lle_periods, "max_period": s0.max_period,
         "period_tol": s0.period_tol, "settle_tol": s0.settle_tol, "n_ics": len(s0.ics),
         "sweeps": list(s0.sweeps), "chaos_margin": float(chaos_margin),
-        "match_tol": C.MATCH_TOL, "cloud_tol": C.CLOUD_TOL, "periods_integrated": int(work),
+        "match_tol": C.MATCH_TOL, "cloud_tol": C.CLOUD_TOL, "periods_this_call": int(work),
         "compute_seconds": time.perf_counter() - t0,
         "settings_json": json.dumps(canonical(plane_settings), sort_keys=True),
         **{f"model_{f}": float(getattr(model, f)) for f in

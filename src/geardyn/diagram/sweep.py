@@ -268,6 +268,8 @@ class Task:
 def run_pieces(settings: DiagramSettings, pieces: list[tuple[str, list, np.ndarray, int]]):
     """Run pieces ``(kind, value indices, start states, n_lle)`` in one kernel call.
 
+    After a divergent row a sweep continues from its first start state (``sweep_start``).
+
     A ``grid`` piece has one chain of length one per (value, IC) (start states: the ICs); a
     sweep piece is one chain over its values.  Returns per piece ``(pts, iout, fout)`` with
     leading axes (values, ICs) for grid pieces and (values,) for sweeps.
@@ -276,7 +278,7 @@ def run_pieces(settings: DiagramSettings, pieces: list[tuple[str, list, np.ndarr
     where = {v: i for i, v in enumerate(uniq)}
     models = [settings.model_at(settings.values[v]) for v in uniq]
     coef, endmap, offs, nst, hs, bs = _build_tables(models)
-    rows, first, length, y0s, nlle, layout = [], [], [], [], [], []
+    rows, first, length, y0s, resets, nlle, layout = [], [], [], [], [], [], []
     # order tasks so that the long sweep chains sit at both ends of the task list (the prange
     # splits it into contiguous blocks per thread)
     order = sorted(range(len(pieces)), key=lambda i: pieces[i][0] != "up")
@@ -292,18 +294,21 @@ def run_pieces(settings: DiagramSettings, pieces: list[tuple[str, list, np.ndarr
                     length.append(1)
                     rows.append(where[v])
                     y0s.append(ic)
+                    resets.append(ic)
                     nlle.append(n_lle)
         else:
             first.append(len(rows))
             length.append(len(vals))
             rows.extend(where[v] for v in vals)
             y0s.append(starts)
+            resets.append(settings.sweep_start[settings.sweeps.index(kind)])
             nlle.append(n_lle)
         layout.append((ip, start_row, len(rows)))
     pts, iout, fout = K.run_tasks(
         coef, endmap, offs, nst, hs, bs, np.array(rows, dtype=np.int64),
         np.array(first, dtype=np.int64), np.array(length, dtype=np.int64),
         np.ascontiguousarray(np.array(y0s, dtype=float).reshape(-1, 2)),
+        np.ascontiguousarray(np.array(resets, dtype=float).reshape(-1, 2)),
         np.array(nlle, dtype=np.int64), settings.transient, settings.record,
         settings.settle_tol, settings.period_tol, settings.max_period, settings.bound)
     out = [None] * len(pieces)
@@ -592,7 +597,7 @@ def bifurcation_diagram(model: GearModel, param: str = "Omega", values=None, *, 
                         settle_tol: float = 1e-10, chaos_margin: float = CHAOS_MARGIN,
                         match_tol: float = C.MATCH_TOL, cloud_tol: float = C.CLOUD_TOL,
                         bound: float = DEFAULT_BOUND, chunk: int = 64, store=None,
-                        overwrite: bool = False, progress=False,
+                        overwrite: bool = False, progress=None,
                         max_transient: int = MAX_TRANSIENT):
     """Multi-initial-condition bifurcation diagram of ``model`` over ``param`` = ``values``.
 
@@ -614,7 +619,8 @@ def bifurcation_diagram(model: GearModel, param: str = "Omega", values=None, *, 
     match_tol, cloud_tol : census tolerances (``geardyn.diagram.census``).
     chunk : values per resumable piece; ``store`` : path of a ``ChunkStore`` (zarr) that makes
         the run resumable; ``overwrite`` : replace a store made with other settings.
-    progress : True for a rich progress bar, or a callable receiving a ``ChunkEvent`` per step.
+    progress : True for a rich progress bar, a callable receiving a ``ChunkEvent`` per step, or
+        None (default): a bar when stderr is a terminal and there is more than one step.
     max_transient : limit on ``transient`` (a guard against typos); lift it explicitly.
 
     Returns
@@ -635,6 +641,10 @@ def bifurcation_diagram(model: GearModel, param: str = "Omega", values=None, *, 
     for name, v in (("match_tol", match_tol), ("cloud_tol", cloud_tol)):
         _checks.as_positive(v, name)
     sink = MemorySink() if store is None else ChunkStore(store, s, overwrite=overwrite)
+    if progress is None:
+        import sys
+
+        progress = s.n_chunks > 1 and sys.stderr.isatty()
     t0 = time.perf_counter()
     work = compute(s, sink, progress)
     seconds = time.perf_counter() - t0

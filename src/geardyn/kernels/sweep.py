@@ -21,9 +21,9 @@ final state.  Every row does, at its parameter value:
    detected cycle (over the whole recorded window when aperiodic), ``y1`` extrema, the two
    exponents and the number of periods integrated.
 
-Rows that diverge (or chatter) keep NaN points; the chain continues from the task's start
-state.  Tasks are independent, so the result of a row does not depend on which other tasks share
-the call: the basis of bit-identical resumption.
+Rows that diverge (or chatter) keep NaN points; the chain continues from the task's reset
+state (a sweep's first start state).  Tasks are independent, so the result of a row does not
+depend on which other tasks share the call: the basis of bit-identical resumption.
 
 Tables of many parameter values are concatenated along the step axis (``coef``, ``endmap``);
 value ``v`` uses the slice ``offs[v] : offs[v] + nst[v]`` with step ``hs[v]`` and half backlash
@@ -284,12 +284,14 @@ def run_row(coef, endmap, h, b, x, n_transient, n_record, n_lle, settle_tol, per
 
 @njit(parallel=True, cache=True)
 def run_tasks(coef, endmap, offs, nst, hs, bs, rows_value, task_first, task_len, task_y0,
-              task_nlle, n_transient, n_record, settle_tol, period_tol, n_max, bound):
+              task_reset, task_nlle, n_transient, n_record, settle_tol, period_tol, n_max,
+              bound):
     """Run every task (chain of rows) in parallel; see the module docstring.
 
     ``rows_value[i]`` is the table index of row ``i``; task ``t`` owns rows
     ``task_first[t] : task_first[t] + task_len[t]`` in chain order, starts from ``task_y0[t]``
-    and computes exponents over ``task_nlle[t]`` periods per row.
+    and computes exponents over ``task_nlle[t]`` periods per row; after a divergent row the
+    chain continues from ``task_reset[t]``.
 
     Returns ``(pts (rows, n_record, 2), iout (rows, N_IOUT) int64, fout (rows, N_FOUT))``.
     """
@@ -313,6 +315,6 @@ def run_tasks(coef, endmap, offs, nst, hs, bs, rows_value, task_first, task_len,
                     task_nlle[t], settle_tol, period_tol, n_max, bound, pts[i], iout[i],
                     fout[i], ring, ring_m, imp)
             if iout[i, IO_STATUS] != STATUS_OK:
-                x[0] = task_y0[t, 0]
-                x[1] = task_y0[t, 1]
+                x[0] = task_reset[t, 0]
+                x[1] = task_reset[t, 1]
     return pts, iout, fout
