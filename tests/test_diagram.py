@@ -254,8 +254,13 @@ def test_run_figure1_small(tmp_path):
     assert set(res["datasets"]) == {0.2, 0.6}
     cl = res["claims"]
     assert set(cl.b) == {0.2, 0.6} and {"seed", "measured", "delta", "how"} <= set(cl.columns)
-    for f in ("claims.md", "claims.csv", "events.csv", "figure1_b0.2.png", "census_b0.6.csv"):
+    for f in ("claims.md", "claims.csv", "events.csv", "figure1_b0.2.png", "census_b0.6.csv",
+              "diagram_b0.6.zarr"):
         assert (tmp_path / f).exists()
+    import xarray as xr
+
+    back = xr.open_zarr(tmp_path / "diagram_b0.6.zarr").load()
+    np.testing.assert_array_equal(back.label.values, res["datasets"][0.6].label.values)
     # resumed: the second call finds every piece in the stores
     seen = []
     res2 = run_figure1((0.6,), tmp_path, resolution=7, omega_range=(0.55, 0.7),

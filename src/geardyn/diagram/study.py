@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import GearModel
-from ..storage import atomic_path, atomic_write_text
+from ..storage import atomic_dir, atomic_path, atomic_write_text
 from .census import census_table, hysteresis_intervals
 from .events import chaos_intervals, segments, sweep_events
 from .sweep import bifurcation_diagram
@@ -271,11 +271,14 @@ def figure1_settings(**overrides) -> dict:
 
 def run_figure1(b_values=(0.2, 0.6), out_dir="results/figure1", resolution: int = 1801, *,
                 omega_range=OMEGA_RANGE, formats=("png", "pdf", "svg"), resume: bool = True,
-                progress=True, model: GearModel | None = None, **settings):
+                progress=True, model: GearModel | None = None, save_datasets: bool = True,
+                **settings):
     """Compute and save Figure 1 for every b (see the module docstring).
 
     Returns a dict with ``datasets`` (b -> Dataset), ``figures`` (b -> paths), ``events``
-    (DataFrame of all sweep events), ``claims`` (the claims table) and ``files``.
+    (DataFrame of all sweep events), ``claims`` (the claims table) and ``files``.  With
+    ``save_datasets`` each assembled Dataset is also written to ``diagram_b<b>.zarr``
+    (atomically; read it back with ``xarray.open_zarr``).
     ``settings`` override ``figure1_settings`` (e.g. ``grid=(3, 3)`` for a quick look).
     With ``resume`` the diagrams live in resumable stores under ``out_dir/store``.
     """
@@ -296,6 +299,13 @@ def run_figure1(b_values=(0.2, 0.6), out_dir="results/figure1", resolution: int 
         store = out / "store" / f"b{b:g}_n{resolution}.zarr" if resume else None
         ds = bifurcation_diagram(m, "Omega", values, store=store, progress=progress, **kw)
         datasets[float(b)] = ds
+        if save_datasets:
+            import warnings
+
+            with atomic_dir(out / f"diagram_b{b:g}.zarr") as tmp, warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # zarr-3 notes on string dtypes / consolidation
+                ds.to_zarr(tmp, mode="w")
+            files.append(out / f"diagram_b{b:g}.zarr")
         stem = out / f"figure1_b{b:g}"
         fig = plot_diagram(ds, title=f"b = {b:g}")
         figures[float(b)] = save_figure(fig, stem, formats=formats)
