@@ -61,8 +61,14 @@ def main(argv=None) -> dict:
     # compile / load the kernels outside the timing
     bifurcation_diagram(GearModel.seed_study(), "Omega", [1.0, 1.1], grid=(1, 1), transient=5,
                         record=8, max_period=4, lle_periods=8)
+    import os
+
+    import numba
+
     print(f"Figure 1 benchmark: {len(B_VALUES)} x {n} Omega values, 25 grid ICs + up/down "
-          f"sweeps, transient 500, record 128, sweep exponents over 1000 periods")
+          f"sweeps, transient 500, record 128, sweep exponents over 1000 periods; "
+          f"{numba.get_num_threads()} numba threads, {os.cpu_count()} CPUs, load average "
+          f"{os.getloadavg()[0]:.2f} before the start")
     total_wall = 0.0
     total_work = 0
     total_nominal = 0
@@ -70,9 +76,11 @@ def main(argv=None) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         for b in B_VALUES:
             t0 = time.perf_counter()
+            c0 = time.process_time()
             ds = bifurcation_diagram(GearModel.seed_study(b=b), "Omega", values,
-                                     store=f"{tmp}/b{b}.zarr", **settings)
+                                     store=f"{tmp}/b{b}.zarr", progress=False, **settings)
             wall = time.perf_counter() - t0
+            cpu = time.process_time() - c0
             t1 = time.perf_counter()
             tab = census_table(ds)
             hy = hysteresis_intervals(ds)
@@ -83,13 +91,14 @@ def main(argv=None) -> dict:
             total_work += work
             total_nominal += nominal
             mot = ds.motion.values
-            print(f"  b = {b}: {wall:6.1f} s (compute {ds.attrs['compute_seconds']:.1f} s), "
+            print(f"  b = {b}: {wall:6.1f} s (compute {ds.attrs['compute_seconds']:.1f} s; "
+                  f"cpu {cpu:.1f} s = {cpu / wall:.2f} cores busy), "
                   f"{work / 1e6:.1f} M periods integrated of {nominal / 1e6:.1f} M nominal; "
                   f"{work / wall / 1e3:,.0f} k integrated periods/s, "
                   f"{nominal / wall / 1e3:,.0f} k nominal periods/s; "
                   f"{(mot == 'chaotic').mean():.0%} chaotic runs, {len(tab)} census rows, "
                   f"{len(hy)} hysteresis intervals; census table {t_census:.1f} s")
-            out[b] = {"wall": wall, "work": work, "nominal": nominal}
+            out[b] = {"wall": wall, "cpu": cpu, "work": work, "nominal": nominal}
     print(f"  total: {total_wall:.1f} s wall (target <= 90 s); pipeline "
           f"{total_work / total_wall / 1e3:,.0f} k integrated periods/s, "
           f"{total_nominal / total_wall / 1e3:,.0f} k nominal periods/s")

@@ -287,3 +287,22 @@ def test_divergent_sweep_restarts_from_sweep_start_whatever_the_chunking():
     fresh = bifurcation_diagram(m, "We", vals[:2], ics=np.empty((0, 2)), sweeps=("down",),
                                 **kw)
     np.testing.assert_array_equal(fresh.y1.values[:, 0], a.y1.values[:2, dn])
+
+
+def test_points_bit_identical_to_the_foundation_map():
+    """With settle_tol = 0 every run is the plain stroboscopic map: the recorded points equal
+    ``geardyn.strobe`` bit for bit, although the values of one chunk share concatenated (and,
+    where the Taylor degree differs, zero-padded) tables."""
+    from geardyn.stroboscopic import propagators
+
+    m = GearModel.seed_study(b=0.6)
+    vals = [0.3, 0.61, 1.2, 1.5, 1.95]
+    shapes = {propagators(m.replace(Omega=v)).coef.shape[:3:2] for v in vals}
+    assert len(shapes) > 1  # different grids (and possibly degrees) in one chunk
+    ics = np.array([[0.8, 0.0], [0.3, -0.9]])
+    ds = bifurcation_diagram(m, "Omega", vals, ics=ics, settle_tol=0.0, chunk=8, **SMALL)
+    for i, v in enumerate(vals):
+        ref = geardyn.strobe(m.replace(Omega=v), ics, periods=SMALL["transient"] + 64,
+                             record=64)
+        np.testing.assert_array_equal(ds.y1.values[i, :2], ref.poincare[:, :, 0])
+        np.testing.assert_array_equal(ds.y2.values[i, :2], ref.poincare[:, :, 1])

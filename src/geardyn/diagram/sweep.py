@@ -247,7 +247,12 @@ def _build_tables(models):
     nst = np.array([p.n_steps for p in props], dtype=np.int64)
     offs = np.zeros(len(props), dtype=np.int64)
     offs[1:] = np.cumsum(nst)[:-1]
-    coef = np.ascontiguousarray(np.concatenate([p.coef for p in props], axis=0))
+    # the Taylor degree may differ between values: pad with zero high-order coefficients
+    # (Horner evaluation of leading zeros is exact, so padding does not change any result)
+    nc = max(p.coef.shape[2] for p in props)
+    coef = np.zeros((int(nst.sum()), 3, nc, 2, 3))
+    for p, o in zip(props, offs, strict=True):
+        coef[o:o + p.n_steps, :, :p.coef.shape[2]] = p.coef
     endmap = np.ascontiguousarray(np.concatenate([p.endmap for p in props], axis=0))
     hs = np.array([p.h for p in props])
     bs = np.array([m.b for m in models])
