@@ -162,8 +162,9 @@ def test_early_settling_matches_brute_force():
     # periodic runs: the same points (phase-aligned) and the same exponents
     np.testing.assert_allclose(fast.y1.values[per], slow.y1.values[per], atol=1e-7)
     np.testing.assert_allclose(fast.lle.values[per], slow.lle.values[per], atol=1e-6)
-    # chaotic runs are integrated in full either way
-    ch = fast.motion.values == "chaotic"
+    # chaotic grid runs are integrated in full either way (sweeps into chaos start from states
+    # that agree only to settle_tol, and chaos amplifies the difference)
+    ch = (fast.motion.values == "chaotic") & (fast.kind.values == "grid")[None, :]
     assert ch.any()
     np.testing.assert_array_equal(fast.y1.values[ch], slow.y1.values[ch])
 
