@@ -307,3 +307,13 @@ def test_points_bit_identical_to_the_foundation_map():
                              record=64)
         np.testing.assert_array_equal(ds.y1.values[i, :2], ref.poincare[:, :, 0])
         np.testing.assert_array_equal(ds.y2.values[i, :2], ref.poincare[:, :, 1])
+
+
+def test_plane_plot(tmp_path):
+    from geardyn.plots.diagram import plot_plane, save_figure
+
+    m = GearModel.seed_study()
+    pl = parameter_plane(m, "Omega", [0.61, 1.2, 1.5], "b", [0.4, 0.6], grid=(1, 2),
+                         transient=100, record=16, max_period=8, lle_periods=30)
+    paths = save_figure(plot_plane(pl), tmp_path / "plane", formats=("png", "pdf"))
+    assert all(p.stat().st_size > 5000 for p in paths)

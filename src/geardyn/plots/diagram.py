@@ -195,3 +195,54 @@ def save_figure(fig, stem, formats=("png", "pdf", "svg"), dpi: int = 300) -> lis
             fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight")
         out.append(path)
     return out
+
+
+def plot_plane(ds, *, figsize=(7.0, 3.2)):
+    """A parameter plane (``geardyn.parameter_plane``): left, the dominant attractor type
+    (period 1, 2, 4, 8+ , quasi-periodic, chaotic, divergent; hatched where attractors coexist);
+    right, the largest exponent over all runs (diverging colour map centred on 0)."""
+    from matplotlib.colors import BoundaryNorm, ListedColormap, TwoSlopeNorm
+    from matplotlib.figure import Figure
+
+    xp, yp = ds.attrs["x_param"], ds.attrs["y_param"]
+    x = ds[xp].values
+    y = ds[yp].values
+    motion = ds["dominant_motion"].values
+    per = ds["dominant_period"].values
+    cat = np.full(motion.shape, 6, dtype=float)  # divergent
+    cat[motion == "periodic"] = np.select(
+        [per[motion == "periodic"] == 1, per[motion == "periodic"] == 2,
+         per[motion == "periodic"] == 4], [0, 1, 2], 3)
+    cat[motion == "quasi-periodic"] = 4
+    cat[motion == "chaotic"] = 5
+    names = ["P-1", "P-2", "P-4", "P-8+ / other", "quasi-periodic", "chaotic", "divergent"]
+    colors = ["#dfe8f5", "#8fb3e0", "#3f78c5", "#173f7a", "#9bd3a0", "#e4572e", "#222222"]
+    with _style():
+        fig = Figure(figsize=figsize)
+        ax, bx = fig.subplots(1, 2, sharey=True)
+        ext = None
+        if len(x) > 1 and len(y) > 1:  # cell edges half a spacing beyond the centres
+            dx = 0.5 * (x[1] - x[0])
+            dy = 0.5 * (y[1] - y[0])
+            ext = (x[0] - dx, x[-1] + dx, y[0] - dy, y[-1] + dy)
+        kw = {"origin": "lower", "aspect": "auto", "interpolation": "nearest", "extent": ext}
+        im = ax.imshow(cat, cmap=ListedColormap(colors),
+                       norm=BoundaryNorm(np.arange(-0.5, 7.5), 7), **kw)
+        multi = ds["n_attractors"].values > 1
+        if multi.any() and ext is not None:
+            ax.contourf(x, y, multi.astype(float), levels=[0.5, 1.5], colors="none",
+                        hatches=["////"])
+        cb = fig.colorbar(im, ax=ax, ticks=range(7), fraction=0.06, pad=0.02)
+        cb.ax.set_yticklabels(names, fontsize=6)
+        lle = ds["max_lle"].values
+        lo = float(np.nanmin(lle)) if np.isfinite(lle).any() else -1.0
+        hi = float(np.nanmax(lle)) if np.isfinite(lle).any() else 1.0
+        norm = TwoSlopeNorm(0.0, min(lo, -1e-6), max(hi, 1e-6))
+        im2 = bx.imshow(lle, cmap="RdBu_r", norm=norm, **kw)
+        fig.colorbar(im2, ax=bx, fraction=0.06, pad=0.02, label="largest LE")
+        for a in (ax, bx):
+            a.set_xlabel(_LABELS.get(xp, xp))
+        ax.set_ylabel(_LABELS.get(yp, yp))
+        ax.set_title("dominant attractor (hatched: coexistence)", fontsize=8)
+        bx.set_title("largest Lyapunov exponent", fontsize=8)
+    return fig
