@@ -178,3 +178,16 @@ def test_chunkstore_roundtrip(tmp_path):
     assert np.all(np.isnan(got[2:]))
     with pytest.raises(ValueError, match="expected"):
         again.require_array("a", (4, 3), (1, 3), "f8")
+
+
+def test_torn_array_metadata_of_a_killed_first_run_is_recreated(tmp_path):
+    st = ChunkStore(tmp_path / "t.zarr", {"n": 1})
+    st.require_array("a", (4,), (2,), "f8")
+    (tmp_path / "t.zarr" / "a" / "zarr.json").write_text('{"zarr_format": 3, "node_ty')
+    again = ChunkStore(tmp_path / "t.zarr", {"n": 1})
+    arr = again.require_array("a", (4,), (2,), "f8")
+    assert arr.shape == (4,)
+    again.mark_done("a/0")
+    (tmp_path / "t.zarr" / "a" / "zarr.json").write_text("{")
+    with pytest.raises(ValueError, match="unreadable"):
+        ChunkStore(tmp_path / "t.zarr", {"n": 1}).require_array("a", (4,), (2,), "f8")

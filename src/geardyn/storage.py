@@ -257,8 +257,17 @@ class ChunkStore:
         """Create (or open, checking the layout) the zarr array ``name``."""
         shape = tuple(int(s) for s in shape)
         chunks = tuple(int(c) for c in chunks)
-        if name in self.group:
-            arr = self.group[name]
+        arr = None
+        if (self.path / name).exists():
+            try:
+                arr = self.group[name]
+            except Exception as exc:  # torn metadata of a killed first run
+                if self._manifest["pieces"]:
+                    raise ValueError(f"array {name!r} in {self.path} is unreadable although "
+                                     f"pieces are marked complete; use overwrite=True") from exc
+                shutil.rmtree(self.path / name)
+                arr = None
+        if arr is not None:
             if tuple(arr.shape) != shape or tuple(arr.chunks) != chunks:
                 raise ValueError(f"array {name!r} in {self.path} has shape {arr.shape} / chunks "
                                  f"{arr.chunks}, expected {shape} / {chunks}")
