@@ -35,6 +35,7 @@ from .sweep import (
     check_param,
     check_values,
     compute,
+    engine_fingerprint,
     make_settings,
 )
 
@@ -157,7 +158,7 @@ def parameter_plane(model, x_param: str = "Omega", x_values=None, y_param: str =
             grid_lle_periods=grid_lle_periods, max_period=max_period, period_tol=period_tol,
             settle_tol=settle_tol, bound=bound, chunk=chunk, max_transient=max_transient))
     plane_settings = {"kind": "parameter_plane", "x_param": x_param, "y_param": y_param,
-                      "rows": rows_settings}
+                      "rows": rows_settings, "engine": engine_fingerprint()}
     sink = MemorySink() if store is None else ChunkStore(store, plane_settings,
                                                          overwrite=overwrite)
     bar = None
@@ -200,7 +201,8 @@ def parameter_plane(model, x_param: str = "Omega", x_values=None, y_param: str =
         "sweeps": list(s0.sweeps), "chaos_margin": float(chaos_margin),
         "match_tol": C.MATCH_TOL, "cloud_tol": C.CLOUD_TOL, "periods_this_call": int(work),
         "compute_seconds": time.perf_counter() - t0,
-        "settings_json": json.dumps(canonical(plane_settings), sort_keys=True),
+        "settings_json": json.dumps(canonical({k: v for k, v in plane_settings.items()
+                                               if k != "engine"}), sort_keys=True),
         **{f"model_{f}": float(getattr(model, f)) for f in
            ("zeta", "Wm", "We", "chi", "beta_deg", "b", "Omega", "phi")},
     })

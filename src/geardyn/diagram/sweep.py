@@ -239,6 +239,24 @@ def make_settings(model, param, values, *, ics=None, grid=(5, 5), box=None, rand
 
 
 # -- the compute engine -------------------------------------------------------------------------
+def engine_fingerprint() -> str:
+    """Digest of everything that determines the numbers besides the settings: the kernel and
+    propagator sources and the numba / numpy versions.  Part of a store's settings, so that a
+    store written by other numerics is never silently resumed."""
+    import hashlib
+    from pathlib import Path
+
+    import numba
+
+    pkg = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    for f in sorted((pkg / "kernels").glob("*.py")) + [pkg / "stroboscopic.py"]:
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    h.update(f"numba {numba.__version__} numpy {np.__version__}".encode())
+    return h.hexdigest()
+
+
 def _build_tables(models):
     """Concatenated propagator tables of ``models`` (not kept in the propagators cache: a
     sweep over thousands of values would only evict everybody else's entries)."""
@@ -645,7 +663,8 @@ def bifurcation_diagram(model: GearModel, param: str = "Omega", values=None, *, 
     _as_real(chaos_margin, "chaos_margin")
     for name, v in (("match_tol", match_tol), ("cloud_tol", cloud_tol)):
         _checks.as_positive(v, name)
-    sink = MemorySink() if store is None else ChunkStore(store, s, overwrite=overwrite)
+    sink = MemorySink() if store is None else \
+        ChunkStore(store, {"diagram": s, "engine": engine_fingerprint()}, overwrite=overwrite)
     if progress is None:
         import sys
 
