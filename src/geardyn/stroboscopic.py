@@ -21,8 +21,9 @@ from .model import GearModel
 #: largest step (in tau) of the default grid: keeps crossing detection local
 MAX_STEP = 0.25
 MIN_STEPS = 16
-TAYLOR_DEGREE = 22
-TAIL_TOLERANCE = 1e-17
+#: Taylor degrees tried, lowest first; the first whose tail is below TAIL_TOLERANCE is used
+TAYLOR_DEGREES = (12, 14, 16, 18, 20, 24, 28)
+TAIL_TOLERANCE = 1e-16
 DEFAULT_BOUND = 1e6
 
 
@@ -56,18 +57,22 @@ def default_steps(model: GearModel) -> int:
 def propagators(model: GearModel, n_steps: int | None = None) -> Propagators:
     """Build (and cache) the propagators of ``model`` on ``n_steps`` steps per period.
 
-    The step count is doubled until the Taylor tail is below ``TAIL_TOLERANCE`` (large damping
-    or stiffness need shorter steps for the fixed series degree).
+    The lowest Taylor degree of ``TAYLOR_DEGREES`` whose last two coefficients are below
+    ``TAIL_TOLERANCE`` (relative to the step map) is used; if none is, the step count is
+    doubled (large damping or stiffness need shorter steps).
     """
     _checks.require_model(model)
     n = default_steps(model) if n_steps is None else _checks.as_count(n_steps, "n_steps", 2)
     params = model.params
     while True:
-        coef, endmap, h, tail = build_tables(params, n, TAYLOR_DEGREE)
-        if tail <= TAIL_TOLERANCE or n > 1_000_000:
-            break
+        for degree in TAYLOR_DEGREES:
+            coef, endmap, h, tail = build_tables(params, n, degree)
+            if tail <= TAIL_TOLERANCE:
+                return Propagators(model, coef, endmap, float(h), n, float(tail))
+        if n > 1_000_000:
+            raise ValueError(f"cannot build accurate propagators for {model}: Taylor tail "
+                             f"{tail:.2e} on {n} steps per period")
         n *= 2
-    return Propagators(model, coef, endmap, float(h), n, float(tail))
 
 
 @dataclass(frozen=True)

@@ -2,4 +2,34 @@
 
 Nothing in this package knows about dataclasses, xarray or files; the orchestration layers
 (``geardyn.stroboscopic``, ``geardyn.shooting``, continuation, diagrams, basins) call these.
+
+Numba's on-disk cache (``cache=True``) checks only the source file of each cached function,
+not the files of the functions it calls and inlines: after an upgrade that changed a callee,
+a caller could load stale machine code.  On import we therefore compare a digest of all kernel
+sources with the one stored beside the cache and drop the cached kernels when they differ.
 """
+
+import hashlib
+from pathlib import Path
+
+
+def _drop_stale_numba_cache() -> None:
+    here = Path(__file__).parent
+    digest = hashlib.sha256()
+    for src in sorted(here.glob("*.py")):
+        digest.update(src.name.encode())
+        digest.update(src.read_bytes())
+    cache = here / "__pycache__"
+    stamp = cache / "geardyn-kernels.sha256"
+    try:
+        if stamp.is_file() and stamp.read_text() == digest.hexdigest():
+            return
+        cache.mkdir(exist_ok=True)
+        for f in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
+            f.unlink(missing_ok=True)
+        stamp.write_text(digest.hexdigest())
+    except OSError:  # read-only installation: numba then caches elsewhere or not at all
+        pass
+
+
+_drop_stale_numba_cache()

@@ -24,7 +24,7 @@ from .layout import (
     STATUS_EVENT_OVERFLOW,
     STATUS_OK,
 )
-from .stepper import advance_step, region_of
+from .stepper import region_of, resolve_step, stays_in_region
 
 
 @njit(cache=True)
@@ -41,22 +41,94 @@ def reset_stats(st, y1):
 
 
 @njit(cache=True)
+def run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound, trace):
+    """Advance ``x`` (in place) over the ``n_steps`` grid steps of one period from region ``r``.
+
+    The common step is one exact affine map on local scalars; ``resolve_step`` handles steps
+    with turning points or crossings.  When ``trace`` has ``n_steps`` rows, the state after each
+    step is written into it.  Returns the end region, or -1 with ``st[ST_STATUS]`` set on
+    divergence (``|y1|`` or ``|y2|`` above ``bound``; ``x`` keeps the last state) or chattering.
+    """
+    n_steps = endmap.shape[0]
+    tracing = trace.shape[0] == n_steps
+    x1 = x[0]
+    x2 = x[1]
+    j00 = jac[0, 0]
+    j01 = jac[0, 1]
+    j10 = jac[1, 0]
+    j11 = jac[1, 1]
+    ymin = st[ST_YMIN]
+    ymax = st[ST_YMAX]
+    for k in range(n_steps):
+        e00 = endmap[k, r, 0, 0]
+        e01 = endmap[k, r, 0, 1]
+        e10 = endmap[k, r, 1, 0]
+        e11 = endmap[k, r, 1, 1]
+        n1 = e00 * x1 + e01 * x2 + endmap[k, r, 0, 2]
+        n2 = e10 * x1 + e11 * x2 + endmap[k, r, 1, 2]
+        if stays_in_region(x1, x2, n1, n2, r, b, h):
+            x1 = n1
+            x2 = n2
+            if want_stm:
+                a00 = e00 * j00 + e01 * j10
+                a01 = e00 * j01 + e01 * j11
+                j10 = e10 * j00 + e11 * j10
+                j11 = e10 * j01 + e11 * j11
+                j00 = a00
+                j01 = a01
+            if n1 < ymin:
+                ymin = n1
+            elif n1 > ymax:
+                ymax = n1
+        else:
+            x[0] = x1
+            x[1] = x2
+            jac[0, 0] = j00
+            jac[0, 1] = j01
+            jac[1, 0] = j10
+            jac[1, 1] = j11
+            st[ST_YMIN] = ymin
+            st[ST_YMAX] = ymax
+            r = resolve_step(coef, endmap, k, h, b, x, r, jac, want_stm, st, log, tau0 + k * h)
+            x1 = x[0]
+            x2 = x[1]
+            j00 = jac[0, 0]
+            j01 = jac[0, 1]
+            j10 = jac[1, 0]
+            j11 = jac[1, 1]
+            ymin = st[ST_YMIN]
+            ymax = st[ST_YMAX]
+            if r < 0:
+                st[ST_STATUS] = STATUS_EVENT_OVERFLOW
+                break
+        if tracing:
+            trace[k, 0] = x1
+            trace[k, 1] = x2
+        if not (abs(x1) <= bound and abs(x2) <= bound):
+            st[ST_STATUS] = STATUS_DIVERGENT
+            r = -1
+            break
+    x[0] = x1
+    x[1] = x2
+    jac[0, 0] = j00
+    jac[0, 1] = j01
+    jac[1, 0] = j10
+    jac[1, 1] = j11
+    st[ST_YMIN] = ymin
+    st[ST_YMAX] = ymax
+    return r
+
+
+@njit(cache=True)
 def advance_period(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound):
     """Advance ``x`` (in place) over one period from region ``r``; returns the end region.
 
-    On divergence (``|y1|`` or ``|y2|`` above ``bound``) or chattering the status is written
-    into ``st[ST_STATUS]`` and -1 is returned; ``x`` then holds the last finite state.
+    ``jac`` is left-multiplied by the period's state-transition matrix when ``want_stm``.  On
+    divergence (``|y1|`` or ``|y2|`` above ``bound``) or chattering the status is written into
+    ``st[ST_STATUS]`` and -1 is returned; ``x`` then holds the last state reached.
     """
-    n_steps = endmap.shape[0]
-    for k in range(n_steps):
-        r = advance_step(coef, endmap, k, h, b, x, r, jac, want_stm, st, log, tau0 + k * h)
-        if r < 0:
-            st[ST_STATUS] = STATUS_EVENT_OVERFLOW
-            return -1
-        if not (abs(x[0]) <= bound and abs(x[1]) <= bound):
-            st[ST_STATUS] = STATUS_DIVERGENT
-            return -1
-    return r
+    return run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound,
+                     np.empty((0, 2)))
 
 
 @njit(cache=True)
@@ -129,7 +201,8 @@ def strobe_batch(coef, endmap, h, b, y0, n_periods, n_record, want_stm, bound):
 def sample_trajectory(coef, endmap, h, b, y0, n_periods, bound, log_capacity):
     """States at every grid point ``tau = j h`` (exact), for dense output on a fine grid.
 
-    Returns ``(states, n_done, st, log)``; ``states`` has shape (n_periods * n_steps + 1, 2).
+    Returns ``(states, n_done, st, log)``; ``states`` has shape (n_periods * n_steps + 1, 2)
+    and rows after ``n_done`` are NaN when the run stopped early (divergence, chattering).
     """
     n_steps = endmap.shape[0]
     states = np.full((n_periods * n_steps + 1, 2), np.nan)
@@ -141,17 +214,17 @@ def sample_trajectory(coef, endmap, h, b, y0, n_periods, bound, log_capacity):
     states[0, 0] = x[0]
     states[0, 1] = x[1]
     r = region_of(x[0], b)
-    idx = 0
-    for _ in range(n_periods):
-        for k in range(n_steps):
-            r = advance_step(coef, endmap, k, h, b, x, r, jac, False, st, log, idx * h)
-            if r < 0:
-                st[ST_STATUS] = STATUS_EVENT_OVERFLOW
-                return states, idx, st, log[: min(int(st[ST_NLOG]), log_capacity)]
-            idx += 1
-            states[idx, 0] = x[0]
-            states[idx, 1] = x[1]
-            if not (abs(x[0]) <= bound and abs(x[1]) <= bound):
-                st[ST_STATUS] = STATUS_DIVERGENT
-                return states, idx, st, log[: min(int(st[ST_NLOG]), log_capacity)]
-    return states, idx, st, log[: min(int(st[ST_NLOG]), log_capacity)]
+    period = h * n_steps
+    n_done = 0
+    for j in range(n_periods):
+        trace = states[1 + j * n_steps: 1 + (j + 1) * n_steps]
+        r = run_steps(coef, endmap, h, b, x, r, jac, False, st, log, j * period, bound, trace)
+        if r < 0:
+            # count the rows written before the stop
+            for i in range(n_steps):
+                if np.isnan(trace[i, 0]):
+                    break
+                n_done += 1
+            break
+        n_done += n_steps
+    return states, n_done, st, log[: min(int(st[ST_NLOG]), log_capacity)]

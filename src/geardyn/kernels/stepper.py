@@ -1,12 +1,17 @@
 """One grid step of the exact non-smooth flow, with crossings located on the Taylor polynomials.
 
-A step from ``tau_k`` to ``tau_k + h`` that stays in its region costs one 2x2 affine map
+The step loop itself lives in ``periodmap`` (scalars only, no array arguments per step); it
+calls ``resolve_step`` for the few steps that need it.  A step from ``tau_k`` to
+``tau_k + h`` that stays in its region costs one 2x2 affine map
 (``endmap``).  A step whose end lies in another region, or in which the velocity changes sign
 (a turning point: the only place where the trajectory can leave and re-enter a region inside the
-step), or whose cubic Hermite interpolant hides two turning points, is resolved exactly: it is
-cut into ``N_SUB`` sub-intervals, turning points and crossings of ``y1 = +-b`` are found as roots
-of the region's polynomial solution (safeguarded Newton, to rounding), and the remainder of the
-step is continued in the new region.
+step), or whose cubic Hermite interpolant hides two turning points, is resolved exactly:
+turning points and crossings of ``y1 = +-b`` are found as roots of the region's polynomial
+solution (safeguarded Newton, to rounding), and the remainder of the step is continued in the
+new region.  Limitation: a pair of turning points inside one step whose velocity has the same
+sign at both step ends is found only through the Hermite vertex test; it can be missed when the
+velocity between them stays within the interpolation error (of order h^3 max|y1^(4)| / 72) of
+zero, which bounds the missed excursion by that value times h (default grid: h <= 0.25).
 
 Inside a step the state is represented by its region ``r`` and a *virtual initial state* ``w``:
 ``x(theta) = Phi_r(theta) w + c_r(theta)``.  Entering region ``r'`` at ``theta_c`` replaces
@@ -35,8 +40,6 @@ from .layout import (
     ST_YMAX,
     ST_YMIN,
 )
-
-N_SUB = 4
 
 
 @njit(cache=True)
@@ -86,6 +89,13 @@ def _state(coef, k, r, w1, w2, th):
 
 
 @njit(cache=True)
+def _endpoint(endmap, k, r, w1, w2):
+    """State at the step end (theta = 1) in region ``r`` from the virtual state ``w``."""
+    return (endmap[k, r, 0, 0] * w1 + endmap[k, r, 0, 1] * w2 + endmap[k, r, 0, 2],
+            endmap[k, r, 1, 0] * w1 + endmap[k, r, 1, 1] * w2 + endmap[k, r, 1, 2])
+
+
+@njit(cache=True)
 def _affine(coef, k, r, th):
     """Entries of ``Phi_r(th)`` and ``c_r(th)``: (p00, p01, p10, p11, c0, c1)."""
     nc = coef.shape[2]
@@ -106,10 +116,9 @@ def _affine(coef, k, r, th):
 
 
 @njit(cache=True)
-def _root(coef, k, r, row, w1, w2, target, ta, tb):
-    """Root of ``component(row) - target`` in the bracket [ta, tb] (safeguarded Newton)."""
-    fa = _row(coef, k, r, row, w1, w2, ta)[0] - target
-    fb = _row(coef, k, r, row, w1, w2, tb)[0] - target
+def _root(coef, k, r, row, w1, w2, target, ta, tb, fa, fb):
+    """Root of ``component(row) - target`` in [ta, tb], given the bracketing values ``fa``,
+    ``fb`` of opposite sign: Newton from the secant estimate, safeguarded by bisection."""
     if fa == 0.0:
         return ta
     if fb == 0.0:
@@ -117,8 +126,8 @@ def _root(coef, k, r, row, w1, w2, target, ta, tb):
     lo = ta
     hi = tb
     flo = fa
-    t = ta + (tb - ta) * fa / (fa - fb)  # regula falsi start
-    for _ in range(80):
+    t = ta + (tb - ta) * fa / (fa - fb)
+    for _ in range(60):
         f, d = _row(coef, k, r, row, w1, w2, t)
         f -= target
         if f == 0.0:
@@ -131,7 +140,7 @@ def _root(coef, k, r, row, w1, w2, target, ta, tb):
         tn = t - f / d if d != 0.0 else 0.5 * (lo + hi)
         if not (lo < tn < hi):
             tn = 0.5 * (lo + hi)
-        if abs(tn - t) <= 4e-16 * max(1.0, abs(t)) or hi - lo <= 4e-16:
+        if abs(tn - t) <= 1e-15 or hi - lo <= 1e-15:
             return tn
         t = tn
     return t
@@ -179,47 +188,30 @@ def _turning_point(st, log, tau, y1, b):
 
 
 @njit(cache=True)
-def advance_step(coef, endmap, k, h, b, x, r, jac, want_stm, st, log, tau0):
-    """Advance ``x`` (array of 2, in place) over grid step ``k`` starting in region ``r``.
+def stays_in_region(x1, x2, n1, n2, r, b, h):
+    """Fast-path test: the step from (x1, x2) to (n1, n2), both computed in region ``r``, ends
+    in ``r``, keeps the sign of the velocity and hides no pair of turning points."""
+    return (
+        region_of(n1, b) == r
+        and (x2 > 0.0) == (n2 > 0.0)
+        and not hermite_hides_turning(x1, x2, n1, n2, h)
+    )
+
+
+@njit(cache=True)
+def resolve_step(coef, endmap, k, h, b, x, r, jac, want_stm, st, log, tau0):
+    """Advance ``x`` (array of 2, in place) exactly over grid step ``k`` from region ``r``,
+    through its turning points and crossings (see the module docstring).
 
     ``jac`` (2x2, in place) is left-multiplied by the step's state-transition matrix when
     ``want_stm``; ``st`` and ``log`` accumulate statistics and events; ``tau0`` is the absolute
     time of the step start (for the log).  Returns the region at the step end, or -1 if the step
     needed more than ``MAX_EVENTS_PER_STEP`` events (chattering).
+
+    Works on the segment [tc, tend] of the current region's solution; the state at theta = 1
+    from the virtual state ``w`` is the exact affine ``endmap`` (no polynomial evaluation);
+    polynomials are evaluated only inside root finding.
     """
-    x1 = x[0]
-    x2 = x[1]
-    e = endmap[k, r]
-    n1 = e[0, 0] * x1 + e[0, 1] * x2 + e[0, 2]
-    n2 = e[1, 0] * x1 + e[1, 1] * x2 + e[1, 2]
-    if (
-        region_of(n1, b) == r
-        and (x2 > 0.0) == (n2 > 0.0)
-        and not hermite_hides_turning(x1, x2, n1, n2, h)
-    ):
-        # fast path: the step stays in region r and is monotone in y1
-        x[0] = n1
-        x[1] = n2
-        if want_stm:
-            j00 = e[0, 0] * jac[0, 0] + e[0, 1] * jac[1, 0]
-            j01 = e[0, 0] * jac[0, 1] + e[0, 1] * jac[1, 1]
-            j10 = e[1, 0] * jac[0, 0] + e[1, 1] * jac[1, 0]
-            j11 = e[1, 0] * jac[0, 1] + e[1, 1] * jac[1, 1]
-            jac[0, 0] = j00
-            jac[0, 1] = j01
-            jac[1, 0] = j10
-            jac[1, 1] = j11
-        if n1 < st[ST_YMIN]:
-            st[ST_YMIN] = n1
-        if n1 > st[ST_YMAX]:
-            st[ST_YMAX] = n1
-        return r
-    return _resolve_step(coef, k, h, b, x, r, jac, want_stm, st, log, tau0)
-
-
-@njit(cache=True)
-def _resolve_step(coef, k, h, b, x, r, jac, want_stm, st, log, tau0):
-    """Exact treatment of a step with turning points and/or crossings (see module docstring)."""
     w1 = x[0]
     w2 = x[1]
     # tangent map of the virtual state w with respect to the period's initial state
@@ -230,124 +222,130 @@ def _resolve_step(coef, k, h, b, x, r, jac, want_stm, st, log, tau0):
     tc = 0.0
     y1c = w1
     y2c = w2
+    y1e, y2e = _endpoint(endmap, k, r, w1, w2)
+    tend = 1.0
+    split_checked = False
     nev = 0
-    for isub in range(N_SUB):
-        tb = (isub + 1.0) / N_SUB
-        tend = tb
-        split_checked = False
-        while True:
-            nev += 1
-            if nev > MAX_EVENTS_PER_STEP:
-                return -1
-            y1e, y2e = _state(coef, k, r, w1, w2, tend)
-            # -- a velocity turning point inside (tc, tend)?
-            t_tp = -1.0
-            if (y2c > 0.0 and y2e < 0.0) or (y2c < 0.0 and y2e > 0.0):
-                t_tp = _root(coef, k, r, 1, w1, w2, 0.0, tc, tend)
-            elif (
-                not split_checked
-                and y2c != 0.0
-                and hermite_hides_turning(y1c, y2c, y1e, y2e, (tend - tc) * h)
-            ):
-                # two turning points may hide inside: split at the velocity extremum
-                split_checked = True
-                m0 = (tend - tc) * h * y2c
-                m1 = (tend - tc) * h * y2e
-                qa = 6.0 * y1c + 3.0 * m0 - 6.0 * y1e + 3.0 * m1
-                qb = -6.0 * y1c - 4.0 * m0 + 6.0 * y1e - 2.0 * m1
-                tmid = tc + (tend - tc) * (-qb / (2.0 * qa))
-                vmid = _state(coef, k, r, w1, w2, tmid)[1]
-                if (vmid < 0.0) != (y2c < 0.0):
-                    tend = tmid
-                    continue
-            # -- where could the trajectory leave region r?
-            t_probe = t_tp if t_tp >= 0.0 else tend
-            if t_tp >= 0.0:
-                y1p = _row(coef, k, r, 0, w1, w2, t_tp)[0]
-            else:
-                y1p = y1e
+    while True:
+        nev += 1
+        if nev > MAX_EVENTS_PER_STEP:
+            return -1
+        # -- a velocity turning point inside (tc, tend)?
+        t_tp = -1.0
+        if (y2c > 0.0 and y2e < 0.0) or (y2c < 0.0 and y2e > 0.0):
+            t_tp = _root(coef, k, r, 1, w1, w2, 0.0, tc, tend, y2c, y2e)
+        elif (
+            not split_checked
+            and y2c != 0.0
+            and hermite_hides_turning(y1c, y2c, y1e, y2e, (tend - tc) * h)
+        ):
+            # two turning points may hide inside: split at the Hermite velocity extremum
+            split_checked = True
+            m0 = (tend - tc) * h * y2c
+            m1 = (tend - tc) * h * y2e
+            qa = 6.0 * y1c + 3.0 * m0 - 6.0 * y1e + 3.0 * m1
+            qb = -6.0 * y1c - 4.0 * m0 + 6.0 * y1e - 2.0 * m1
+            tmid = tc + (tend - tc) * (-qb / (2.0 * qa))
+            ymid, vmid = _state(coef, k, r, w1, w2, tmid)
+            if (vmid < 0.0) != (y2c < 0.0):
+                tend = tmid
+                y1e = ymid
+                y2e = vmid
+                continue
+        if t_tp >= 0.0:
+            y1p = _row(coef, k, r, 0, w1, w2, t_tp)[0]
             rp = region_of(y1p, b)
             if rp == r:
-                if t_tp >= 0.0:
-                    _turning_point(st, log, tau0 + t_tp * h, y1p, b)
-                    tc = t_tp
-                    y1c = y1p
-                    y2c = 0.0
-                    continue
-                # reached tend without event
-                tc = tend
-                y1c = y1e
-                y2c = y2e
-                if y1e < st[ST_YMIN]:
-                    st[ST_YMIN] = y1e
-                if y1e > st[ST_YMAX]:
-                    st[ST_YMAX] = y1e
-                if tend < tb:
-                    tend = tb
+                _turning_point(st, log, tau0 + t_tp * h, y1p, b)
+                tc = t_tp
+                y1c = y1p
+                y2c = 0.0
+                continue
+            t_hi = t_tp
+        else:
+            rp = region_of(y1e, b)
+            if rp == r:
+                if tend < 1.0:  # end of a split: go on to the step end
+                    tc = tend
+                    y1c = y1e
+                    y2c = y2e
+                    y1e, y2e = _endpoint(endmap, k, r, w1, w2)
+                    tend = 1.0
                     continue
                 break
-            # -- crossing of the boundary between r and rp inside (tc, t_probe)
-            if r == REGION_CONTACT or (r == REGION_FREE and rp == REGION_CONTACT):
-                bnd = b
-            else:
-                bnd = -b
-            t_c = _root(coef, k, r, 0, w1, w2, bnd, tc, t_probe)
-            y2x = _row(coef, k, r, 1, w1, w2, t_c)[0]
-            if b == 0.0:
-                r_new = REGION_CONTACT if y2x > 0.0 else REGION_BACK
-            elif r == REGION_FREE:
-                r_new = REGION_CONTACT if bnd > 0.0 else REGION_BACK
-            else:
-                r_new = REGION_FREE
-            if r_new == REGION_CONTACT:
-                st[ST_P] += 1.0
-                kind = EV_ENTER_CONTACT
-            elif r_new == REGION_BACK:
-                st[ST_Q] += 1.0
-                kind = EV_ENTER_BACK
-            elif r == REGION_CONTACT:
-                kind = EV_LEAVE_CONTACT
-            else:
-                kind = EV_LEAVE_BACK
-            _log_event(st, log, tau0 + t_c * h, bnd, y2x, kind)
-            # new virtual state in r_new:  Phi'(t_c) w' + c'(t_c) = (bnd, y2x)
-            q00, q01, q10, q11, d0, d1 = _affine(coef, k, r_new, t_c)
-            det = q00 * q11 - q01 * q10
-            u0 = bnd - d0
-            u1 = y2x - d1
-            nw1 = (q11 * u0 - q01 * u1) / det
-            nw2 = (-q10 * u0 + q00 * u1) / det
-            if want_stm:
-                p00, p01, p10, p11, _c0, _c1 = _affine(coef, k, r, t_c)
-                s00, s01, s10, s11 = saltation_matrix(bnd, y2x, r, r_new)
-                # A = S Phi_r(t_c) jw
-                a00 = p00 * j00 + p01 * j10
-                a01 = p00 * j01 + p01 * j11
-                a10 = p10 * j00 + p11 * j10
-                a11 = p10 * j01 + p11 * j11
-                b00 = s00 * a00 + s01 * a10
-                b01 = s00 * a01 + s01 * a11
-                b10 = s10 * a00 + s11 * a10
-                b11 = s10 * a01 + s11 * a11
-                # jw' = Phi_r'(t_c)^-1 A
-                j00 = (q11 * b00 - q01 * b10) / det
-                j01 = (q11 * b01 - q01 * b11) / det
-                j10 = (-q10 * b00 + q00 * b10) / det
-                j11 = (-q10 * b01 + q00 * b11) / det
-            w1 = nw1
-            w2 = nw2
-            r = r_new
-            tc = t_c
-            y1c = bnd
-            y2c = y2x
+            t_hi = tend
+            y1p = y1e
+        # -- crossing of the boundary between r and rp inside (tc, t_hi)
+        if r == REGION_CONTACT or (r == REGION_FREE and rp == REGION_CONTACT):
+            bnd = b
+        else:
+            bnd = -b
+        t_c = _root(coef, k, r, 0, w1, w2, bnd, tc, t_hi, y1c - bnd, y1p - bnd)
+        y2x = _row(coef, k, r, 1, w1, w2, t_c)[0]
+        if b == 0.0:
+            r_new = REGION_CONTACT if y2x > 0.0 else REGION_BACK
+        elif r == REGION_FREE:
+            r_new = REGION_CONTACT if bnd > 0.0 else REGION_BACK
+        else:
+            r_new = REGION_FREE
+        if r_new == REGION_CONTACT:
+            st[ST_P] += 1.0
+            kind = EV_ENTER_CONTACT
+        elif r_new == REGION_BACK:
+            st[ST_Q] += 1.0
+            kind = EV_ENTER_BACK
+        elif r == REGION_CONTACT:
+            kind = EV_LEAVE_CONTACT
+        else:
+            kind = EV_LEAVE_BACK
+        _log_event(st, log, tau0 + t_c * h, bnd, y2x, kind)
+        # new virtual state in r_new:  Phi'(t_c) w' + c'(t_c) = (bnd, y2x)
+        q00, q01, q10, q11, d0, d1 = _affine(coef, k, r_new, t_c)
+        det = q00 * q11 - q01 * q10
+        u0 = bnd - d0
+        u1 = y2x - d1
+        nw1 = (q11 * u0 - q01 * u1) / det
+        nw2 = (-q10 * u0 + q00 * u1) / det
+        if want_stm:
+            p00, p01, p10, p11, _c0, _c1 = _affine(coef, k, r, t_c)
+            s00, s01, s10, s11 = saltation_matrix(bnd, y2x, r, r_new)
+            # A = S Phi_r(t_c) jw
+            a00 = p00 * j00 + p01 * j10
+            a01 = p00 * j01 + p01 * j11
+            a10 = p10 * j00 + p11 * j10
+            a11 = p10 * j01 + p11 * j11
+            b00 = s00 * a00 + s01 * a10
+            b01 = s00 * a01 + s01 * a11
+            b10 = s10 * a00 + s11 * a10
+            b11 = s10 * a01 + s11 * a11
+            # jw' = Phi_r'(t_c)^-1 A
+            j00 = (q11 * b00 - q01 * b10) / det
+            j01 = (q11 * b01 - q01 * b11) / det
+            j10 = (-q10 * b00 + q00 * b10) / det
+            j11 = (-q10 * b01 + q00 * b11) / det
+        w1 = nw1
+        w2 = nw2
+        r = r_new
+        tc = t_c
+        y1c = bnd
+        y2c = y2x
+        y1e, y2e = _endpoint(endmap, k, r, w1, w2)
+        tend = 1.0
+        split_checked = False
     # end of the step: x = Phi_r(1) w + c_r(1), jac = Phi_r(1) jw
-    x1, x2 = _state(coef, k, r, w1, w2, 1.0)
-    x[0] = x1
-    x[1] = x2
+    x[0] = y1e
+    x[1] = y2e
+    if y1e < st[ST_YMIN]:
+        st[ST_YMIN] = y1e
+    if y1e > st[ST_YMAX]:
+        st[ST_YMAX] = y1e
     if want_stm:
-        p00, p01, p10, p11, _c0, _c1 = _affine(coef, k, r, 1.0)
-        jac[0, 0] = p00 * j00 + p01 * j10
-        jac[0, 1] = p00 * j01 + p01 * j11
-        jac[1, 0] = p10 * j00 + p11 * j10
-        jac[1, 1] = p10 * j01 + p11 * j11
+        e00 = endmap[k, r, 0, 0]
+        e01 = endmap[k, r, 0, 1]
+        e10 = endmap[k, r, 1, 0]
+        e11 = endmap[k, r, 1, 1]
+        jac[0, 0] = e00 * j00 + e01 * j10
+        jac[0, 1] = e00 * j01 + e01 * j11
+        jac[1, 0] = e10 * j00 + e11 * j10
+        jac[1, 1] = e10 * j01 + e11 * j11
     return r
