@@ -20,6 +20,7 @@ from .model import PARAMETERS, GearModel
 from .reference import reference_map
 from .shooting import PeriodicOrbit, characterise, orbit_label, shoot
 from .stroboscopic import Propagators, StrobeResult, propagators, strobe
+from .trajectory import Trajectory, simulate
 
 __version__ = "0.1.0"
 
@@ -52,4 +53,6 @@ __all__ = [
     "reference_map",
     "shoot",
     "strobe",
+    "simulate",
+    "Trajectory",
 ]

@@ -53,7 +53,7 @@ def default_steps(model: GearModel) -> int:
     return max(MIN_STEPS, math.ceil(model.period / MAX_STEP))
 
 
-@lru_cache(maxsize=512)
+@lru_cache(maxsize=128)
 def propagators(model: GearModel, n_steps: int | None = None) -> Propagators:
     """Build (and cache) the propagators of ``model`` on ``n_steps`` steps per period.
 
