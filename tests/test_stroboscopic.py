@@ -6,7 +6,7 @@ from scipy.optimize import brentq
 
 from conftest import linear_contact_orbit
 from geardyn import GearModel, reference_map, shoot, strobe
-from geardyn.kernels.layout import ST_GPLUS
+from geardyn.kernels.layout import EV_ENTER_BACK, EV_ENTER_CONTACT, EV_TURNING, ST_GPLUS
 from geardyn.kernels.periodmap import strobe_batch
 from geardyn.kernels.tables import build_tables
 from geardyn.stroboscopic import map_orbit, propagators
@@ -59,13 +59,21 @@ def test_matches_solve_ivp_reference(cases):
     assert worst_m <= 1e-7
 
 
-def test_impact_counts_match_reference_events(cases):
+def test_crossings_match_reference_events(cases):
+    """Every crossing of y1 = +-b is found, at the reference's time, with the right counts."""
     for model, y0, n in cases:
         res = strobe(model, y0, n)
+        _, _, log, _ = map_orbit(model, y0, n, monodromy=False)[1:]
+        crossings = log[log[:, 3] != EV_TURNING]
         _, _, events = reference_map(model, y0, n, max_step=model.period / 400)
-        # every located crossing alternates entry/exit; entries into contact are those at +b
-        # arriving from below
-        assert res.p + res.q <= len(events) <= res.p + res.q + 2 + abs(res.p - res.q) + 2 * n
+        assert len(crossings) == len(events)
+        if len(events):
+            ref = np.array(events)
+            np.testing.assert_allclose(crossings[:, 0], ref[:, 0], atol=1e-9)
+            np.testing.assert_array_equal(crossings[:, 1], ref[:, 1])
+        entries_plus = np.sum(crossings[:, 3] == EV_ENTER_CONTACT)
+        entries_minus = np.sum(crossings[:, 3] == EV_ENTER_BACK)
+        assert (res.p, res.q) == (entries_plus, entries_minus)
 
 
 def test_near_grazing_excursions_are_never_missed(cases):
