@@ -47,10 +47,30 @@ def as_count(value, name: str, minimum: int = 1) -> int:
     return value
 
 
+def as_real(value, name: str) -> float:
+    """A finite real number (bools refused; numpy scalars accepted)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real | np.floating | np.integer):
+        raise TypeError(f"{name} must be a real number, got {value!r} "
+                        f"({type(value).__name__})")
+    v = float(value)
+    if not np.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return v
+
+
 def as_positive(value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real | np.floating | np.integer):
         raise TypeError(f"{name} must be a real number, got {value!r}")
     v = float(value)
     if not (np.isfinite(v) and v > 0):
         raise ValueError(f"{name} must be finite and > 0, got {value!r}")
     return v
+
+
+def as_choice(value, name: str, choices, what: str = "a string", noun: str | None = None) -> str:
+    """One of ``choices`` (a string); the errors list them (``noun`` names the kind of value)."""
+    if not isinstance(value, str):
+        raise TypeError(f"{name} must be {what}, one of {list(choices)}, got {value!r}")
+    if value not in choices:
+        raise ValueError(f"unknown {noun or name} {value!r}: choose one of {list(choices)}")
+    return value

@@ -25,10 +25,10 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from numbers import Real
 
 import numpy as np
 
+from ._checks import as_real
 from .kernels.layout import N_PARAMS, P_B, P_CHI, P_COSB, P_OMEGA, P_PHI, P_WE, P_WM, P_ZETA
 
 #: validation rules: field -> (predicate, rule text)
@@ -45,16 +45,6 @@ _RULES = {
 
 #: the model fields, in order (also the parameters continuation and sweeps may vary)
 PARAMETERS = tuple(_RULES)
-
-
-def _check_real(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real | np.floating | np.integer):
-        raise TypeError(f"GearModel.{name} must be a real number, got {value!r} "
-                        f"({type(value).__name__})")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"GearModel.{name} must be finite, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -84,7 +74,7 @@ class GearModel:
 
     def __post_init__(self):
         for name, (ok, rule) in _RULES.items():
-            v = _check_real(name, getattr(self, name))
+            v = as_real(getattr(self, name), f"GearModel.{name}")
             if not ok(v):
                 raise ValueError(f"GearModel.{name} = {v!r} violates the rule {rule}")
             object.__setattr__(self, name, v)

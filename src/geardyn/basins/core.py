@@ -8,6 +8,7 @@ import time
 import numpy as np
 
 from .. import _checks
+from .._checks import as_choice
 from ..model import GearModel
 from .attractors import DIVERGED, SINK, UNRESOLVED, AttractorRegistry
 from .grid import Grid, check_resolution, check_window
@@ -22,11 +23,7 @@ DEFAULT_WINDOW = ((-1.5, 2.5), (-2.0, 2.0))
 
 
 def check_method(method) -> str:
-    if not isinstance(method, str):
-        raise TypeError(f"method must be a string, one of {list(METHODS)}, got {method!r}")
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}: choose one of {list(METHODS)}")
-    return method
+    return as_choice(method, "method", METHODS)
 
 
 def exact_mapper(model, grid, registry, **options) -> RecurrenceMapper:

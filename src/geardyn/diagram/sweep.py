@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _checks
+from .._checks import as_choice, as_real
 from ..kernels import sweep as K
 from ..model import PARAMETERS, GearModel
 from ..storage import ChunkStore, canonical
@@ -142,20 +143,7 @@ def check_values(values, name: str = "values") -> np.ndarray:
 
 
 def check_param(param) -> str:
-    if not isinstance(param, str):
-        raise TypeError(f"param must be a GearModel field name (str), got {param!r}")
-    if param not in PARAMETERS:
-        raise ValueError(f"unknown parameter {param!r}; the parameters are {list(PARAMETERS)}")
-    return param
-
-
-def _as_real(value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return v
+    return as_choice(param, "param", PARAMETERS, "a GearModel field name (str)", "parameter")
 
 
 def make_settings(model, param, values, *, ics=None, grid=(5, 5), box=None, random=None,
@@ -187,7 +175,7 @@ def make_settings(model, param, values, *, ics=None, grid=(5, 5), box=None, rand
         raise ValueError(f"max_period = {max_period} needs record >= 2 * max_period = "
                          f"{2 * max_period} recorded periods, got record = {record}")
     period_tol = _checks.as_positive(period_tol, "period_tol")
-    settle_tol = _as_real(settle_tol, "settle_tol")
+    settle_tol = as_real(settle_tol, "settle_tol")
     if settle_tol < 0:
         raise ValueError(f"settle_tol must be >= 0 (0 disables early settling), got "
                          f"{settle_tol!r}")
@@ -660,7 +648,7 @@ def bifurcation_diagram(model: GearModel, param: str = "Omega", values=None, *, 
                       record=record, lle_periods=lle_periods, grid_lle_periods=grid_lle_periods,
                       max_period=max_period, period_tol=period_tol, settle_tol=settle_tol,
                       bound=bound, chunk=chunk, max_transient=max_transient)
-    _as_real(chaos_margin, "chaos_margin")
+    as_real(chaos_margin, "chaos_margin")
     for name, v in (("match_tol", match_tol), ("cloud_tol", cloud_tol)):
         _checks.as_positive(v, name)
     sink = MemorySink() if store is None else \

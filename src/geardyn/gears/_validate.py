@@ -7,16 +7,12 @@ import numbers
 
 import numpy as np
 
+from .._checks import as_real
+
 
 def real(owner: str, name: str, value) -> float:
     """A finite real number (bools refused)."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real | np.floating | np.integer):
-        raise TypeError(f"{owner}.{name} must be a real number, got {value!r} "
-                        f"({type(value).__name__})")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{owner}.{name} must be finite, got {value!r}")
-    return v
+    return as_real(value, f"{owner}.{name}")
 
 
 def whole(owner: str, name: str, value, minimum: int) -> int:

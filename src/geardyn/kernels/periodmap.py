@@ -41,6 +41,25 @@ def reset_stats(st, y1):
 
 
 @njit(cache=True)
+def _load(x, jac, st):
+    """The step loop's local scalars from the state, tangent-map and statistics arrays."""
+    return x[0], x[1], jac[0, 0], jac[0, 1], jac[1, 0], jac[1, 1], st[ST_YMIN], st[ST_YMAX]
+
+
+@njit(cache=True)
+def _store(x, jac, st, x1, x2, j00, j01, j10, j11, ymin, ymax):
+    """Write the step loop's local scalars back (inverse of ``_load``)."""
+    x[0] = x1
+    x[1] = x2
+    jac[0, 0] = j00
+    jac[0, 1] = j01
+    jac[1, 0] = j10
+    jac[1, 1] = j11
+    st[ST_YMIN] = ymin
+    st[ST_YMAX] = ymax
+
+
+@njit(cache=True)
 def run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound, trace):
     """Advance ``x`` (in place) over the ``n_steps`` grid steps of one period from region ``r``.
 
@@ -51,14 +70,7 @@ def run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound, tra
     """
     n_steps = endmap.shape[0]
     tracing = trace.shape[0] == n_steps
-    x1 = x[0]
-    x2 = x[1]
-    j00 = jac[0, 0]
-    j01 = jac[0, 1]
-    j10 = jac[1, 0]
-    j11 = jac[1, 1]
-    ymin = st[ST_YMIN]
-    ymax = st[ST_YMAX]
+    x1, x2, j00, j01, j10, j11, ymin, ymax = _load(x, jac, st)
     for k in range(n_steps):
         e00 = endmap[k, r, 0, 0]
         e01 = endmap[k, r, 0, 1]
@@ -81,23 +93,9 @@ def run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound, tra
             elif n1 > ymax:
                 ymax = n1
         else:
-            x[0] = x1
-            x[1] = x2
-            jac[0, 0] = j00
-            jac[0, 1] = j01
-            jac[1, 0] = j10
-            jac[1, 1] = j11
-            st[ST_YMIN] = ymin
-            st[ST_YMAX] = ymax
+            _store(x, jac, st, x1, x2, j00, j01, j10, j11, ymin, ymax)
             r = resolve_step(coef, endmap, k, h, b, x, r, jac, want_stm, st, log, tau0 + k * h)
-            x1 = x[0]
-            x2 = x[1]
-            j00 = jac[0, 0]
-            j01 = jac[0, 1]
-            j10 = jac[1, 0]
-            j11 = jac[1, 1]
-            ymin = st[ST_YMIN]
-            ymax = st[ST_YMAX]
+            x1, x2, j00, j01, j10, j11, ymin, ymax = _load(x, jac, st)
             if r < 0:
                 st[ST_STATUS] = STATUS_EVENT_OVERFLOW
                 break
@@ -108,14 +106,7 @@ def run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound, tra
             st[ST_STATUS] = STATUS_DIVERGENT
             r = -1
             break
-    x[0] = x1
-    x[1] = x2
-    jac[0, 0] = j00
-    jac[0, 1] = j01
-    jac[1, 0] = j10
-    jac[1, 1] = j11
-    st[ST_YMIN] = ymin
-    st[ST_YMAX] = ymax
+    _store(x, jac, st, x1, x2, j00, j01, j10, j11, ymin, ymax)
     return r
 
 
