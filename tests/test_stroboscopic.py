@@ -207,3 +207,24 @@ def test_bad_arguments(kw, exc, match):
 def test_model_type_checked():
     with pytest.raises(TypeError, match="GearModel"):
         strobe({"b": 0.6}, [0.0, 0.0])
+
+
+def test_simulate_dense_output_is_exact_and_located():
+    from geardyn import simulate
+
+    a = GearModel.seed_study(Omega=0.61)
+    orb = shoot(a, (1.0, -0.5))  # 1-1-0: one separation and one impact per period
+    traj = simulate(a, orb.y0, 2, samples_per_period=50)
+    assert traj.status == 0 and traj.y.shape == (101, 2)
+    np.testing.assert_allclose(traj.tau[-1], 2 * a.period)
+    np.testing.assert_allclose(traj.poincare, [orb.y0, orb.y0, orb.y0], atol=1e-10)
+    # samples are exact states, not interpolants: a finer grid reproduces them
+    fine = simulate(a, orb.y0, 2, samples_per_period=150)
+    np.testing.assert_allclose(fine.y[::3], traj.y, atol=1e-12)
+    kinds = traj.events[:, 3]
+    assert np.sum(kinds == EV_ENTER_CONTACT) == 2
+    impacts = traj.events[kinds == EV_ENTER_CONTACT]
+    np.testing.assert_allclose(impacts[:, 1], a.b)
+    assert np.all(impacts[:, 2] > 0)  # entering contact moving upwards
+    with pytest.raises(ValueError, match="samples_per_period must be >= 2"):
+        simulate(a, orb.y0, 1, samples_per_period=1)

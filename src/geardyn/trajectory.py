@@ -39,15 +39,12 @@ class Trajectory:
     y: np.ndarray
     events: np.ndarray
     status: int
+    samples_per_period: int
 
     @property
     def poincare(self) -> np.ndarray:
         """States at tau = k T (the stroboscopic points), the initial state first."""
         return self.y[:: self.samples_per_period]
-
-    @property
-    def samples_per_period(self) -> int:
-        return int(round(self.model.period / (self.tau[1] - self.tau[0])))
 
 
 def simulate(model: GearModel, y0, periods: int = 1, *, samples_per_period: int = 256,
@@ -70,7 +67,7 @@ def simulate(model: GearModel, y0, periods: int = 1, *, samples_per_period: int 
         res = strobe(model, x, transient, bound=bound)
         if res.status != L.STATUS_OK:
             return Trajectory(model, np.array([0.0]), res.y[None, :], np.empty((0, 4)),
-                              int(res.status))
+                              int(res.status), samples_per_period)
         x = res.y
     # exact propagators on a grid that is a multiple of the requested sampling
     mult = -(-propagators(model).n_steps // samples_per_period)
@@ -80,4 +77,4 @@ def simulate(model: GearModel, y0, periods: int = 1, *, samples_per_period: int 
                                             max_events)
     tau = np.arange(n_done + 1) * prop.h
     return Trajectory(model, tau[::stride], ys[: n_done + 1][::stride], log,
-                      int(st[L.ST_STATUS]))
+                      int(st[L.ST_STATUS]), samples_per_period)
