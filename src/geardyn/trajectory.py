@@ -25,13 +25,15 @@ EVENT_NAMES = {
 }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Trajectory:
-    """Exact samples ``y[j] = (y1, y2)(tau[j])`` and the event log.
+    """Exact samples ``y[j] = (y1, y2)(tau[j])`` over ``n_periods`` periods and the event log.
 
-    ``events`` has rows ``(tau, y1, y2, kind)`` with ``kind`` one of ``EVENT_NAMES``; crossing
-    rows carry the velocity at the crossing (impact velocity), turning points ``y2 = 0``.
-    ``status`` is 0, or 1 (divergent) / 2 (chattering) with the samples up to that point.
+    ``tau`` starts at 0 (the section after the transient) with ``samples_per_period`` samples per
+    period.  ``events`` has rows ``(tau, y1, y2, kind)`` with ``kind`` one of ``EVENT_NAMES``;
+    crossing rows carry the velocity at the crossing (impact velocity), turning points
+    ``y2 = 0``.  ``status`` is 0, or 1 (divergent) / 2 (chattering) with the samples up to that
+    point.
     """
 
     model: GearModel
@@ -40,6 +42,15 @@ class Trajectory:
     events: np.ndarray
     status: int
     samples_per_period: int
+    n_periods: int
+
+    @property
+    def ok(self) -> bool:
+        return self.status == L.STATUS_OK
+
+    @property
+    def y_end(self) -> np.ndarray:
+        return self.y[-1].copy()
 
     @property
     def poincare(self) -> np.ndarray:
@@ -47,9 +58,12 @@ class Trajectory:
         return self.y[:: self.samples_per_period]
 
 
+#: dense grids are large and a sweep uses each once: build them outside the LRU cache
+_dense_propagators = propagators.__wrapped__
+
+
 def simulate(model: GearModel, y0, periods: int = 1, *, samples_per_period: int = 256,
-             transient: int = 0, bound: float = DEFAULT_BOUND,
-             max_events: int = 100_000) -> Trajectory:
+             transient: int = 0, bound: float = DEFAULT_BOUND) -> Trajectory:
     """Integrate ``periods`` periods (after discarding ``transient`` periods) with dense output.
 
     Returns a ``Trajectory`` sampled ``samples_per_period`` times per period (exact states, not
@@ -67,14 +81,19 @@ def simulate(model: GearModel, y0, periods: int = 1, *, samples_per_period: int 
         res = strobe(model, x, transient, bound=bound)
         if res.status != L.STATUS_OK:
             return Trajectory(model, np.array([0.0]), res.y[None, :], np.empty((0, 4)),
-                              int(res.status), samples_per_period)
+                              int(res.status), samples_per_period, periods)
         x = res.y
     # exact propagators on a grid that is a multiple of the requested sampling
     mult = -(-propagators(model).n_steps // samples_per_period)
-    prop = propagators(model, samples_per_period * mult)
+    prop = _dense_propagators(model, samples_per_period * mult)
     stride = prop.n_steps // samples_per_period
-    ys, n_done, st, log = sample_trajectory(*prop.args, np.ascontiguousarray(x), periods, bound,
-                                            max_events)
+    capacity = 64 * periods + 64
+    while True:
+        ys, n_done, st, log = sample_trajectory(*prop.args, np.ascontiguousarray(x), periods,
+                                                bound, capacity)
+        if int(st[L.ST_NLOG]) <= capacity:
+            break
+        capacity = int(st[L.ST_NLOG]) + 16
     tau = np.arange(n_done + 1) * prop.h
     return Trajectory(model, tau[::stride], ys[: n_done + 1][::stride], log,
-                      int(st[L.ST_STATUS]), samples_per_period)
+                      int(st[L.ST_STATUS]), samples_per_period, periods)

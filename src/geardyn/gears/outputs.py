@@ -2,8 +2,8 @@
 
 A trajectory is computed exactly with the foundation kernels: ``geardyn.strobe`` discards the
 transient (whole periods, so the recorded window starts at the section ``tau = 0 mod T``),
-then ``geardyn.kernels.periodmap.sample_trajectory`` gives the exact state at every point
-``tau = j h`` of a fine grid and the event log (contact entries and exits with their exact
+then ``geardyn.simulate`` gives the exact state at every point ``tau = j h`` of a fine grid and
+the event log (contact entries and exits with their exact
 times and crossing velocities, velocity turning points).
 
 Dimensionless outputs (``Response``), with ``f`` the dead zone and ``kappa = 1 + chi cos(Omega
@@ -33,9 +33,10 @@ import numpy as np
 
 from .. import _checks
 from ..kernels import layout as L
-from ..kernels.periodmap import sample_trajectory
 from ..model import GearModel
-from ..stroboscopic import DEFAULT_BOUND, propagators, strobe
+from ..stroboscopic import DEFAULT_BOUND
+from ..trajectory import Trajectory
+from ..trajectory import simulate as dense_trajectory
 from .geometry import HelicalPair
 from .operating import Conventions, OperatingPoint, Scaling
 
@@ -43,7 +44,6 @@ __all__ = ["Response", "SpeedSweep", "Trajectory", "response", "run_up_down", "s
            "speed_sweep", "static_state", "sweep_models"]
 
 DEFAULT_STEPS = 256
-_build_propagators = getattr(propagators, "__wrapped__", propagators)
 MAX_DETECTED_PERIOD = 8
 
 
@@ -54,66 +54,15 @@ def static_state(model: GearModel) -> np.ndarray:
     return np.array([model.b + w if w >= 0 else -model.b + w, 0.0])
 
 
-@dataclass(frozen=True, eq=False)
-class Trajectory:
-    """A dense exact trajectory over ``n_periods`` excitation periods (after a transient).
-
-    ``tau`` (N,) and ``y`` (N, 2) on the grid ``tau = j h`` (``n_steps`` per period), starting at
-    ``tau = 0`` of the recorded window; ``events`` rows ``(tau, y1, y2, kind)`` (``EV_*`` kinds
-    of ``geardyn.kernels.layout``); ``status`` 0 ok, else divergent / chattering (``y`` then
-    holds NaN after the failure).
-    """
-
-    model: GearModel
-    tau: np.ndarray
-    y: np.ndarray
-    events: np.ndarray
-    n_periods: int
-    n_steps: int
-    status: int
-
-    @property
-    def y_end(self) -> np.ndarray:
-        return self.y[-1].copy()
-
-    @property
-    def poincare(self) -> np.ndarray:
-        """States at the sections ``tau = j T``, j = 0..n_periods."""
-        return self.y[:: self.n_steps]
-
-    @property
-    def ok(self) -> bool:
-        return self.status == L.STATUS_OK
-
-
 def simulate(model: GearModel, y0=None, *, transient: int = 200, periods: int = 32,
              n_steps: int = DEFAULT_STEPS, bound: float = DEFAULT_BOUND) -> Trajectory:
-    """Discard ``transient`` periods from ``y0`` (default ``static_state``), then sample
-    ``periods`` periods exactly on ``n_steps`` grid points per period."""
+    """``geardyn.simulate`` with the engineering defaults: start from ``static_state`` unless
+    ``y0`` is given, discard ``transient`` periods, sample ``periods`` periods exactly on
+    ``n_steps`` grid points per period."""
     _checks.require_model(model)
-    y = static_state(model) if y0 is None else _checks.as_states(y0)[0][0]
-    transient = _checks.as_count(transient, "transient", 0)
-    periods = _checks.as_count(periods, "periods", 1)
-    n_steps = _checks.as_count(n_steps, "n_steps", 2)
-    if transient > 0:
-        res = strobe(model, y, transient, bound=bound)
-        if res.status != L.STATUS_OK:
-            nan = np.full((1, 2), np.nan)
-            return Trajectory(model, np.zeros(1), nan, np.empty((0, 4)), periods, n_steps,
-                              int(res.status))
-        y = np.asarray(res.y, dtype=float)
-    # dense grids are large (n_steps x 3 x 23 x 2 x 3 doubles, ~0.85 MB at 256 steps) and a
-    # sweep uses each model once: build them outside propagators()' 512-entry LRU cache
-    prop = _build_propagators(model, n_steps)
-    capacity = 64 * periods + 64
-    while True:
-        states, n_done, st, log = sample_trajectory(*prop.args, np.ascontiguousarray(y),
-                                                    periods, bound, capacity)
-        if int(st[L.ST_NLOG]) <= capacity:
-            break
-        capacity = int(st[L.ST_NLOG]) + 16
-    tau = np.arange(states.shape[0]) * prop.h
-    return Trajectory(model, tau, states, log, periods, prop.n_steps, int(st[L.ST_STATUS]))
+    y = static_state(model) if y0 is None else y0
+    return dense_trajectory(model, y, periods, samples_per_period=n_steps, transient=transient,
+                            bound=bound)
 
 
 def _region_times(traj: Trajectory) -> tuple[float, float, float]:
