@@ -1,0 +1,1 @@
+"""geardyn command-line interface (click commands; the group lives in ``geardyn.cli.main``)."""
