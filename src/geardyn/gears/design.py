@@ -141,10 +141,12 @@ def _one_of(name_a, a, name_b, b, what):
 
 
 def design_axes(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
-                backlash_um=None, b=None, conventions: Conventions | None = None) -> MapAxes:
+                backlash_um=None, b=None, conventions: Conventions | None = None,
+                chi: float | None = None) -> MapAxes:
     """Validate and convert the axes of a map: speeds in rpm or Omega, backlash in um (of
     ``op.backlash_kind``) or b.  Both ends of both axes go through ``Scaling.model``, so the
-    unit checks of ``geardyn.gears`` (with their hints) apply."""
+    unit checks of ``geardyn.gears`` (with their hints) apply.  ``chi`` overrides the pair's
+    stiffness fluctuation (e.g. 0 for a study without parametric excitation)."""
     if not isinstance(pair, HelicalPair):
         raise TypeError(f"pair must be a HelicalPair, got {type(pair).__name__}")
     if not isinstance(op, OperatingPoint):
@@ -174,9 +176,11 @@ def design_axes(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
         bl_um = np.asarray(sc.backlash_of_b(bv, op.backlash_kind), dtype=float)
     for r in {float(rpm_v[0]), float(rpm_v[-1])}:
         for v in {float(bl_um[0]), float(bl_um[-1])}:
-            sc.model(r, v, op.te_amplitude_um, op.zeta, backlash_kind=op.backlash_kind)
+            op.replace(speed_rpm=r, backlash_um=v)  # the field checks, with their hints
+            sc.model(r, v, op.te_amplitude_um, op.zeta, backlash_kind=op.backlash_kind,
+                     chi=chi)
     base = sc.model(float(rpm_v[0]), float(bl_um[0]), op.te_amplitude_um, op.zeta,
-                    backlash_kind=op.backlash_kind)
+                    backlash_kind=op.backlash_kind, chi=chi)
     return MapAxes(sc, rpm_v, om, bl_um, bv, op.backlash_kind, op.te_amplitude_um, op.zeta,
                    base)
 
@@ -301,7 +305,8 @@ def _row_piece(settings: MapSettings, j: int) -> dict:
 
 # -- the map --------------------------------------------------------------------------------------
 def design_map(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
-               backlash_um=None, b=None, conventions: Conventions | None = None, ics=None,
+               backlash_um=None, b=None, conventions: Conventions | None = None,
+               chi: float | None = None, ics=None,
                sweeps=("up", "down"), transient: int = 300, record: int = 64,
                lle_periods: int = 300, grid_lle_periods: int | None = None,
                max_period: int = 16, period_tol: float = 1e-6, settle_tol: float = 1e-10,
@@ -315,6 +320,7 @@ def design_map(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
     ----------
     rpm / omega : the speed axis (pinion speed [rpm] or Omega; increasing), exactly one.
     backlash_um / b : the backlash axis (um of ``op.backlash_kind``, or b), exactly one.
+    chi : override of the pair's stiffness fluctuation (default: the pair's value).
     ics : initial conditions per point: an int n (n x n grid), a pair (n1, n2), or an (m, 2)
         array of states; default 3 x 3 in the diagram's default box.
     sweeps, transient, record, lle_periods, grid_lle_periods, max_period, period_tol,
@@ -330,7 +336,7 @@ def design_map(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
     from .. import scaleout
 
     ax = design_axes(pair, op, rpm=rpm, omega=omega, backlash_um=backlash_um, b=b,
-                     conventions=conventions)
+                     conventions=conventions, chi=chi)
     ics_s = _ics_setting(ics)
     if isinstance(sweeps, str):
         sweeps = (sweeps,)
@@ -399,13 +405,20 @@ def _assemble_map(ax: MapAxes, settings: MapSettings, s0, sink, op, pair, stats,
     sc = ax.scaling
     data["dte_min_um"] = (("b", "Omega", "run"), data["y1_min"][1] * sc.bc_um)
     data["dte_max_um"] = (("b", "Omega", "run"), data["y1_max"][1] * sc.bc_um)
-    y_start = np.full((len(kinds), 2), np.nan)
-    if len(s0.ics):
-        y_start[:len(s0.ics)] = np.array(s0.ics)
+    # grid ICs per row (the default box depends on b; sweeps start from the static state)
+    from ..diagram.sweep import initial_conditions
+
+    y_start = np.full((len(ax.b), len(kinds), 2), np.nan)
+    for j, bj in enumerate(ax.b):
+        if isinstance(settings.ics[0], int):
+            ic = initial_conditions(ax.base.replace(b=float(bj)), grid=settings.ics)
+        else:
+            ic = np.array(settings.ics)
+        y_start[j, :len(ic)] = ic
     coords = {
         "b": ax.b, "Omega": ax.Omega, "run": np.arange(len(kinds)),
-        "kind": ("run", np.array(kinds)), "y1_start": ("run", y_start[:, 0]),
-        "y2_start": ("run", y_start[:, 1]),
+        "kind": ("run", np.array(kinds)), "y1_start": (("b", "run"), y_start[..., 0]),
+        "y2_start": (("b", "run"), y_start[..., 1]),
         "backlash_um": ("b", ax.backlash_um),
         "backlash_transverse_um": ("b", np.asarray(sc.transverse_backlash_um(
             ax.backlash_um, ax.backlash_kind), dtype=float)),
@@ -586,7 +599,8 @@ def _curves_piece(model, omega_lo: float, omega_hi: float, max_period: int) -> l
 
 def bifurcation_curves(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
                        backlash_um=None, b=None, conventions: Conventions | None = None,
-                       max_period: int = 1, scheduler="serial", workers: int = 2):
+                       chi: float | None = None, max_period: int = 1, scheduler="serial",
+                       workers: int = 2):
     """SN, PD, NS, GR and GR-SN points of the period-1 branch (and, with ``max_period`` >= 2,
     of the branches born at its period doublings) over the speed range, one continuation per
     backlash value (two-parameter tracing by repeated one-parameter continuation).
@@ -600,7 +614,7 @@ def bifurcation_curves(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega
     from .. import scaleout
 
     ax = design_axes(pair, op, rpm=rpm, omega=omega, backlash_um=backlash_um, b=b,
-                     conventions=conventions)
+                     conventions=conventions, chi=chi)
     max_period = _checks.as_count(max_period, "max_period", 1)
     lo, hi = float(ax.Omega[0]), float(ax.Omega[-1])
     if hi <= lo:
@@ -642,7 +656,8 @@ def bifurcation_curves(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega
 # -- basin robustness -----------------------------------------------------------------------------
 def basin_robustness(pair: HelicalPair, op: OperatingPoint, *, rpm=None, desired: str | None
                      = None, radii=None, window=None, resolution=(100, 100),
-                     method: str = "recurrence", conventions: Conventions | None = None):
+                     method: str = "recurrence", conventions: Conventions | None = None,
+                     chi: float | None = None):
     """Basin robustness of the desired attractor around the operating point.
 
     ``rpm``: the speeds to examine (default: ``op.speed_rpm``); ``desired``: the label of the
@@ -651,7 +666,7 @@ def basin_robustness(pair: HelicalPair, op: OperatingPoint, *, rpm=None, desired
     on ``resolution`` cells of ``window`` (default ``y1`` in ``[-b - 1, b + Wm/cos + 1.5]``,
     ``y2`` in ``[-2, 2]``); for each radius r in ``radii`` (dimensionless, default 0.05..1)
     the fraction of the cells within ``|y - y*|_inf <= r`` of any Poincare point ``y*`` of the
-    desired attractor that lie in its basin.
+    desired attractor (at least the cell holding ``y*``) that lie in its basin.
 
     Returns ``(xarray.Dataset, {rpm: BasinResult})``: ``fraction (rpm, radius)``,
     ``basin_fraction (rpm)`` (share of the whole window), ``desired (rpm)``,
@@ -677,7 +692,7 @@ def basin_robustness(pair: HelicalPair, op: OperatingPoint, *, rpm=None, desired
     results = {}
     for i, r in enumerate(rpms):
         m = sc.model(float(r), op.backlash_um, op.te_amplitude_um, op.zeta,
-                     backlash_kind=op.backlash_kind)
+                     backlash_kind=op.backlash_kind, chi=chi)
         ystat = m.b + m.Wm / m.cos_beta
         win = window if window is not None else ((-m.b - 1.0, ystat + 1.5), (-2.0, 2.0))
         res = _basins(m, window=win, resolution=resolution, method=method, saddles=False,
@@ -702,12 +717,14 @@ def basin_robustness(pair: HelicalPair, op: OperatingPoint, *, rpm=None, desired
         whole[i] = float(np.mean(res.labels == target.index))
         pts = np.atleast_2d(target.points)
         Y1, Y2 = np.meshgrid(y1, y2, indexing="ij")
-        dist = np.full(Y1.shape, np.inf)
-        for pt in pts:
-            dist = np.minimum(dist, np.maximum(np.abs(Y1 - pt[0]), np.abs(Y2 - pt[1])))
+        d2 = (g.hi2 - g.lo2) / g.n2
         mine = res.labels == target.index
         for k, rad in enumerate(radii):
-            inside = dist <= rad
+            # cells whose centre is within r (at least the cell holding the point)
+            inside = np.zeros(Y1.shape, dtype=bool)
+            for pt in pts:
+                inside |= (np.abs(Y1 - pt[0]) <= max(rad, 0.5 * g.d1)) & \
+                    (np.abs(Y2 - pt[1]) <= max(rad, 0.5 * d2))
             frac[i, k] = float(mine[inside].mean()) if inside.any() else np.nan
     robust = np.array([float(radii[np.flatnonzero(f >= 0.95)].max())
                        if np.any(f >= 0.95) else 0.0 for f in np.nan_to_num(frac)])

@@ -1,0 +1,194 @@
+"""Design maps: classification confirmed by shooting, physical/dimensionless coordinates,
+danger zones, continuation curves against the seed study, basin robustness, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import geardyn
+from geardyn.gears import HelicalPair, OperatingPoint, torque_of_Wm
+from geardyn.gears import design as D
+
+PAIR = HelicalPair.seed_table2()
+OP = OperatingPoint(torque_Nm=17.0, speed_rpm=6000.0, backlash_um=8.0, te_amplitude_um=1.5,
+                    zeta=0.04, bc_um=10.0)
+FAST = {"transient": 200, "record": 32, "lle_periods": 100, "max_period": 16}
+
+
+@pytest.fixture(scope="module")
+def small_map():
+    return D.design_map(PAIR, OP, rpm=np.linspace(3000, 16000, 14), backlash_um=[4.0, 12.0],
+                        scheduler="serial", **FAST)
+
+
+def test_map_layout_and_coordinates(small_map):
+    dm = small_map
+    assert dict(dm.sizes) == {"b": 2, "Omega": 14, "run": 11}
+    sc = OP.scaling(PAIR)
+    np.testing.assert_allclose(dm["Omega"].values, sc.omega_of_rpm(dm["rpm"].values),
+                               rtol=1e-14)
+    np.testing.assert_allclose(dm["b"].values, sc.b_of_backlash(dm["backlash_um"].values),
+                               rtol=1e-14)
+    np.testing.assert_allclose(dm["mesh_frequency_hz"].values, 25 * dm["rpm"].values / 60)
+    assert list(dm["kind"].values) == ["grid"] * 9 + ["up", "down"]
+    assert dm.attrs["Wm"] == pytest.approx(sc.Wm) and dm.attrs["torque_Nm"] == 17.0
+    # the point reductions agree with the runs
+    for j in range(2):
+        for i in range(14):
+            pt = dm.isel(b=j, Omega=i)
+            att = pt["attractor"].values
+            assert int(pt["n_attractors"]) == np.unique(att[att >= 0]).size
+            assert bool(pt["chaos"]) == bool(np.any(pt["motion_name"].values == "chaotic"))
+            assert bool(pt["double_sided"]) == bool(np.any((pt["q"].values > 0)
+                                                           & (att >= 0)))
+            assert int(pt["worst_response"]) == int(pt["response_run"].max())
+            assert float(pt["max_lle"]) == pytest.approx(float(np.nanmax(pt["lle"].values)))
+    # same dimensionless map when the axes are given as Omega and b
+    dm2 = D.design_map(PAIR, OP, omega=dm["Omega"].values[:4], b=dm["b"].values[:1],
+                       scheduler="serial", **FAST)
+    np.testing.assert_allclose(dm2["rpm"].values, dm["rpm"].values[:4], rtol=1e-12)
+    np.testing.assert_array_equal(dm2["label"].values, dm["label"].values[:1, :4])
+
+
+def test_classification_confirmed_by_shooting(small_map):
+    dm = small_map
+    checked = 0
+    for j in range(dm.sizes["b"]):
+        base = OP.scaling(PAIR).model(float(dm["rpm"][0]), float(dm["backlash_um"][j]),
+                                      OP.te_amplitude_um, OP.zeta)
+        for i in range(0, dm.sizes["Omega"], 2):
+            pt = dm.isel(b=j, Omega=i)
+            r = int(pt["dominant_run"])
+            n = int(pt["period"].values[r])
+            if n == 0 or pt["kind"].values[r] != "grid":
+                continue
+            m = base.replace(Omega=float(pt["Omega"]))
+            y0 = [float(pt["y1_start"].values[r]), float(pt["y2_start"].values[r])]
+            y_end = geardyn.strobe(m, y0, FAST["transient"] + FAST["record"]).y
+            orbit = geardyn.shoot(m, np.ravel(y_end), period=n)
+            assert orbit.converged and orbit.stable
+            assert orbit.label == str(pt["dominant_label"].values)
+            code = D.response_class(n, orbit.p, orbit.q, 0)
+            assert int(code) == int(pt["response"])
+            checked += 1
+    assert checked >= 6
+
+
+def test_chi0_heavy_load_is_period1_without_impacts():
+    op = OP.replace(torque_Nm=300.0, te_amplitude_um=0.5)
+    dm = D.design_map(PAIR, op, rpm=np.linspace(3000, 16000, 6), backlash_um=[8.0], chi=0.0,
+                      scheduler="serial", ics=2, **FAST)
+    assert set(dm["dominant_label"].values.ravel()) == {"1-0-0"}
+    assert np.all(dm["response_name"].values == "no impact")
+    assert np.all(dm["n_attractors"].values == 1)
+    assert np.all(dm["max_lle"].values < 0)
+    assert D.danger_zones(dm) == []
+    # shooting: a stable non-impacting period-1 orbit at every speed
+    for om in dm["Omega"].values:
+        m = op.scaling(PAIR).model(5000.0, 8.0, 0.5, 0.04, chi=0.0).replace(Omega=float(om))
+        orbit = geardyn.shoot(m, [m.b + m.Wm / m.cos_beta, 0.0])
+        assert orbit.stable and orbit.label == "1-0-0" and orbit.y1_min > m.b
+
+
+def _flag_ds(rpm, **flags):
+    n = len(rpm)
+    data = {k: (("b", "Omega"), np.zeros((1, n), dtype=bool)) for k in
+            ("chaos", "coexistence", "double_sided", "divergent")}
+    for k, idx in flags.items():
+        data[k][1][0, idx] = True
+    return xr.Dataset(data, coords={"b": [0.4], "Omega": np.asarray(rpm) / 10000.0,
+                                    "rpm": ("Omega", np.asarray(rpm, float)),
+                                    "backlash_um": ("b", [8.0])})
+
+
+def test_danger_zones_merge_reasons_and_bands():
+    rpm = np.arange(1000.0, 2100.0, 100.0)  # 11 speeds
+    ds = _flag_ds(rpm, chaos=[3, 4], coexistence=[2, 3], double_sided=[8], divergent=[10])
+    zones = D.danger_zones(ds)
+    assert [(z.rpm_lo, z.rpm_hi) for z in zones] == [(1200, 1400), (1800, 1800), (2000, 2000)]
+    z = zones[0]
+    assert (z.band_lo, z.band_hi) == (1150, 1450)
+    assert z.reasons == ("chaos", "coexistence")
+    assert z.parts == {"chaos": [(1300.0, 1400.0)], "coexistence": [(1200.0, 1300.0)]}
+    assert z.n_points == 3
+    assert zones[1].reasons == ("double-sided",) and zones[2].band_hi == 2000  # axis end
+    merged = D.danger_zones(ds, merge_rpm=250)
+    assert [(z.rpm_lo, z.rpm_hi) for z in merged] == [(1200, 1400), (1800, 2000)]
+    only = D.danger_zones(ds, reasons=("chaos",))
+    assert [(z.rpm_lo, z.rpm_hi) for z in only] == [(1300, 1400)]
+    assert D.danger_zones(_flag_ds(rpm)) == []
+    text = D.format_danger_zones(zones)
+    assert "1200 -     1400 rpm" in text and "chaos, coexistence" in text
+    with pytest.raises(ValueError, match="unknown danger reason"):
+        D.danger_zones(ds, reasons=("noise",))
+
+
+def test_danger_zones_of_a_computed_line(small_map):
+    zones = D.danger_zones(small_map, backlash_um=12.0)
+    row = small_map.sel(b=small_map["b"].values[1])
+    flagged = (row["chaos"] | row["coexistence"] | row["double_sided"] | row["divergent"])
+    rpm = row["rpm"].values
+    covered = np.zeros(rpm.size, bool)
+    for z in zones:
+        covered |= (rpm >= z.rpm_lo) & (rpm <= z.rpm_hi)
+    np.testing.assert_array_equal(covered, flagged.values)
+    assert zones, "b = 12 um crosses the resonance region: expected danger zones"
+
+
+def test_bifurcation_curves_reproduce_the_seed_study():
+    bc = 10.0
+    op = OP.replace(torque_Nm=torque_of_Wm(PAIR, 0.15, bc), te_amplitude_um=1.5, bc_um=bc)
+    cv = D.bifurcation_curves(PAIR, op, omega=[0.2, 2.0], b=[0.6], chi=0.1)
+    m = op.scaling(PAIR).model(9000.0, 1.0, 1.5, 0.04, chi=0.1)
+    ref = geardyn.GearModel.seed_study(b=0.6)
+    assert m.Wm == pytest.approx(ref.Wm, rel=1e-12) and m.We == pytest.approx(ref.We)
+    ev = {str(n): float(o) for n, o in zip(cv["name"].values, cv["Omega"].values,
+                                           strict=True)}
+    assert ev["PD1"] == pytest.approx(1.123618, abs=1e-5)
+    assert ev["GR1"] == pytest.approx(0.657794, abs=1e-5)
+    assert ev["GR2-SN2"] == pytest.approx(0.511990, abs=1e-4)
+    np.testing.assert_allclose(cv["rpm"].values, op.scaling(PAIR).rpm_of_omega(
+        cv["Omega"].values))
+    assert set(cv["kind"].values) >= {"SN", "PD", "GR", "GR-SN"}
+
+
+def test_basin_robustness_heavy_load():
+    op = OP.replace(torque_Nm=300.0, te_amplitude_um=0.5)
+    rob, res = D.basin_robustness(PAIR, op, rpm=[5000.0], resolution=(30, 30), chi=0.0)
+    assert str(rob["desired"].values[0]) == "1-0-0"
+    assert float(rob["basin_fraction"][0]) == pytest.approx(1.0)
+    assert np.all(rob["fraction"].values == 1.0)
+    assert float(rob["robust_radius"][0]) == float(rob["radius"].values[-1])
+    np.testing.assert_allclose(rob["radius_um"].values, rob["radius"].values * 10.0)
+    assert 5000.0 in res
+
+
+def test_basin_robustness_coexistence_shrinks_with_radius():
+    rob, _ = D.basin_robustness(PAIR, OP, rpm=[6000.0], resolution=(40, 40),
+                                desired="1-0-0", radii=[0.1, 0.5, 1.0])
+    f = rob["fraction"].values[0]
+    assert f[0] == 1.0 and f[-1] < 0.6 and np.all(np.diff(f) <= 0)
+    assert 0.0 < float(rob["basin_fraction"][0]) < 0.5
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"rpm": [3000, 4000], "omega": [0.3, 0.4], "backlash_um": [8.0]}, "exactly one"),
+    ({"backlash_um": [8.0]}, "exactly one"),
+    ({"rpm": [4000, 3000], "backlash_um": [8.0]}, "strictly increasing"),
+    ({"rpm": [3000, 4000], "backlash_um": [8e-6]}, "micrometres"),
+    ({"rpm": [3000, 4000], "backlash_um": [8000.0]}, "exceeds one module"),
+    ({"rpm": [5.0, 9.0], "backlash_um": [8.0]}, "rad/s or rev/s"),
+    ({"rpm": [3000, 4000], "backlash_um": [8.0], "ics": 0}, "ics"),
+])
+def test_bad_map_input(kw, match):
+    with pytest.raises(ValueError, match=match):
+        D.design_map(PAIR, OP, scheduler="serial", **kw)
+
+
+def test_report_section(small_map):
+    zones = D.danger_zones(small_map, backlash_um=12.0)
+    text = D.report_section(small_map, zones, figures=["design_map.png"])
+    assert text.startswith("## Design map and danger zones")
+    assert "| from [rpm] |" in text and "![design_map.png](design_map.png)" in text

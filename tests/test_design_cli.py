@@ -1,0 +1,67 @@
+"""``geardyn design`` through click's CliRunner: outputs, danger zones, bad input."""
+
+from __future__ import annotations
+
+import pytest
+from click.testing import CliRunner
+
+from geardyn.cli.design import design
+
+SMALL = ["--speed-points", "24", "--backlash-points", "2", "--transient", "150", "--record",
+         "32", "--ics", "2", "--line-ics", "2", "--basin-resolution", "30", "--speed", "6000",
+         "--scheduler", "serial"]
+
+
+def test_design_writes_maps_report_and_prints_zones(tmp_path):
+    out = tmp_path / "d"
+    res = CliRunner().invoke(design, SMALL + ["--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "danger zones at backlash 8 um (normal), torque 17 N m" in res.output
+    assert " rpm  (band " in res.output
+    for name in ("design_map", "danger_zones", "basin_robustness"):
+        assert (out / f"{name}.png").stat().st_size > 1000
+        assert (out / f"{name}.svg").read_text().lstrip().startswith(("<?xml", "<svg"))
+    for name in ("design_map.nc", "design_line.nc", "bifurcation_curves.nc",
+                 "basin_robustness.nc", "design_report.md"):
+        assert (out / name).exists()
+    report = (out / "design_report.md").read_text()
+    assert "## Design map and danger zones" in report and "| from [rpm] |" in report
+    # a rerun resumes from the stores (nothing recomputed) and prints the same zones
+    res2 = CliRunner().invoke(design, SMALL + ["--out", str(out), "--no-curves",
+                                               "--no-basins"])
+    assert res2.exit_code == 0
+    zones = [ln for ln in res.output.splitlines() if " rpm  (band " in ln]
+    assert zones == [ln for ln in res2.output.splitlines() if " rpm  (band " in ln]
+
+
+@pytest.mark.parametrize("args, hint", [
+    (["--helix-angle", "95"], "beta_deg = 95.0 violates the rule 0 <= beta_deg < 90"),
+    (["--z1", "-3"], "z1 = -3 violates the rule"),
+    (["--module", "0.003"], "did you pass metres?"),
+    (["--backlash", "8e-6"], "metres or millimetres given?"),
+    (["--backlash-range", "4e-6", "1.2e-5"], "metres or millimetres given?"),
+    (["--torque", "17000"], "N mm given?"),
+    (["--speed-range", "20", "200"], "rad/s or rev/s given?"),
+    (["--zeta", "4"], "a fraction (0.04 for 4 %)"),
+    (["--speed-range", "9000", "5000"], "lower end must be below"),
+    (["--scheduler", "bogus"], "neither 'local', 'serial' nor an address"),
+    (["--formats", "png,gif"], "unknown format 'gif'"),
+    (["--speed-points", "1"], "Invalid value for '--speed-points'"),
+])
+def test_bad_input_one_line_exit_2(tmp_path, args, hint):
+    res = CliRunner().invoke(design, args + ["--out", str(tmp_path / "x")])
+    assert res.exit_code == 2, res.output
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert "Traceback" not in res.output
+    err = [ln for ln in lines if "error" in ln.lower()]
+    assert err and hint in res.output
+    if not args[0] == "--speed-points":  # click's own usage errors print a usage block
+        assert len(lines) == 1 and lines[0].startswith("geardyn: error: ")
+
+
+def test_contact_ratio_below_one_is_refused(tmp_path):
+    res = CliRunner().invoke(design, ["--z1", "20", "--z2", "40", "--helix-angle", "55",
+                                      "--out", str(tmp_path / "x")])
+    assert res.exit_code == 2
+    assert res.output.startswith("geardyn: error: HelicalPair: transverse contact ratio")
+    assert "violates the rule eps_alpha >= 1" in res.output
