@@ -13,9 +13,19 @@
 Modules: ``geometry`` (``HelicalPair``: ISO 21771 geometry, ISO 6336-1 method B stiffness,
 inertias), ``fluctuation`` (contact-line length and ``chi``), ``operating`` (``OperatingPoint``,
 ``Conventions``, ``Scaling``, ``from_model``), ``outputs`` (trajectories, ``Response``, speed
-sweeps).  See ``docs/gears.md``.
+sweeps), ``design`` (design maps over speed x backlash, danger zones in rpm, bifurcation curves,
+basin robustness; ``docs/design.md``).  See ``docs/gears.md``.
 """
 
+from . import design as design  # design maps, danger zones, curves, basin robustness
+from .design import (
+    DangerZone,
+    basin_robustness,
+    bifurcation_curves,
+    danger_zones,
+    design_map,
+    format_danger_zones,
+)
 from .fluctuation import contact_line_length, fluctuation_harmonic, fluctuation_peak
 from .geometry import HelicalPair
 from .operating import Conventions, OperatingPoint, Scaling, from_model, torque_of_Wm
@@ -33,6 +43,13 @@ from .outputs import (
 
 __all__ = [
     "Conventions",
+    "DangerZone",
+    "basin_robustness",
+    "bifurcation_curves",
+    "danger_zones",
+    "design",
+    "design_map",
+    "format_danger_zones",
     "HelicalPair",
     "OperatingPoint",
     "Response",
