@@ -1,1 +1,1 @@
-"""geardyn command-line interface (click commands; the group lives in ``geardyn.cli.main``)."""
+"""The ``geardyn`` command line: ``geardyn.cli.main:main`` (see ``docs/study.md``)."""

@@ -1,0 +1,213 @@
+"""Shared pieces of the subcommands: model flags, value types, output directories, printing."""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import sys
+import uuid
+from pathlib import Path
+
+import click
+
+from ..study.spec import parse_number
+
+#: flag -> GearModel field, help
+MODEL_FLAGS = (
+    ("zeta", "zeta", "damping ratio (>= 0) [default 0.04]"),
+    ("wm", "Wm", "dimensionless mean load Wm [default 0.15]"),
+    ("we", "We", "dimensionless transmission-error amplitude We [default 0.15]"),
+    ("chi", "chi", "mesh-stiffness fluctuation, 0 <= chi < 1 [default 0.1]"),
+    ("beta", "beta_deg", "helix angle in degrees, 0 <= beta < 90 [default 21]"),
+    ("b", "b", "half backlash (>= 0) [default 0.6]"),
+    ("omega", "Omega", "excitation frequency ratio Omega (> 0) [default 1.2]"),
+    ("phi", "phi", "phase of the error forcing: a number or pi, pi/2, -pi/4, 3pi/2 ... "
+                   "[default pi, the seed-study preset; 0 is the model as written]"),
+)
+
+MODEL_HELP = ("Model flags default to the seed study's Table 1 with the phi = pi preset "
+              "(GearModel.seed_study()); numbers accept pi expressions (pi, pi/2, 3pi/4).")
+
+
+class Number(click.ParamType):
+    """A finite number; ``pi`` expressions allowed."""
+
+    name = "number"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, float):
+            return value
+        try:
+            return parse_number(value, "the value")
+        except ValueError as exc:
+            self.fail(str(exc), param, ctx)
+
+
+class Numbers(click.ParamType):
+    """``count`` comma-separated numbers (``0.8,0`` or ``0.8 0``)."""
+
+    def __init__(self, count: int, what: str):
+        self.count, self.what = count, what
+        self.name = what
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, tuple):
+            return value
+        parts = [p for p in str(value).replace(",", " ").split() if p]
+        if len(parts) != self.count:
+            self.fail(f"expected {self.count} comma-separated numbers ({self.what}), got "
+                      f"{value!r}", param, ctx)
+        try:
+            return tuple(parse_number(p, "each number") for p in parts)
+        except ValueError as exc:
+            self.fail(str(exc), param, ctx)
+
+
+class Cells(click.ParamType):
+    """A grid size: ``100`` (square) or ``100x80``."""
+
+    name = "N[xM]"
+
+    def __init__(self, lo: int = 1, hi: int = 100000):
+        self.lo, self.hi = lo, hi
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, tuple):
+            return value
+        s = str(value).lower().replace("*", "x").replace(",", "x")
+        try:
+            parts = tuple(int(p) for p in s.split("x"))
+        except ValueError:
+            self.fail(f"expected N or NxM with integers, got {value!r}", param, ctx)
+        if len(parts) == 1:
+            parts = parts * 2
+        if len(parts) != 2 or not all(self.lo <= p <= self.hi for p in parts):
+            self.fail(f"expected N or NxM with integers {self.lo}..{self.hi}, got {value!r}",
+                      param, ctx)
+        return parts
+
+
+NUMBER = Number()
+PAIR = Numbers(2, "y1,y2")
+
+
+def model_options(f):
+    """Add the model flags; the command receives ``model`` (a validated GearModel)."""
+
+    @functools.wraps(f)
+    def wrapper(*args, **kwargs):
+        from ..model import GearModel
+
+        changes = {}
+        for flag, fld, _ in MODEL_FLAGS:
+            v = kwargs.pop(flag)
+            if v is not None:
+                changes[fld] = v
+        try:
+            kwargs["model"] = GearModel.seed_study(**{"b": 0.6, "Omega": 1.2, **changes})
+        except (ValueError, TypeError) as exc:
+            raise click.UsageError(f"invalid model: {exc}") from None
+        return f(*args, **kwargs)
+
+    for flag, _fld, helptext in reversed(MODEL_FLAGS):
+        wrapper = click.option(f"--{flag}", type=NUMBER, default=None, help=helptext)(wrapper)
+    return wrapper
+
+
+def json_option(f):
+    return click.option("--json", "as_json", is_flag=True,
+                        help="print machine-readable JSON on stdout instead of text")(f)
+
+
+def out_option(required: bool = False, help_text: str = "directory for the results"):
+    return click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path),
+                        required=required, default=None, help=help_text)
+
+
+def ensure_out(path: Path | None) -> Path | None:
+    """Create ``path`` and check it is writable (one-line error otherwise)."""
+    if path is None:
+        return None
+    path = Path(path)
+    try:
+        if path.exists() and not path.is_dir():
+            raise click.UsageError(f"--out {path}: exists and is not a directory")
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / f".geardyn-write-test-{uuid.uuid4().hex}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except click.UsageError:
+        raise
+    except OSError as exc:
+        raise click.UsageError(f"--out {path}: cannot write there: "
+                               f"{exc.strerror or exc}") from None
+    return path
+
+
+def default_state(model):
+    """The static equilibrium in contact, the usual start state."""
+    return (model.b + model.Wm / model.cos_beta, 0.0)
+
+
+def model_dict(model) -> dict:
+    return {k: getattr(model, k) for k in ("zeta", "Wm", "We", "chi", "beta_deg", "b", "Omega",
+                                           "phi")}
+
+
+def model_line(model) -> str:
+    ph = model.phi / math.pi
+    return (f"b = {model.b:g}, Omega = {model.Omega:g}, phi = {ph:.4g} pi (zeta = "
+            f"{model.zeta:g}, Wm = {model.Wm:g}, We = {model.We:g}, chi = {model.chi:g}, "
+            f"beta = {model.beta_deg:g} deg)")
+
+
+def _jsonable(x):
+    import numpy as np
+
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, complex | np.complexfloating):
+        return {"re": float(x.real), "im": float(x.imag)}
+    if isinstance(x, np.bool_):
+        return bool(x)
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, float | np.floating):
+        v = float(x)
+        return v if math.isfinite(v) else None
+    if isinstance(x, Path):
+        return str(x)
+    return x
+
+
+def emit(as_json: bool, data: dict, text: str) -> None:
+    """Print ``data`` as JSON or ``text``."""
+    if as_json:
+        click.echo(json.dumps(_jsonable(data), indent=1, sort_keys=True))
+    else:
+        click.echo(text)
+
+
+def note(text: str) -> None:
+    """A progress/info line on stderr (keeps stdout clean for --json)."""
+    print(text, file=sys.stderr, flush=True)
+
+
+def save_fig(fig, stem: Path, formats=("png", "svg")) -> list[str]:
+    from ..plots.diagram import save_figure
+
+    return [str(p) for p in save_figure(fig, stem, formats=formats, dpi=200)]
+
+
+def fmt_mults(mults) -> str:
+    out = []
+    for z in mults:
+        z = complex(z)
+        out.append(f"{z.real:+.6f}" if abs(z.imag) < 1e-12 else
+                   f"{z.real:+.6f}{z.imag:+.6f}j (|{abs(z):.6f}|)")
+    return ", ".join(out)

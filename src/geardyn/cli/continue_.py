@@ -1,0 +1,103 @@
+"""``geardyn continue``: follow a branch of periodic orbits (and its PD cascade)."""
+
+from __future__ import annotations
+
+import click
+
+from .common import (
+    NUMBER,
+    PAIR,
+    default_state,
+    emit,
+    ensure_out,
+    json_option,
+    model_dict,
+    model_line,
+    model_options,
+    out_option,
+)
+
+PARAMS = ("Omega", "b", "zeta", "Wm", "We", "chi", "beta_deg", "phi")
+
+
+@click.command("continue", epilog="\b\nExamples:\n"
+               "  geardyn continue --b 0.6 --omega 0.2 --to 2.0\n"
+               "  geardyn continue --b 0.6 --omega 0.2 --to 2.0 --max-period 8 --out runs/b06\n"
+               "  geardyn continue --omega 1.0 --param b --to 0.2 --guess 1.1,0")
+@model_options
+@click.option("--param", type=click.Choice(PARAMS), default="Omega", show_default=True,
+              help="the continued model field; the branch starts at the model's value of it")
+@click.option("--to", "stop", type=NUMBER, required=True, help="final value of the parameter")
+@click.option("--guess", type=PAIR, default=None,
+              help="start state y1,y2 of the orbit [default: static equilibrium]")
+@click.option("--period", type=click.IntRange(1, 64), default=1, show_default=True,
+              help="period multiplicity of the start orbit")
+@click.option("--max-period", type=click.IntRange(1, 64), default=None,
+              help="also follow the branches born at period doublings up to this period "
+                   "[default: the start period, i.e. no cascade]")
+@click.option("--step", type=click.FloatRange(1e-8, 0.5), default=0.01, show_default=True,
+              help="first arclength step")
+@click.option("--max-step", type=click.FloatRange(1e-8, 0.5), default=0.05, show_default=True,
+              help="largest arclength step")
+@click.option("--max-points", type=click.IntRange(10, 1_000_000), default=20000,
+              show_default=True, help="points per branch at most")
+@out_option(help_text="write the branches (zarr), bifurcation table (csv, md) and the diagram "
+                      "(png, svg) here")
+@json_option
+def continue_cmd(model, param, stop, guess, period, max_period, step, max_step, max_points,
+                 out, as_json):
+    """Pseudo-arclength continuation of n-periodic orbits in one parameter, through
+    saddle-node (SN), period-doubling (PD), grazing (GR) and grazing-saddle-node (GR-SN)
+    points; prints the bifurcation table."""
+    from ..continuation import continuation, follow_cascade
+    from ..continuation.table import format_table, save_table, special_point_rows
+
+    if step > max_step:
+        raise click.UsageError(f"--step {step:g} must be <= --max-step {max_step:g}")
+    if max_period is not None and max_period < period:
+        raise click.UsageError(f"--max-period {max_period} must be >= --period {period}")
+    start = float(getattr(model, param))
+    if stop == start:
+        raise click.UsageError(f"--to {stop:g} equals the start value {param} = {start:g}")
+    out = ensure_out(out)
+    y0 = default_state(model) if guess is None else guess
+    kw = {"step": step, "max_step": max_step, "max_points": max_points}
+    main = continuation(model, param, list(y0), float(stop), period=period, **kw)
+    branches = [main]
+    if max_period is not None and max_period > period:
+        branches += list(follow_cascade(main, max_period=max_period, **kw))
+    rows = special_point_rows(branches)
+    info = [{"index": k, "period": br.n, "points": len(br), "range": [float(br.param.min()),
+                                                                     float(br.param.max())],
+             "end_reason": br.end_reason} for k, br in enumerate(branches)]
+    data = {"model": model_dict(model), "param": param, "start": start, "stop": stop,
+            "branches": info, "special_points": rows}
+    if out is not None:
+        files = [br.save(out / f"branch_{k:02d}_P{br.n}.zarr") for k, br in enumerate(branches)]
+        files.append(save_table(branches, out / "bifurcations.csv"))
+        files.append(save_table(branches, out / "bifurcations.md"))
+        if param == "Omega":
+            files += _figure(branches, out, model)
+        data["files"] = [str(f) for f in files]
+    lines = [f"continuation in {param} from {start:g} to {stop:g} at {model_line(model)}"]
+    for b in info:
+        lines.append(f"  branch {b['index']}: period {b['period']}, {b['points']} points, "
+                     f"{param} in [{b['range'][0]:.6f}, {b['range'][1]:.6f}]; "
+                     f"{b['end_reason']}")
+    lines.append(format_table(rows, "text") if rows else "  no special points")
+    if out is not None:
+        lines.append(f"files in {out}")
+    emit(as_json, data, "\n".join(lines))
+    return 0
+
+
+def _figure(branches, out, model) -> list[str]:
+    from ..plots.branch import plot_branches
+
+    files = []
+    for fmt in ("png", "svg"):
+        p = out / f"continuation.{fmt}"
+        plot_branches(branches, p, title=f"b = {model.b:g}: periodic orbits (stable solid, "
+                                         f"unstable dashed)")
+        files.append(str(p))
+    return files

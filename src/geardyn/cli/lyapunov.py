@@ -1,0 +1,67 @@
+"""``geardyn lyapunov``: both Lyapunov exponents of one trajectory."""
+
+from __future__ import annotations
+
+import click
+
+from .common import (
+    PAIR,
+    default_state,
+    emit,
+    ensure_out,
+    json_option,
+    model_dict,
+    model_line,
+    model_options,
+    out_option,
+)
+
+
+@click.command("lyapunov", epilog="\b\nExamples:\n"
+               "  geardyn lyapunov --b 0.6 --omega 1.5 --periods 4000\n"
+               "  geardyn lyapunov --omega 0.61 --y0 0.8,0 --json")
+@model_options
+@click.option("--y0", type=PAIR, default=None,
+              help="initial state y1,y2 [default: static equilibrium]")
+@click.option("--periods", type=click.IntRange(1, 10_000_000), default=2000, show_default=True,
+              help="averaging periods (QR renormalisation every period)")
+@click.option("--transient", type=click.IntRange(0, 10_000_000), default=500,
+              show_default=True, help="periods discarded first")
+@out_option(help_text="also write lyapunov.json (with the convergence history) here")
+@json_option
+def lyapunov_cmd(model, y0, periods, transient, out, as_json):
+    """Both Lyapunov exponents (per unit tau, largest first) from the exact tangent dynamics
+    of the stroboscopic map; checks the sum rule lambda1 + lambda2 = -2 zeta cos(beta)."""
+    from ..lyapunov import lyapunov
+
+    out = ensure_out(out)
+    y = default_state(model) if y0 is None else y0
+    res = lyapunov(model, list(y), periods=periods, transient=transient,
+                   max_periods=max(periods, transient, 1))
+    lle = float(res.exponents[0])
+    verdict = "chaotic (lle > 5e-3)" if lle > 5e-3 else "not chaotic"
+    data = {"model": model_dict(model), "y0": list(y), "exponents": res.exponents.tolist(),
+            "lle": lle, "per_period": (res.exponents * res.period).tolist(),
+            "sum_rule_error": res.sum_rule_error, "trace": res.trace, "periods": res.periods,
+            "transient": res.transient, "status": res.status, "p": res.p, "q": res.q,
+            "y_end": res.y_end.tolist(), "classification": verdict}
+    if out is not None:
+        from ..storage import atomic_write_json
+        from .common import _jsonable
+
+        full = dict(data, history_periods=res.history_periods.tolist(),
+                    history=res.history.tolist())
+        atomic_write_json(out / "lyapunov.json", _jsonable(full))
+        data["files"] = [str(out / "lyapunov.json")]
+    status = {0: "ok", 1: "diverged", 2: "chattering"}.get(res.status, str(res.status))
+    text = "\n".join([
+        f"Lyapunov exponents at {model_line(model)}",
+        f"  lambda1 = {res.exponents[0]:+.6f}, lambda2 = {res.exponents[1]:+.6f} per unit tau "
+        f"({verdict})",
+        f"  sum rule: lambda1 + lambda2 - (-2 zeta cos beta) = "
+        f"{res.exponents.sum() - res.trace:+.2e}",
+        f"  {res.periods} periods averaged after {res.transient}; status {status}; impacts "
+        f"p = {res.p}, q = {res.q}",
+    ])
+    emit(as_json, data, text)
+    return 0 if res.status == 0 else 1

@@ -1,0 +1,104 @@
+"""``geardyn orbit``: shoot one periodic orbit and print it."""
+
+from __future__ import annotations
+
+import math
+
+import click
+
+from .common import (
+    PAIR,
+    default_state,
+    emit,
+    ensure_out,
+    fmt_mults,
+    json_option,
+    model_dict,
+    model_line,
+    model_options,
+    out_option,
+)
+
+
+@click.command("orbit", epilog="\b\nExamples:\n"
+               "  geardyn orbit --b 0.6 --omega 0.61 --phi pi --guess 0.8,0 --period 1\n"
+               "  geardyn orbit --omega 1.2 --period 2 --guess 1.3,-0.3 --json")
+@model_options
+@click.option("--guess", type=PAIR, default=None,
+              help="start state y1,y2 on the section tau = 0 [default: static equilibrium "
+                   "b + Wm/cos(beta), 0]")
+@click.option("--period", type=click.IntRange(1, 1024), default=1, show_default=True,
+              help="period multiplicity n (fixed point of P^n)")
+@click.option("--tol", type=click.FloatRange(1e-15, 1e-3), default=1e-11, show_default=True,
+              help="Newton tolerance on |P^n(y) - y|")
+@click.option("--max-iter", type=click.IntRange(1, 1000), default=60, show_default=True,
+              help="Newton iterations at most")
+@out_option(help_text="also write orbit.json and a phase portrait (orbit.png, orbit.svg) here")
+@json_option
+def orbit(model, guess, period, tol, max_iter, out, as_json):
+    """Shoot a periodic orbit (Newton on P^n(y) - y with the exact monodromy) and print its
+    label n-p-q, Floquet multipliers, stability, impacts and grazing distances.
+
+    Exit code 0 when Newton converged, 1 when it did not (the last iterate is printed).
+    """
+    from ..shooting import shoot
+
+    out = ensure_out(out)
+    y0 = default_state(model) if guess is None else guess
+    orb = shoot(model, list(y0), period=period, tol=tol, max_iter=max_iter)
+    mults = [complex(z) for z in orb.multipliers]
+    data = {"model": model_dict(model), "guess": list(y0), "period": orb.period,
+            "label": orb.label, "y0": orb.y0.tolist(), "stable": bool(orb.stable),
+            "multipliers": mults, "max_abs_multiplier": max(abs(z) for z in mults),
+            "p": orb.p, "q": orb.q, "grazing_plus": orb.grazing_plus,
+            "grazing_minus": orb.grazing_minus, "y1_min": orb.y1_min, "y1_max": orb.y1_max,
+            "converged": bool(orb.converged), "iterations": orb.iterations,
+            "residual": orb.residual, "message": orb.message,
+            "liouville_det": model.liouville_det(orb.period)}
+    if out is not None:
+        from ..storage import atomic_write_json
+        from .common import _jsonable
+
+        atomic_write_json(out / "orbit.json", _jsonable(data))
+        data["files"] = [str(out / "orbit.json")]
+        if orb.converged:
+            data["files"] += _portrait(model, orb, out)
+    text = "\n".join([
+        f"orbit {orb.label} (period {orb.period}) at {model_line(model)}",
+        f"  Newton: {orb.message} after {orb.iterations} iterations, residual "
+        f"{orb.residual:.3g}",
+        f"  y0 = ({orb.y0[0]:.12g}, {orb.y0[1]:.12g})",
+        f"  multipliers: {fmt_mults(mults)}  -> {'stable' if orb.stable else 'unstable'}",
+        f"  det M = {abs(math.prod(mults)):.10g} "
+        f"(Liouville {model.liouville_det(orb.period):.10g})",
+        f"  impacts over the orbit: p = {orb.p} (y1 = +b), q = {orb.q} (y1 = -b)",
+        f"  y1 in [{orb.y1_min:.6g}, {orb.y1_max:.6g}]; grazing distances {orb.grazing_plus:+.3e} "
+        f"(+b), {orb.grazing_minus:+.3e} (-b)",
+    ] + ([f"  files: {', '.join(data['files'])}"] if out is not None else []))
+    emit(as_json, data, text)
+    return 0 if orb.converged else 1
+
+
+def _portrait(model, orb, out) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..trajectory import simulate
+    from .common import save_fig
+
+    tr = simulate(model, orb.y0, orb.period, samples_per_period=512)
+    fig, ax = plt.subplots(figsize=(5.5, 4.2), constrained_layout=True)
+    ax.plot(tr.y[:, 0], tr.y[:, 1], lw=1.4, color="#1f5fbf", label=orb.label)
+    pts = orb.poincare_points
+    ax.plot(pts[:, 0], pts[:, 1], "o", color="#d62728", ms=5, label="section tau = 0 mod T")
+    for s in (-model.b, model.b):
+        ax.axvline(s, color="k", lw=0.8, ls=":")
+    ax.set_xlabel("$y_1$")
+    ax.set_ylabel("$y_2$")
+    ax.set_title(f"{orb.label}: b = {model.b:g}, $\\Omega$ = {model.Omega:g}", fontsize=10)
+    ax.legend(fontsize=8)
+    files = save_fig(fig, out / "orbit")
+    plt.close(fig)
+    return files

@@ -1,0 +1,437 @@
+"""The study report: ``report.md`` and a self-contained ``report.html`` from a run directory.
+
+Everything is read from the run directory (``run.json``, ``parts/*/results.json`` and the
+figures), so ``geardyn report RUN_DIR`` rebuilds the report of any finished or partial run.
+The claims table is evaluated here (``geardyn.study.claims``) and also written as
+``claims.csv``, ``claims.json`` and ``claims.md``.  The HTML embeds every figure as a base64
+PNG and its CSS inline: it needs no network and no other file.
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import io
+import json
+import math
+from pathlib import Path
+
+from ..storage import atomic_write_json, atomic_write_text
+from ..study import claims as C
+
+# -- a tiny document model rendered to Markdown and HTML ------------------------------------------
+
+
+class Doc:
+    def __init__(self):
+        self.blocks: list[tuple] = []
+
+    def h(self, level: int, text: str):
+        self.blocks.append(("h", level, text))
+
+    def p(self, text: str):
+        self.blocks.append(("p", text))
+
+    def ul(self, items):
+        self.blocks.append(("ul", list(items)))
+
+    def pre(self, text: str):
+        self.blocks.append(("pre", text))
+
+    def table(self, headers, rows, cls: str = ""):
+        self.blocks.append(("table", list(headers), [list(r) for r in rows], cls))
+
+    def fig(self, path: Path, rel: str, caption: str):
+        self.blocks.append(("fig", Path(path), rel, caption))
+
+    # rendering --------------------------------------------------------------------------------
+    def markdown(self) -> str:
+        out = []
+        for b in self.blocks:
+            kind = b[0]
+            if kind == "h":
+                out.append("#" * b[1] + " " + b[2])
+            elif kind == "p":
+                out.append(b[1])
+            elif kind == "ul":
+                out.append("\n".join(f"- {x}" for x in b[1]))
+            elif kind == "pre":
+                out.append("```\n" + b[1].rstrip() + "\n```")
+            elif kind == "table":
+                esc = [[_md_cell(c) for c in r] for r in b[2]]
+                lines = ["| " + " | ".join(_md_cell(c) for c in b[1]) + " |",
+                         "|" + "---|" * len(b[1])]
+                lines += ["| " + " | ".join(r) + " |" for r in esc]
+                out.append("\n".join(lines))
+            elif kind == "fig":
+                out.append(f"![{b[3]}]({b[2]})\n\n*{b[3]}*")
+        return "\n\n".join(out) + "\n"
+
+    def html(self, title: str) -> str:
+        body = []
+        toc = []
+        for b in self.blocks:
+            kind = b[0]
+            if kind == "h":
+                anchor = f"s{len(toc)}"
+                if b[1] == 2:
+                    toc.append((anchor, b[2]))
+                body.append(f'<h{b[1]} id="{anchor}">{html.escape(b[2])}</h{b[1]}>')
+            elif kind == "p":
+                body.append(f"<p>{html.escape(b[1])}</p>")
+            elif kind == "ul":
+                body.append("<ul>" + "".join(f"<li>{html.escape(str(x))}</li>" for x in b[1])
+                            + "</ul>")
+            elif kind == "pre":
+                body.append(f"<pre>{html.escape(b[1])}</pre>")
+            elif kind == "table":
+                head = "".join(f"<th>{html.escape(str(c))}</th>" for c in b[1])
+                rows = []
+                for r in b[2]:
+                    cells = []
+                    for c in r:
+                        s = str(c)
+                        cls = f' class="v-{s.replace(" ", "-")}"' if s in C.VERDICTS else ""
+                        cells.append(f"<td{cls}>{html.escape(s)}</td>")
+                    rows.append("<tr>" + "".join(cells) + "</tr>")
+                body.append(f'<table class="{b[3]}"><thead><tr>{head}</tr></thead><tbody>'
+                            + "".join(rows) + "</tbody></table>")
+            elif kind == "fig":
+                data = base64.b64encode(b[1].read_bytes()).decode("ascii")
+                body.append(f'<figure><img alt="{html.escape(b[3])}" '
+                            f'src="data:image/png;base64,{data}"><figcaption>'
+                            f"{html.escape(b[3])}</figcaption></figure>")
+        nav = "".join(f'<li><a href="#{a}">{html.escape(t)}</a></li>' for a, t in toc)
+        return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+                f"<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
+                f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>"
+                f"<nav><ol>{nav}</ol></nav><main>{''.join(body)}</main></body></html>\n")
+
+
+_CSS = """
+body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;margin:0;color:#1a1a1a;
+background:#fff;line-height:1.45}
+nav{position:fixed;top:0;left:0;width:15rem;height:100%;overflow:auto;background:#f3f4f6;
+font-size:.85rem;border-right:1px solid #ddd}
+nav ol{padding-left:1.6rem}main{margin-left:16rem;padding:1rem 2rem;max-width:72rem}
+h1{font-size:1.6rem}h2{border-bottom:2px solid #1f5fbf;padding-bottom:.2rem;margin-top:2.2rem}
+table{border-collapse:collapse;margin:.6rem 0 1.2rem 0;font-size:.8rem}
+th,td{border:1px solid #ccc;padding:.2rem .45rem;vertical-align:top;text-align:left}
+th{background:#eef2f8}tr:nth-child(even) td{background:#fafafa}
+td.v-agrees{background:#d9f2d9!important}td.v-disagrees{background:#f8d7d7!important}
+td.v-partly-disagrees{background:#fbe8c8!important}td.v-inconclusive{background:#eee!important}
+td.v-not-found{background:#f8d7d7!important}td.v-not-run{color:#888}
+td.v-finding{background:#dde8fb!important}td.v-beyond-the-seed{background:#e8e1f5!important}
+figure{margin:1rem 0 1.6rem 0}img{max-width:100%;height:auto;border:1px solid #ddd}
+figcaption{font-size:.85rem;color:#444;margin-top:.3rem}
+pre{background:#f6f8fa;padding:.6rem;overflow:auto;font-size:.8rem}
+table.claims td:nth-child(3){max-width:22rem}
+"""
+
+
+def _md_cell(c) -> str:
+    return str(c).replace("|", "\\|").replace("\n", " ")
+
+
+def _f(v, digits: int = 4) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.{digits}f}"
+    return str(v)
+
+
+def _pct(f, se=None) -> str:
+    if f is None:
+        return "-"
+    return f"{100 * f:.1f}%" + (f" +- {100 * se:.1f}" if se is not None else "")
+
+
+def _mults(m) -> str:
+    if not m:
+        return "-"
+    out = []
+    for re_, im in m:
+        out.append(f"{re_:+.4f}" if abs(im) < 1e-12 else f"{re_:+.4f}{im:+.4f}j")
+    return ", ".join(out)
+
+
+# -- the report -----------------------------------------------------------------------------------
+def _read_json(path: Path, default=None):
+    try:
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh)
+    except (OSError, json.JSONDecodeError):
+        return default
+
+
+def claims_csv(rows) -> str:
+    buf = io.StringIO()
+    cols = ["id", "section", "topic", "claim", "seed", "measured", "value", "tolerance",
+            "delta", "verdict", "how", "part"]
+    w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ("" if r[k] is None else r[k]) for k in cols})
+    return buf.getvalue()
+
+
+def claims_table_rows(rows):
+    return [[r["id"], r["topic"], r["claim"], r["seed"], r["measured"],
+             _f(r["tolerance"]) if r["tolerance"] is not None else "-", r["verdict"]]
+            for r in rows]
+
+
+CLAIM_HEADERS = ["id", "topic", "seed claim", "seed", "this run", "tolerance", "verdict"]
+
+
+def build_report(run_dir) -> dict:
+    """Write ``claims.*``, ``report.md`` and ``report.html`` into ``run_dir``; returns the
+    paths and the verdict counts."""
+    run = Path(run_dir)
+    manifest = _read_json(run / "run.json")
+    if manifest is None:
+        raise ValueError(f"{run} is not a geardyn run directory (no readable run.json)")
+    results = C.load_results(run)
+    rows = C.evaluate(results)
+    counts = C.counts(rows)
+    atomic_write_text(run / "claims.csv", claims_csv(rows))
+    atomic_write_json(run / "claims.json", rows)
+    d_claims = Doc()
+    d_claims.table(CLAIM_HEADERS, claims_table_rows(rows))
+    atomic_write_text(run / "claims.md", d_claims.markdown())
+
+    doc = Doc()
+    st = manifest["settings"]
+    name = manifest["study"]["name"]
+    env = manifest.get("environment", {})
+    doc.h(1, f"geardyn study report: {name}")
+    if st["study"].get("description"):
+        doc.p(st["study"]["description"])
+    pk = env.get("packages", {})
+    doc.ul([f"run directory: {run.resolve()}",
+            f"study file: {manifest['study']['source']} (sha256 "
+            f"{manifest['study']['text_sha256'][:16]}, copy in study.toml)",
+            f"created {manifest.get('created')}, updated {manifest.get('updated')}",
+            f"geardyn {env.get('geardyn')}, Python {env.get('python')}, numpy "
+            f"{pk.get('numpy')}, numba {pk.get('numba')}, scipy {pk.get('scipy')}, xarray "
+            f"{pk.get('xarray')}, zarr {pk.get('zarr')}, matplotlib {pk.get('matplotlib')}",
+            f"machine: {env.get('platform')}, {env.get('cpu_count')} CPUs",
+            f"engine fingerprint (kernel sources, numba/numpy versions): "
+            f"{manifest.get('engine', '')[:16]}"])
+
+    planned = manifest.get("parts", {})
+    missing = [p for p in planned if p not in results]
+    doc.h(2, "Summary")
+    summary = [f"{counts[v]} {v}" for v in C.VERDICTS if counts[v]]
+    doc.p(f"{len(rows)} claims of the seed checked: " + ", ".join(summary) + ".")
+    if missing:
+        doc.p("Parts not finished in this run directory (their claims read 'not run'): "
+              + ", ".join(missing) + ".")
+
+    _model_section(doc, st)
+    _settings_section(doc, manifest)
+
+    doc.h(2, "Seed claims vs this run")
+    doc.p("Every verdict is computed from this run's stored results (geardyn.study.claims). "
+          "A value agrees when |this run - seed| <= tolerance, the tolerance being 1.5 units "
+          "of the seed's last stated digit or the Omega step of the data, whichever is "
+          "larger; intervals compare both ends; basin trends need every step to exceed two "
+          "combined binomial standard errors.")
+    doc.table(CLAIM_HEADERS, claims_table_rows(rows), "claims")
+    doc.h(3, "How each value was measured")
+    doc.table(["id", "part", "how"], [[r["id"], r["part"], r["how"]] for r in rows])
+
+    for pname, res in results.items():
+        if pname.startswith("figure1_"):
+            _figure1_section(doc, run, pname, res)
+    for pname, res in results.items():
+        if pname.startswith("continuation_"):
+            _continuation_section(doc, run, pname, res)
+    basin_parts = [(p, r) for p, r in results.items() if p.startswith("basins_")]
+    if basin_parts:
+        _basins_section(doc, run, basin_parts, results)
+    if "phi_comparison" in results:
+        _phi_section(doc, run, results["phi_comparison"])
+    _timings_section(doc, run, manifest, results)
+
+    md = doc.markdown()
+    atomic_write_text(run / "report.md", md)
+    atomic_write_text(run / "report.html", doc.html(f"geardyn report: {name}"))
+    return {"report_md": str(run / "report.md"), "report_html": str(run / "report.html"),
+            "claims": len(rows), "counts": counts, "missing_parts": missing}
+
+
+def _model_section(doc: Doc, st):
+    m = st["model"]
+    doc.h(2, "Model and parameters")
+    doc.p("Dimensionless single-degree-of-freedom helical gear pair with backlash (seed, "
+          "section 1.2), integrated exactly region by region (geardyn's Taylor propagators):")
+    doc.pre("y1' = y2\n"
+            "y2' = Wm + We Omega^2 cos(Omega tau + phi) - 2 zeta cos(beta) y2\n"
+            "      - (1 + chi cos(Omega tau)) cos(beta) f(y1)\n"
+            "f(y) = y - b (y > b),  0 (|y| <= b),  y + b (y < -b)\n"
+            "Poincare section: tau = 0 mod T, T = 2 pi / Omega")
+    doc.table(["parameter", "symbol", "value", "seed (Table 1)"], [
+        ["damping ratio", "zeta", _f(m["zeta"]), "0.04"],
+        ["mean load", "Wm", _f(m["Wm"]), "0.15"],
+        ["error amplitude", "We", _f(m["We"]), "0.15"],
+        ["stiffness fluctuation", "chi", _f(m["chi"]), "0.1"],
+        ["helix angle (deg)", "beta", _f(m["beta_deg"]), "21"],
+        ["phase of the error forcing", "phi", f"{m['phi']:.6f} ({m['phi'] / math.pi:.4g} pi)",
+         "not stated (0 as written)"],
+        ["half backlash", "b", "per part", "0.2 - 0.6"],
+        ["frequency ratio", "Omega", "per part", "0.2 - 2.0"]])
+    doc.p("The seed writes e(t) = E sin(omega t + phi) but forces with + We Omega^2 cos(Omega "
+          "tau + phi) and never states phi. The section 'Phase convention' computes both "
+          "readings; the claims table says which one reproduces the seed.")
+
+
+def _settings_section(doc: Doc, manifest):
+    doc.h(2, "Study settings")
+    rows = []
+    for pname, p in manifest.get("parts", {}).items():
+        s = {k: v for k, v in p["settings"].items() if k not in ("model", "formats")}
+        rows.append([pname, p["kind"], json.dumps(s, separators=(", ", "=")), p["hash"][:12]])
+    doc.table(["part", "kind", "settings", "hash"], rows)
+
+
+def _figure1_section(doc: Doc, run: Path, pname: str, res):
+    b = res["b"]
+    d = res["diagram"]
+    doc.h(2, f"Figure 1, b = {b:g}: bifurcation diagram and largest Lyapunov exponent")
+    for f in res["figures"]:
+        doc.fig(run / "parts" / pname / f, f"parts/{pname}/{f}",
+                f"Figure 1 counterpart, b = {b:g}: Poincare y1 of {d['values']} Omega values "
+                f"(step {d['step']:.4g}); grid initial conditions grey, up sweep blue, down "
+                f"sweep red; chaotic intervals shaded; bottom: largest Lyapunov exponent.")
+    doc.p("Chaotic bands (any run chaotic, windows < 0.005 merged): " + (", ".join(
+        f"{x['lo']:.4g}-{x['hi']:.4g} (max lle {x['max_lle']:.3g})" for x in d["chaos_any"])
+        or "none") + ".")
+    if d["hysteresis"]:
+        doc.table(["hysteresis from", "to", "details"],
+                  [[_f(h.get("lo")), _f(h.get("hi")),
+                    ", ".join(f"{k}={v}" for k, v in h.items() if k not in ("lo", "hi"))]
+                   for h in d["hysteresis"]])
+    doc.p(f"Tables: parts/{pname}/{res['tables']['census']} (attractor census per Omega), "
+          f"{res['tables']['hysteresis']}, {res['tables']['events']}; dataset "
+          f"parts/{pname}/{res['dataset']} (xarray/zarr, every setting in its attributes).")
+
+
+def _continuation_section(doc: Doc, run: Path, pname: str, res):
+    b = res["b"]
+    doc.h(2, f"Figure 2, b = {b:g}: continuation of periodic orbits")
+    for f in res["figures"]:
+        doc.fig(run / "parts" / pname / f, f"parts/{pname}/{f}",
+                f"Figure 2 counterpart, b = {b:g}: max y1 of the periodic orbits against Omega "
+                f"(stable solid, unstable dashed; periods <= {res['max_period']}), special "
+                f"points marked and named, segments labelled n-p-q.")
+    doc.table(["branch", "period", "Omega range", "points", "end"],
+              [[br["index"], br["period"], f"{br['lo']:.6f}-{br['hi']:.6f}", br["points"],
+                br["end_reason"]] for br in res["branches"]])
+    doc.h(3, f"Bifurcation table, b = {b:g}")
+    doc.table(["branch", "name", "kind", "Omega", "labels", "multipliers", "grazing",
+               "note"],
+              [[r["branch"], r["name"], r["kind"], _f(r["value"], 6),
+                f"{r['label_before']} -> {r['label_after']}", r["multipliers"],
+                _f(r["grazing"], 3) if r["grazing"] is not None else "-", r["note"]]
+               for r in res["special_points"]])
+
+
+def _basins_section(doc: Doc, run: Path, parts, results):
+    doc.h(2, "Basins of attraction (section 3.3)")
+    for pname, res in parts:
+        doc.h(3, f"Interval {res['interval']}: Omega = "
+                 f"{', '.join(f'{o:g}' for o in res['omegas'])} (b = {res['b']:g})")
+        for f in res["figures"]:
+            p = run / "parts" / pname / f
+            if p.exists():
+                what = "basin evolution and fractions" if f.startswith("evolution") else \
+                    "basins, attractors (points), saddles (crosses) and stable manifolds"
+                doc.fig(p, f"parts/{pname}/{f}",
+                        f"Interval {res['interval']}: {what}; {res['resolution'][0]} x "
+                        f"{res['resolution'][1]} cells ({res['method']}).")
+        rows = []
+        for om in res["omegas"]:
+            for a in res["census"].get(f"{om:g}", []):
+                rows.append([f"{om:g}", a["label"], a["kind"], a["period"],
+                             _pct(a["fraction"], a["se"]), _mults(a.get("multipliers")),
+                             _f(a.get("lyapunov"))])
+        doc.p("Attractor census with basin fractions (binomial standard errors):")
+        doc.table(["Omega", "attractor", "kind", "period", "basin fraction", "multipliers",
+                   "Lyapunov"], rows)
+        srows = []
+        for om in res["omegas"]:
+            for s in res["saddles"].get(f"{om:g}", []):
+                srows.append([f"{om:g}", s["label"], f"({s['point'][0]:.4f}, "
+                              f"{s['point'][1]:.4f})", _f(s["mu_u"], 3),
+                              _f(s["boundary_fraction"], 2),
+                              ", ".join(s.get("unstable_targets", []))])
+        if srows:
+            doc.p("Saddles (boundary share: fraction of stable-manifold points separating two "
+                  "basins):")
+            doc.table(["Omega", "saddle", "point", "mu_u", "boundary share",
+                       "unstable manifold goes to"], srows)
+        mrows = []
+        for om in res["omegas"]:
+            k = f"{om:g}"
+            bd, cc = res["boundary"].get(k, {}), res["cross_check"].get(k, {})
+            mrows.append([k, _f(bd.get("Sb"), 3), _f(bd.get("Sbb"), 3),
+                          f"{_f(bd.get('alpha'), 3)} +- {_f(bd.get('alpha_se'), 3)}",
+                          _f(bd.get("dimension"), 3),
+                          f"{_pct(cc.get('agreement'))} ({cc.get('resolution', '-')})"])
+        doc.table(["Omega", "basin entropy Sb", "Sbb", "uncertainty exponent",
+                   "boundary dimension", "SCM vs recurrence"], mrows)
+        f1 = results.get(f"figure1_b{res['b']:g}")
+        if f1:
+            crow = []
+            for om in res["omegas"]:
+                c = f1["census_at_basin_omegas"].get(f"{om:g}")
+                if c:
+                    crow.append([f"{om:g} (diagram {c['Omega']:.4g})", ", ".join(
+                        f"{a['label']} {_pct(a['basin_fraction'])}" for a in c["attractors"])])
+            if crow:
+                doc.p("The same frequencies in the Figure-1 census (share of its grid initial "
+                      "conditions, a coarser estimate):")
+                doc.table(["Omega", "attractors (grid share)"], crow)
+
+
+def _phi_section(doc: Doc, run: Path, res):
+    doc.h(2, "Phase convention: phi as written vs the preset")
+    doc.p(f"b = {res['b']:g}: the period-1 branch is continued and a diagram with "
+          f"{res['resolution']} Omega values computed for both phases.")
+    for f in res["figures"]:
+        doc.fig(run / "parts" / "phi_comparison" / f, f"parts/phi_comparison/{f}",
+                {"phi_branches.png": "Period-1 orbits for both phases (stable solid, unstable "
+                                     "dashed) with their special points."}.get(
+                    f, f"Bifurcation diagram ({f.removesuffix('.png')})."))
+    rows = []
+    for role in ("alt", "preset"):
+        r = res[role]
+        d = r["diagram"]
+        rows.append([f"{r['phi']:.6f}", ", ".join(f"{x:.4f}" for x in r["pd"]) or "none",
+                     ", ".join(f"{x:.4f}" for x in r["sn"]) or "none",
+                     ", ".join(f"{x['lo']:.3f}-{x['hi']:.3f}" for x in d["chaos_sweeps"])
+                     or "none",
+                     _f(d["first_pd_up"]["mid"]) if d["first_pd_up"] else "-"])
+    doc.table(["phi", "PD on the period-1 branch", "folds", "chaotic bands (sweeps)",
+               "first PD on the up sweep"], rows)
+
+
+def _timings_section(doc: Doc, run: Path, manifest, results):
+    doc.h(2, "Timings")
+    hist = manifest.get("history", [])
+    last = hist[-1]["parts"] if hist else {}
+    rows, total = [], 0.0
+    for pname in manifest.get("parts", {}):
+        meta = _read_json(run / "parts" / pname / "part.json", {})
+        sec = meta.get("seconds")
+        total += sec or 0.0
+        rows.append([pname, last.get(pname, "-"), _f(sec, 1) if sec is not None else "-",
+                     meta.get("finished", "-")])
+    rows.append(["total compute", "", _f(total, 1), ""])
+    doc.table(["part", "status in the last run", "compute seconds", "computed at"], rows)
+    if hist:
+        doc.p(f"Runs of this directory: {len(hist)}; the last took {hist[-1]['seconds']:.1f} s "
+              f"(wall clock, report excluded).")

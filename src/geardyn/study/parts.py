@@ -1,0 +1,364 @@
+"""The parts of a study: thin wrappers around the study drivers of the other packages.
+
+Each runner takes ``(part, work_dir, progress)``, writes its files into ``work_dir`` and returns
+``(results, files)``: ``results`` is a JSON-able summary of the numbers the claims and the
+report need (deterministic: no timings), ``files`` the paths (relative to ``work_dir``) it
+wrote.  The drivers used:
+
+* ``figure1``: ``geardyn.diagram.study.run_figure1`` (one b per part; resumable chunk store);
+* ``continuation``: ``geardyn.continuation.study.run_continuation_study`` (one b per part);
+  the Figure-2 diagram is also re-drawn in every requested format (the driver writes PNG);
+* ``basins``: ``geardyn.basins.study.run_basin_study`` (one interval per part); the seed's
+  trend claims are checked here with ``geardyn.basins.study.check_trend`` for whatever Omega
+  values the interval has (the driver checks them only at the seed's exact values);
+* ``phi_comparison``: the period-1 continuation and a coarse diagram for the alternative phase
+  and the model's phase (``geardyn.continuation`` and ``geardyn.bifurcation_diagram``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..storage import atomic_dir
+
+#: parts whose work directory holds resumable stores (kept when a killed run restarts)
+RESUMABLE = ("figure1", "phi_comparison")
+
+#: windows between chaotic values narrower than this are merged (as in geardyn.diagram.study)
+CHAOS_MERGE = 0.005
+
+
+def _model(settings, **changes):
+    from ..model import GearModel
+
+    m = settings["model"]
+    return GearModel(**{**m, **changes})
+
+
+def _records(df) -> list[dict]:
+    """A DataFrame as JSON records (NaN -> None)."""
+    return json.loads(df.to_json(orient="records", double_precision=15))
+
+
+def _rel(work: Path, paths) -> list[str]:
+    work = Path(work).resolve()
+    out = []
+    for p in paths:
+        p = Path(p)  # the drivers get an absolute work directory, so they return absolute paths
+        out.append(str(p.resolve().relative_to(work)) if p.is_absolute() else str(p))
+    return out
+
+
+def _diagram_summary(ds) -> dict:
+    from ..diagram.census import hysteresis_intervals
+    from ..diagram.events import chaos_intervals, sweep_events
+
+    vals = ds[ds.attrs["param"]].values
+    first_pd = None
+    ev = sweep_events(ds, "up") if "up" in ds.attrs["sweeps"] else None
+    if ev is not None and len(ev):
+        pd_ = ev[(ev.kind == "PD") & ev["from"].str.startswith("1-")]
+        if len(pd_):
+            r = pd_.iloc[0]
+            first_pd = {"at": float(r["at"]), "next": float(r["next"]),
+                        "mid": 0.5 * (float(r["at"]) + float(r["next"])),
+                        "from": str(r["from"]), "to": str(r["to"])}
+    sweeps = [s for s in ("up", "down") if s in ds.attrs["sweeps"]]
+    chaos_sw = []
+    for s in sweeps:
+        chaos_sw += _records(chaos_intervals(ds, s, merge_gap=CHAOS_MERGE))
+    return {
+        "values": int(vals.size),
+        "step": float(np.median(np.diff(vals))) if vals.size > 1 else 0.0,
+        "range": [float(vals[0]), float(vals[-1])],
+        "chaos_any": _records(chaos_intervals(ds, "any", merge_gap=CHAOS_MERGE)),
+        "chaos_sweeps": _merge_bands(chaos_sw),
+        "hysteresis": _records(hysteresis_intervals(ds)),
+        "first_pd_up": first_pd,
+        "periods_integrated": int(ds.attrs.get("periods_integrated", 0)),
+    }
+
+
+def _merge_bands(rows) -> list[dict]:
+    rows = sorted(rows, key=lambda r: r["lo"])
+    out = []
+    for r in rows:
+        if out and r["lo"] <= out[-1]["hi"] + CHAOS_MERGE + 1e-12:
+            out[-1]["hi"] = max(out[-1]["hi"], r["hi"])
+            out[-1]["max_lle"] = max(out[-1]["max_lle"], r["max_lle"])
+        else:
+            out.append({"lo": r["lo"], "hi": r["hi"], "max_lle": r["max_lle"]})
+    return out
+
+
+# -- Figure 1 -------------------------------------------------------------------------------------
+def run_figure1_part(part, work: Path, progress):
+    from ..diagram.census import census_table
+    from ..diagram.study import run_figure1
+
+    s = part.settings
+    b = float(s["b"])
+    n_chunks = -(-s["resolution"] // s["chunk"])
+    task = progress.task(f"Figure 1, b = {b:g}", total=n_chunks)
+
+    def cb(ev):
+        task.update(completed=ev.step + 1, total=ev.n_steps)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = run_figure1((b,), work, resolution=s["resolution"],
+                        omega_range=tuple(s["omega_range"]), formats=tuple(s["formats"]),
+                        resume=True, progress=cb, model=_model(s), save_datasets=True,
+                        grid=tuple(s["grid"]), transient=s["transient"], record=s["record"],
+                        lle_periods=s["lle_periods"], max_period=s["max_period"],
+                        chunk=s["chunk"])
+    task.done()
+    ds = r["datasets"][b]
+    tab = census_table(ds)
+    vals = ds["Omega"].values
+    near = {}
+    for om in (0.56, 0.61, 0.65, 1.20, 1.22, 1.24):
+        if vals[0] - 1e-9 <= om <= vals[-1] + 1e-9:
+            v = float(vals[int(np.argmin(np.abs(vals - om)))])
+            rows = tab[tab["Omega"] == v]
+            near[f"{om:g}"] = {"Omega": v, "attractors": [
+                {"label": str(x.label), "motion": str(x.motion), "period": int(x.period),
+                 "basin_fraction": None if not math.isfinite(x.basin_fraction)
+                 else float(x.basin_fraction), "lle": float(x.lle),
+                 "in_up": bool(x.in_up), "in_down": bool(x.in_down)}
+                for x in rows.itertuples()]}
+    tag = f"b{b:g}"
+    results = {
+        "b": b, "model": s["model"],
+        "claims": _records(r["claims"]),
+        "diagram": _diagram_summary(ds),
+        "census_at_basin_omegas": near,
+        "n_attractor_rows": int(len(tab)),
+        "figures": [f"figure1_{tag}.png"],
+        "figure_files": _rel(work, r["figures"][b]),
+        "tables": {"census": f"census_{tag}.csv", "hysteresis": f"hysteresis_{tag}.csv",
+                   "events": "events.csv", "claims": "claims.csv"},
+        "dataset": f"diagram_{tag}.zarr",
+    }
+    return results, _rel(work, r["files"])
+
+
+# -- continuation (Figure 2) ----------------------------------------------------------------------
+def branch_segments(br) -> list[dict]:
+    """Maximal runs of one label along a branch with their parameter extent.
+
+    Each run is extended to the located special points that bound it (the point between its
+    last point and the next, or between the previous point and its first), so stability
+    boundaries are at the located SN / PD values; a branch born at a period doubling starts at
+    that point, so a run that starts right after the branch's first point includes it."""
+    sps: dict[int, list] = {}
+    for sp in br.special_points:
+        sps.setdefault(int(sp.index), []).append(sp)
+    x = np.asarray(br.param, dtype=float)
+    out = []
+    for i0, i1, lab in br.segments():
+        vals = list(x[i0:i1 + 1])
+        for sp in sps.get(i1, []) + sps.get(i0 - 1, []):
+            vals.append(float(sp.value))
+        if i0 == 1 and br.n > 1:
+            vals.append(float(x[0]))
+        out.append({"period": int(br.n), "label": lab, "stable": not lab.startswith("U"),
+                    "lo": float(min(vals)), "hi": float(max(vals)), "points": i1 - i0 + 1})
+    return out
+
+
+def run_continuation_part(part, work: Path, progress):
+    from ..continuation.study import run_continuation_study
+    from ..continuation.table import special_point_rows
+    from ..plots.branch import plot_branches
+
+    s = part.settings
+    b = float(s["b"])
+    task = progress.task(f"continuation, b = {b:g} (periods <= {s['max_period']})")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = run_continuation_study(_model(s), work, b_values=(b,),
+                                     omega_range=tuple(s["omega_range"]),
+                                     max_period=s["max_period"], verbose=False, step=s["step"],
+                                     max_step=s["max_step"], max_points=s["max_points"])
+    task.done()
+    branches = res.branches[b]
+    files = _rel(work, res.files[b])
+    tag = f"b{b:g}".replace(".", "p")
+    stem = work / f"continuation_{tag}"
+    for fmt in s["formats"]:
+        if fmt == "png":
+            continue  # the driver wrote it
+        plot_branches(branches, f"{stem}.{fmt}",
+                      title=f"b = {b:g}: periodic orbits in Omega (stable solid, unstable "
+                            f"dashed)")
+        files.append(f"{stem.name}.{fmt}")
+    rows = special_point_rows(branches)
+    for r in rows:
+        for k in ("grazing", "separation", "value"):
+            r[k] = None if r[k] is None or not math.isfinite(r[k]) else float(r[k])
+        r["located"] = bool(r["located"])
+    info = []
+    for k, br in enumerate(branches):
+        info.append({"index": k, "period": int(br.n), "points": len(br),
+                     "lo": float(np.min(br.param)), "hi": float(np.max(br.param)),
+                     "end_reason": br.end_reason, "parent": br.parent,
+                     "start_label": str(br.label[0]),
+                     "first_stable_label": next((str(lab) for lab in br.label
+                                                 if not str(lab).startswith("U")), None),
+                     "segments": branch_segments(br),
+                     "file": f"branch_{tag}_{k:02d}_P{br.n}.zarr"})
+    results = {"b": b, "model": s["model"], "omega_range": s["omega_range"],
+               "max_period": s["max_period"], "branches": info, "special_points": rows,
+               "figures": [f"{stem.name}.png"],
+               "tables": {"csv": f"bifurcations_{tag}.csv", "md": f"bifurcations_{tag}.md"}}
+    return results, files
+
+
+# -- basins (section 3.3) -------------------------------------------------------------------------
+def run_basins_part(part, work: Path, progress):
+    from ..basins.study import CLAIMS, check_trend, run_basin_study
+
+    s = part.settings
+    oms = [float(o) for o in s["omegas"]]
+    name = s["interval"]
+    task = progress.task(f"basins, interval {name} (Omega = "
+                         f"{', '.join(f'{o:g}' for o in oms)}; {s['resolution'][0]} x "
+                         f"{s['resolution'][1]})")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        st = run_basin_study(_model(s, b=float(s["b"])), oms, work,
+                             resolution=tuple(s["resolution"]), method=s["method"],
+                             window=tuple(tuple(w) for w in s["window"]),
+                             cross_check_resolution=tuple(s["cross_check_resolution"]),
+                             uncertainty_samples=s["uncertainty_samples"],
+                             manifolds=s["manifolds"], formats=tuple(s["formats"]))
+    task.done()
+    by_om = {}
+    for cont in st.continuations.values():
+        for r in cont.results:
+            by_om[float(r.model.Omega)] = r
+    trends = []
+    for claim, grp, select, direction in CLAIMS:
+        if grp != name or len(oms) < 2:
+            continue
+        t = check_trend(claim, oms, [by_om[o] for o in oms], select, direction)
+        trends.append(t.as_dict())
+    n_cells = {f"{o:g}": int(by_om[o].grid.n_cells) for o in oms}
+    figures, files = [], _rel(work, st.files)
+    for o in oms:
+        figures.append(f"basins_Omega_{o:.3f}".replace(".", "p") + ".png")
+    evo = sorted({Path(f).stem for f in files if Path(f).name.startswith("evolution_")})
+    figures += [f"{e}.png" for e in evo]
+
+    def _clean(x):
+        if isinstance(x, float) and not math.isfinite(x):
+            return None
+        if isinstance(x, dict):
+            return {k: _clean(v) for k, v in x.items()}
+        if isinstance(x, list | tuple):
+            return [_clean(v) for v in x]
+        if isinstance(x, np.floating | np.integer):
+            return _clean(x.item())
+        return x
+
+    results = {"b": float(s["b"]), "interval": name, "omegas": oms, "model": s["model"],
+               "resolution": s["resolution"], "method": s["method"], "window": s["window"],
+               "manifolds": bool(s["manifolds"]),
+               "census": _clean({f"{k:g}": v for k, v in st.census.items()}),
+               "saddles": _clean({f"{k:g}": v for k, v in st.saddles.items()}),
+               "cross_check": _clean({f"{k:g}": {kk: vv for kk, vv in v.items()
+                                                 if kk != "recurrence_census"}
+                                      for k, v in st.cross_check.items()}),
+               "boundary": _clean({f"{k:g}": {kk: v[kk] for kk in ("Sb", "Sbb", "alpha",
+                                                                   "alpha_se", "dimension")}
+                                   for k, v in st.boundary.items()}),
+               "trends": _clean(trends), "n_cells": n_cells, "figures": figures,
+               "summary": "census.md"}
+    return results, files
+
+
+# -- the phase convention -------------------------------------------------------------------------
+def run_phi_part(part, work: Path, progress):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..continuation import continuation
+    from ..continuation.study import period_one_start
+    from ..diagram.sweep import bifurcation_diagram
+    from ..plots.branch import plot_branch
+    from ..plots.diagram import plot_diagram, save_figure
+
+    s = part.settings
+    b = float(s["b"])
+    lo, hi = s["omega_range"]
+    phis = [("alt", float(s["phi"])), ("model", float(s["model"]["phi"]))]
+    files, out, branches = [], {}, {}
+    values = np.linspace(lo, hi, s["resolution"])
+    for role, phi in phis:
+        tag = f"phi_{role}"
+        m = _model(s, b=b, Omega=float(lo), phi=phi)
+        task = progress.task(f"phase comparison: continuation, phi = {phi:.4g}")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            br = continuation(m, "Omega", period_one_start(m), float(hi))
+        task.done()
+        branches[role] = br
+        bfile = f"branch_{tag}_P1.zarr"
+        br.save(work / bfile)
+        files.append(bfile)
+        n_chunks = -(-s["resolution"] // s["chunk"])
+        task = progress.task(f"phase comparison: diagram, phi = {phi:.4g}", total=n_chunks)
+
+        def cb(ev, task=task):
+            task.update(completed=ev.step + 1, total=ev.n_steps)
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ds = bifurcation_diagram(m, "Omega", values, grid=tuple(s["grid"]),
+                                     transient=s["transient"], record=s["record"],
+                                     lle_periods=s["lle_periods"], max_period=s["max_period"],
+                                     chunk=s["chunk"], store=work / "store" / f"{tag}.zarr",
+                                     progress=cb)
+            with atomic_dir(work / f"diagram_{tag}.zarr") as tmp:
+                ds.to_zarr(tmp, mode="w")
+        task.done()
+        files.append(f"diagram_{tag}.zarr")
+        fig = plot_diagram(ds, title=f"b = {b:g}, phi = {phi:.4g}")
+        files += _rel(work, save_figure(fig, work / f"diagram_{tag}", formats=s["formats"]))
+        plt.close(fig)
+        sps = [{"name": sp.name, "kind": sp.kind, "value": float(sp.value),
+                "label_before": sp.label_before, "label_after": sp.label_after}
+               for sp in br.special_points]
+        out[role] = {"phi": phi, "special_points": sps,
+                     "pd": sorted(p["value"] for p in sps if p["kind"] == "PD"),
+                     "sn": sorted(p["value"] for p in sps if p["kind"] in ("SN", "GR-SN")),
+                     "diagram": _diagram_summary(ds), "branch": bfile,
+                     "figure": f"diagram_{tag}.png"}
+    # both period-1 branches in one figure
+    fig, ax = plt.subplots(figsize=(8, 4.8), constrained_layout=True)
+    for (role, phi), col in zip(phis, ("tab:red", "tab:blue"), strict=True):
+        plot_branch(branches[role], ax, color=col, label_segments=False,
+                    prefix=f"phi={phi:.3g}: ")
+        ax.plot([], [], color=col, label=f"phi = {phi:.4g}")
+    ax.set_title(f"Period-1 orbits, b = {b:g}: phi = {phis[0][1]:.4g} (as written) vs "
+                 f"phi = {phis[1][1]:.4g} (solid stable, dashed unstable)", fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    files += _rel(work, save_figure(fig, work / "phi_branches", formats=s["formats"]))
+    plt.close(fig)
+    results = {"b": b, "model": s["model"], "omega_range": s["omega_range"],
+               "resolution": s["resolution"], "alt": out["alt"], "preset": out["model"],
+               "figures": ["phi_branches.png", out["alt"]["figure"], out["model"]["figure"]]}
+    return results, files
+
+
+RUNNERS = {"figure1": run_figure1_part, "continuation": run_continuation_part,
+           "basins": run_basins_part, "phi_comparison": run_phi_part}

@@ -1,0 +1,475 @@
+"""Study files: the TOML schema, its validation and the resolved study.
+
+A study file is TOML (read with ``tomllib``) with these tables, every key optional (the defaults
+are the seed's full resolution, see ``geardyn/study/profiles/full.toml``)::
+
+    [study]           name, description, profile
+    [model]           zeta, Wm, We, chi, beta_deg, phi      (the base model; b and Omega are
+                                                             set by the parts)
+    [figure1]         multi-IC bifurcation diagrams with Lyapunov exponents (seed Figure 1)
+    [continuation]    periodic-orbit continuation with PD cascades (seed Figure 2)
+    [basins]          basins of attraction along the seed's intervals A and B (section 3.3)
+    [phi_comparison]  the phase convention: phi as written (0) against the model's phi
+    [output]          figure formats
+
+Every table but ``study``, ``model`` and ``output`` is a *part* of the study; a part runs
+unless the table says ``enabled = false`` (a file that leaves a part's table out entirely runs
+it with its defaults only when ``[study] parts`` does not list the parts explicitly).
+
+Validation is strict: an unknown table or key is an error with a "did you mean" suggestion,
+and every error names the file, the key and the rule (``SpecError``, a ``ValueError``).
+Angles (``phi``) accept numbers and the strings ``"pi"``, ``"-pi/2"``, ``"3pi/4"``,
+``"2*pi"``; ``parse_number`` is the same parser the command line uses.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+#: the study's parts (table names), in the order they run
+PART_TABLES = ("continuation", "figure1", "basins", "phi_comparison")
+META_TABLES = ("study", "model", "output")
+TABLES = META_TABLES + PART_TABLES
+
+
+class SpecError(ValueError):
+    """An invalid study file (the message names the file, the key and the rule)."""
+
+
+# -- numbers with pi ------------------------------------------------------------------------------
+_NUM = r"(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
+_PI_RE = re.compile(rf"^\s*([+-]?)\s*({_NUM})?\s*(\*)?\s*(pi|π)?\s*(?:/\s*({_NUM}))?\s*$")
+
+
+def parse_number(text, what: str = "value") -> float:
+    """A finite number from ``text``: ``0.6``, ``-1e-3``, ``pi``, ``-pi/2``, ``3pi/4``,
+    ``2*pi``, ``0.5 pi``.  Raises ``ValueError`` naming ``what`` otherwise."""
+    if isinstance(text, bool):
+        raise ValueError(f"{what} must be a number, got {text!r}")
+    if isinstance(text, int | float):
+        v = float(text)
+    else:
+        s = str(text)
+        m = _PI_RE.match(s)
+        if not m or (m.group(2) is None and m.group(4) is None) or \
+                (m.group(3) and (m.group(2) is None or m.group(4) is None)):
+            raise ValueError(f"{what} must be a number or a multiple of pi (e.g. 0.6, pi, "
+                             f"-pi/2, 3pi/4), got {s!r}")
+        sign = -1.0 if m.group(1) == "-" else 1.0
+        coef = float(m.group(2)) if m.group(2) is not None else 1.0
+        v = sign * coef * (math.pi if m.group(4) else 1.0)
+        if m.group(5) is not None:
+            den = float(m.group(5))
+            if den == 0.0:
+                raise ValueError(f"{what}: division by zero in {s!r}")
+            v /= den
+    if not math.isfinite(v):
+        raise ValueError(f"{what} must be finite, got {text!r}")
+    return v
+
+
+# -- the schema -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Key:
+    """One key of a table: ``kind`` selects the converter, ``rule`` is the text of the rule
+    and ``args`` its bounds."""
+
+    kind: str
+    default: object
+    rule: str
+    args: dict = field(default_factory=dict)
+
+
+def _f(default, rule, **args):
+    return Key("float", default, rule, args)
+
+
+def _i(default, rule, lo, hi):
+    return Key("int", default, rule, {"lo": lo, "hi": hi})
+
+
+_RANGE = Key("range", [0.2, 2.0], "two numbers lo < hi with 0 < lo and hi <= 20",
+             {"lo": 0.0, "hi": 20.0})
+_GRID = Key("ipair", [5, 5], "two integers, each 1..50", {"lo": 1, "hi": 50})
+_B_LIST = Key("floats", [0.2, 0.6], "a list of 1..8 distinct numbers, each 0 <= b <= 10",
+              {"lo": 0.0, "hi": 10.0, "min_len": 1, "max_len": 8, "distinct": True})
+
+
+def _diagram_keys(resolution, grid, transient, record, lle):
+    return {
+        "omega_range": _RANGE,
+        "resolution": _i(resolution, "an integer, 2 <= resolution <= 20001", 2, 20001),
+        "grid": Key("ipair", grid, "two integers, each 1..50", {"lo": 1, "hi": 50}),
+        "transient": _i(transient, "an integer, 0 <= transient <= 100000", 0, 100000),
+        "record": _i(record, "an integer, 2 <= record <= 10000", 2, 10000),
+        "lle_periods": _i(lle, "an integer, 1 <= lle_periods <= 1000000", 1, 1000000),
+        "max_period": _i(64, "an integer, 1 <= max_period <= record / 2", 1, 5000),
+        "chunk": _i(64, "an integer, 1 <= chunk <= 100000", 1, 100000),
+    }
+
+
+SCHEMA: dict[str, dict[str, Key]] = {
+    "study": {
+        "name": Key("str", "study", "a non-empty string of at most 80 characters", {}),
+        "description": Key("str0", "", "a string", {}),
+        "profile": Key("str0", "", "a string", {}),
+        "parts": Key("choices", list(PART_TABLES),
+                     "a list of part names, each one of " + ", ".join(PART_TABLES),
+                     {"choices": PART_TABLES}),
+    },
+    "model": {
+        "zeta": _f(0.04, "a number >= 0", lo=0.0),
+        "Wm": _f(0.15, "a finite number"),
+        "We": _f(0.15, "a finite number"),
+        "chi": _f(0.1, "a number, 0 <= chi < 1", lo=0.0, hi=1.0, hi_open=True),
+        "beta_deg": _f(21.0, "a number of degrees, 0 <= beta_deg < 90", lo=0.0, hi=90.0,
+                       hi_open=True),
+        "phi": Key("angle", math.pi, "a number or a multiple of pi such as \"pi\"", {}),
+    },
+    "figure1": {
+        "enabled": Key("bool", True, "true or false", {}),
+        "b": _B_LIST,
+        **_diagram_keys(1801, [5, 5], 500, 128, 1000),
+    },
+    "continuation": {
+        "enabled": Key("bool", True, "true or false", {}),
+        "b": Key("floats", [0.6, 0.2], _B_LIST.rule, _B_LIST.args),
+        "omega_range": _RANGE,
+        "max_period": _i(8, "an integer, 1 <= max_period <= 64", 1, 64),
+        "max_points": _i(20000, "an integer, 10 <= max_points <= 1000000", 10, 1000000),
+        "step": _f(0.01, "a number, 0 < step <= 0.5", lo=0.0, lo_open=True, hi=0.5),
+        "max_step": _f(0.05, "a number, 0 < max_step <= 0.5", lo=0.0, lo_open=True, hi=0.5),
+    },
+    "basins": {
+        "enabled": Key("bool", True, "true or false", {}),
+        "b": _f(0.6, "a number, 0 <= b <= 10", lo=0.0, hi=10.0),
+        "intervals": Key("intervals", {"A": [0.56, 0.61, 0.65], "B": [1.2, 1.22, 1.24]},
+                         "a table of interval name -> list of 1..20 increasing Omega values, "
+                         "each 0 < Omega <= 20", {}),
+        "resolution": Key("ipair", [400, 400], "two integers, each 4..4000",
+                          {"lo": 4, "hi": 4000}),
+        "window": Key("window", [[-1.5, 2.5], [-2.0, 2.0]],
+                      "[[y1_min, y1_max], [y2_min, y2_max]] with min < max, finite", {}),
+        "method": Key("choice", "scm", "one of scm, recurrence",
+                      {"choices": ("scm", "recurrence")}),
+        "cross_check_resolution": Key("ipair", [200, 200], "two integers, each 4..2000",
+                                      {"lo": 4, "hi": 2000}),
+        "uncertainty_samples": _i(1500, "an integer, 10 <= uncertainty_samples <= 1000000",
+                                  10, 1000000),
+        "manifolds": Key("bool", True, "true or false", {}),
+    },
+    "phi_comparison": {
+        "enabled": Key("bool", True, "true or false", {}),
+        "b": _f(0.6, "a number, 0 <= b <= 10", lo=0.0, hi=10.0),
+        "phi": Key("angle", 0.0, "a number or a multiple of pi such as \"pi/2\"", {}),
+        **_diagram_keys(901, [5, 5], 500, 128, 1000),
+    },
+    "output": {
+        "formats": Key("choices", ["png", "svg", "pdf"],
+                       "a list of figure formats from png, svg, pdf that contains png (the "
+                       "report embeds PNG)", {"choices": ("png", "svg", "pdf"),
+                                              "require": "png"}),
+    },
+}
+
+#: keys people put in the wrong table, with where they belong
+_HINTS = {
+    ("model", "b"): "b is set by each part: [figure1] b, [continuation] b, [basins] b, "
+                    "[phi_comparison] b",
+    ("model", "Omega"): "Omega is swept by the parts: use omega_range (figure1, continuation, "
+                        "phi_comparison) or [basins] intervals",
+    ("model", "omega"): "Omega is swept by the parts: use omega_range (figure1, continuation, "
+                        "phi_comparison) or [basins] intervals",
+}
+
+
+# -- converters -----------------------------------------------------------------------------------
+class _Bad(Exception):
+    """Raised by a converter; the caller adds file and key."""
+
+
+def _tname(v) -> str:
+    return {bool: "boolean", int: "integer", float: "float", str: "string", list: "array",
+            dict: "table"}.get(type(v), type(v).__name__)
+
+
+def _as_float(v, k: Key) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise _Bad(f"must be {k.rule}, got {_tname(v)} {v!r}")
+    x = float(v)
+    if not math.isfinite(x):
+        raise _Bad(f"must be {k.rule}, got {v!r}")
+    return x
+
+
+def _in_range(x, k: Key, lo=None, hi=None, lo_open=False, hi_open=False, shown=None):
+    lo = k.args.get("lo", lo)
+    hi = k.args.get("hi", hi)
+    lo_open = k.args.get("lo_open", lo_open)
+    hi_open = k.args.get("hi_open", hi_open)
+    bad = (lo is not None and (x < lo or (lo_open and x == lo))) or \
+          (hi is not None and (x > hi or (hi_open and x == hi)))
+    if bad:
+        raise _Bad(f"must be {k.rule}, got {shown if shown is not None else x!r}")
+
+
+def _convert(v, k: Key):
+    kind = k.kind
+    if kind == "bool":
+        if not isinstance(v, bool):
+            raise _Bad(f"must be {k.rule}, got {_tname(v)} {v!r}")
+        return v
+    if kind in ("str", "str0"):
+        if not isinstance(v, str):
+            raise _Bad(f"must be {k.rule}, got {_tname(v)} {v!r}")
+        if kind == "str" and not (0 < len(v.strip()) <= 80):
+            raise _Bad(f"must be {k.rule}, got {v!r}")
+        return v
+    if kind == "float":
+        x = _as_float(v, k)
+        _in_range(x, k)
+        return x
+    if kind == "int":
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise _Bad(f"must be {k.rule}, got {_tname(v)} {v!r}")
+        _in_range(v, k)
+        return int(v)
+    if kind == "angle":
+        if isinstance(v, bool) or not isinstance(v, int | float | str):
+            raise _Bad(f"must be {k.rule}, got {_tname(v)} {v!r}")
+        try:
+            return parse_number(v, "the angle")
+        except ValueError as exc:
+            raise _Bad(f"must be {k.rule}: {exc}") from None
+    if kind == "choice":
+        if not isinstance(v, str) or v not in k.args["choices"]:
+            raise _Bad(f"must be {k.rule}, got {v!r}")
+        return v
+    if kind == "choices":
+        if not isinstance(v, list) or not all(isinstance(s, str) for s in v) or not v:
+            raise _Bad(f"must be {k.rule}, got {v!r}")
+        for s in v:
+            if s not in k.args["choices"]:
+                near = difflib.get_close_matches(s, k.args["choices"], 1)
+                hint = f" (did you mean {near[0]!r}?)" if near else ""
+                raise _Bad(f"must be {k.rule}, got {s!r}{hint}")
+        if len(set(v)) != len(v):
+            raise _Bad(f"must not repeat an entry, got {v!r}")
+        req = k.args.get("require")
+        if req and req not in v:
+            raise _Bad(f"must be {k.rule}, got {v!r}")
+        return list(v)
+    if kind == "floats":
+        if not isinstance(v, list):
+            raise _Bad(f"must be {k.rule}, got {_tname(v)} {v!r}")
+        out = [_as_float(x, k) for x in v]
+        if not k.args["min_len"] <= len(out) <= k.args["max_len"]:
+            raise _Bad(f"must be {k.rule}, got {len(out)} values")
+        for x in out:
+            _in_range(x, k)
+        if k.args.get("distinct") and len(set(out)) != len(out):
+            raise _Bad(f"must be {k.rule}, got repeated values {v!r}")
+        return out
+    if kind == "range":
+        if not isinstance(v, list) or len(v) != 2:
+            raise _Bad(f"must be {k.rule}, got {v!r}")
+        lo, hi = (_as_float(x, k) for x in v)
+        if not (k.args["lo"] < lo < hi <= k.args["hi"]):
+            raise _Bad(f"must be {k.rule}, got {v!r}")
+        return [lo, hi]
+    if kind == "ipair":
+        if not isinstance(v, list) or len(v) != 2 or \
+                not all(isinstance(x, int) and not isinstance(x, bool) for x in v):
+            raise _Bad(f"must be {k.rule}, got {v!r}")
+        for x in v:
+            _in_range(x, k, shown=v)
+        return [int(x) for x in v]
+    if kind == "window":
+        if not isinstance(v, list) or len(v) != 2 or \
+                not all(isinstance(r, list) and len(r) == 2 for r in v):
+            raise _Bad(f"must be {k.rule}, got {v!r}")
+        out = [[_as_float(x, k) for x in r] for r in v]
+        if not all(a < b for a, b in out):
+            raise _Bad(f"must be {k.rule}, got {v!r}")
+        return out
+    if kind == "intervals":
+        if not isinstance(v, dict) or not v:
+            raise _Bad(f"must be {k.rule}, got {_tname(v)} {v!r}")
+        out = {}
+        for name, vals in v.items():
+            if not re.fullmatch(r"[A-Za-z0-9_-]{1,16}", name):
+                raise _Bad(f"interval names must be 1..16 letters, digits, '_' or '-', got "
+                           f"{name!r}")
+            if not isinstance(vals, list) or not 1 <= len(vals) <= 20:
+                raise _Bad(f"interval {name!r} must be {k.rule}, got {vals!r}")
+            xs = [_as_float(x, k) for x in vals]
+            if not all(0.0 < x <= 20.0 for x in xs) or any(b <= a for a, b in
+                                                            zip(xs, xs[1:], strict=False)):
+                raise _Bad(f"interval {name!r} must be {k.rule}, got {vals!r}")
+            out[name] = xs
+        return out
+    raise AssertionError(kind)  # pragma: no cover
+
+
+# -- resolving a study ----------------------------------------------------------------------------
+def defaults() -> dict:
+    """Every table with its default values."""
+    return {t: {k: copy.deepcopy(key.default) for k, key in SCHEMA[t].items()} for t in TABLES}
+
+
+def _unknown(where: str, name: str, choices) -> str:
+    near = difflib.get_close_matches(name, list(choices), n=1, cutoff=0.6)
+    if not near:
+        low = {c.lower(): c for c in choices}
+        if name.lower() in low:
+            near = [low[name.lower()]]
+    hint = f" (did you mean {near[0]!r}?)" if near else \
+        f"; known: {', '.join(choices)}"
+    return f"unknown {where} {name!r}{hint}"
+
+
+def resolve(data: dict, source: str = "<study>") -> dict:
+    """Validate the parsed TOML ``data`` and fill in the defaults (raises ``SpecError``)."""
+    if not isinstance(data, dict):
+        raise SpecError(f"{source}: a study must be a TOML table")
+    out = defaults()
+    for table, content in data.items():
+        if table not in SCHEMA:
+            raise SpecError(f"{source}: {_unknown('table', table, TABLES)}")
+        if not isinstance(content, dict):
+            raise SpecError(f"{source}: {table} must be a table ([{table}]), got "
+                            f"{_tname(content)} {content!r}")
+        for key, value in content.items():
+            if key not in SCHEMA[table]:
+                hint = _HINTS.get((table, key))
+                if hint:
+                    raise SpecError(f"{source}: [{table}] {key}: not a key of [{table}]: {hint}")
+                raise SpecError(f"{source}: [{table}] {_unknown('key', key, SCHEMA[table])}")
+            try:
+                out[table][key] = _convert(value, SCHEMA[table][key])
+            except _Bad as exc:
+                raise SpecError(f"{source}: [{table}] {key} {exc}") from None
+    # rules that involve several keys
+    for t in ("figure1", "phi_comparison"):
+        s = out[t]
+        if 2 * s["max_period"] > s["record"]:
+            raise SpecError(f"{source}: [{t}] max_period = {s['max_period']} needs record >= "
+                            f"2 * max_period = {2 * s['max_period']}, got record = "
+                            f"{s['record']}")
+    if out["phi_comparison"]["enabled"] and \
+            abs(out["phi_comparison"]["phi"] - out["model"]["phi"]) < 1e-12:
+        raise SpecError(f"{source}: [phi_comparison] phi = {out['phi_comparison']['phi']!r} must "
+                        f"differ from [model] phi (the comparison needs two conventions)")
+    c = out["continuation"]
+    if c["step"] > c["max_step"]:
+        raise SpecError(f"{source}: [continuation] step = {c['step']!r} must be <= max_step = "
+                        f"{c['max_step']!r}")
+    listed = out["study"]["parts"]
+    for t in PART_TABLES:
+        if t not in listed:
+            if t in data and data[t].get("enabled", True):
+                raise SpecError(f"{source}: [{t}] is given but [study] parts does not list it "
+                                f"(add it there, or set [{t}] enabled = false)")
+            out[t]["enabled"] = False
+    return out
+
+
+# -- the study ------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PartSpec:
+    """One unit of work: ``name`` (unique in the study, e.g. ``figure1_b0.2``), the table
+    ``kind`` it comes from and the settings it depends on (hashed for resuming)."""
+
+    name: str
+    kind: str
+    settings: dict
+
+
+@dataclass(frozen=True)
+class Study:
+    """A validated study: the resolved settings and the text it was read from."""
+
+    settings: dict
+    source: str
+    text: str
+
+    @property
+    def name(self) -> str:
+        return self.settings["study"]["name"]
+
+    @property
+    def model_fields(self) -> dict:
+        return dict(self.settings["model"])
+
+    def model(self, **changes):
+        from ..model import GearModel
+
+        m = self.settings["model"]
+        return GearModel(zeta=m["zeta"], Wm=m["Wm"], We=m["We"], chi=m["chi"],
+                         beta_deg=m["beta_deg"], phi=m["phi"], **changes)
+
+    def parts(self) -> list[PartSpec]:
+        """The parts to run, in order: one per b for figure1 and continuation, one per basin
+        interval, one phase comparison."""
+        s = self.settings
+        model = {k: s["model"][k] for k in ("zeta", "Wm", "We", "chi", "beta_deg", "phi")}
+        fmts = s["output"]["formats"]
+        out = []
+        for kind in PART_TABLES:
+            t = s[kind]
+            if not t["enabled"]:
+                continue
+            base = {k: v for k, v in t.items() if k not in ("enabled", "b", "intervals")}
+            if kind in ("figure1", "continuation"):
+                for b in t["b"]:
+                    out.append(PartSpec(f"{kind}_b{b:g}", kind,
+                                        {"model": model, "b": b, **base, "formats": fmts}))
+            elif kind == "basins":
+                for name, oms in t["intervals"].items():
+                    out.append(PartSpec(f"basins_{name}", kind,
+                                        {"model": model, "b": t["b"], "interval": name,
+                                         "omegas": oms, **base, "formats": fmts}))
+            else:
+                out.append(PartSpec(kind, kind, {"model": model, "b": t["b"], **base,
+                                                 "formats": fmts}))
+        names = [p.name for p in out]
+        dup = {n for n in names if names.count(n) > 1}
+        if dup:  # b values like 0.6 and 0.60000001 print alike
+            raise SpecError(f"{self.source}: parts {sorted(dup)} would share a name; use b "
+                            f"values that differ in their first 6 significant digits")
+        return out
+
+
+def load_text(text: str, source: str = "<study>") -> Study:
+    """Parse and validate study ``text`` (TOML)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{source}: invalid TOML: {exc}") from None
+    st = Study(resolve(data, source), source, text)
+    st.parts()  # name clashes
+    return st
+
+
+def load(path) -> Study:
+    """Read and validate the study file at ``path``."""
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except FileNotFoundError:
+        raise SpecError(f"{p}: no such study file") from None
+    except IsADirectoryError:
+        raise SpecError(f"{p}: is a directory, not a study file") from None
+    except OSError as exc:
+        raise SpecError(f"{p}: cannot read the study file: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SpecError(f"{p}: not UTF-8 text (byte {exc.start}); study files are TOML") from None
+    return load_text(text, str(p))
