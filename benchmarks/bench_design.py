@@ -86,15 +86,27 @@ def main(argv=None) -> dict:
         t0 = time.perf_counter()
         D.design_map(pair, op, scheduler=client, **{**warm, "b": b[:max(2, a.workers)]})
         t_warm = time.perf_counter() - t0
+        cpu0 = client.run(time.process_time)
         t0 = time.perf_counter()
         dm = D.design_map(pair, op, scheduler=client, **kw)
         t2 = time.perf_counter() - t0
-    out.update(cluster_s=t2, cluster_pts_s=n_pts / t2, startup_s=t_start, warmup_s=t_warm)
+        cpu1 = client.run(time.process_time)
+    # CPU the workers obtained (the machine may be shared: rates per obtained core are fair)
+    worker_cpu = sum(cpu1[w] - cpu0[w] for w in cpu1 if w in cpu0)
+    busy2 = worker_cpu / t2
+    out.update(cluster_s=t2, cluster_pts_s=n_pts / t2, startup_s=t_start, warmup_s=t_warm,
+               worker_cpu_s=worker_cpu, cluster_cores_busy=busy2)
     print(f"  dask, {a.workers} workers x 1   : {t2:8.1f} s  {n_pts / t2:8.1f} points/s  "
-          f"(cluster start {t_start:.1f} s, warm-up {t_warm:.1f} s, excluded)")
+          f"(workers busy {busy2:.2f} cores; cluster start {t_start:.1f} s, warm-up "
+          f"{t_warm:.1f} s, excluded)")
     if not a.skip_serial:
         eff = (n_pts / t2) / (a.workers * n_pts / t1)
         out["efficiency"] = eff
+        # per obtained core: serial CPU time over the workers' CPU time (1 = no overhead)
+        out["efficiency_per_cpu"] = t1 * busy / worker_cpu if worker_cpu > 0 else float("nan")
+        print(f"  per CPU second the workers got: {out['efficiency_per_cpu'] * 100:.0f} % of "
+              f"the one-process rate (distribution overhead; wall-clock efficiency below "
+              f"also counts cores taken by other jobs)")
         same = bool(np.array_equal(dm["label"].values, ref["label"].values)
                     and np.array_equal(dm["lle"].values, ref["lle"].values, equal_nan=True))
         out["identical"] = same
