@@ -196,7 +196,8 @@ def run_pieces(fn: Callable, pieces: Sequence[Piece], sink, write: Callable, *,
                 if serial_threads is not None:
                     numba.set_num_threads(before)
         else:
-            stats.scheduler = str(scheduler) if isinstance(scheduler, str) else "client"
+            stats.scheduler = str(scheduler) if isinstance(scheduler, str) else \
+                f"client of {getattr(client.scheduler, 'address', '?')}"
             stats.workers = _n_workers(client)
             _run_distributed(client, fn, todo, finish, stats, max_resubmits,
                              threads_per_worker if scheduler == "local" else None)

@@ -554,8 +554,9 @@ def danger_zones(ds, *, backlash_um: float | None = None, b: float | None = None
     return zones
 
 
-def format_danger_zones(zones, ds=None) -> str:
-    """Printable table of danger zones (with the map's backlash when ``ds`` is given)."""
+def format_danger_zones(zones, ds=None, *, detail: bool = True) -> str:
+    """Printable table of danger zones (with the map's backlash when ``ds`` is given;
+    ``detail``: a second line per zone with the speed intervals of each reason)."""
     lines = []
     if ds is not None:
         bl = ds.attrs.get("design_backlash_um")
@@ -566,6 +567,10 @@ def format_danger_zones(zones, ds=None) -> str:
         lines.append("  none: single attractor, no chaos, no back-side impacts on the grid")
     for z in zones:
         lines.append(f"  {z}")
+        if detail and len(z.parts) > 1:
+            lines.append("      " + "; ".join(
+                f"{r} " + ", ".join(f"{a:.0f}" if a == b else f"{a:.0f}-{b:.0f}" for a, b in p)
+                for r, p in z.parts.items()))
     return "\n".join(lines)
 
 
