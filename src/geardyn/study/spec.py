@@ -121,7 +121,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "profile": Key("str0", "", "a string", {}),
         "parts": Key("choices", list(PART_TABLES),
                      "a list of part names, each one of " + ", ".join(PART_TABLES),
-                     {"choices": PART_TABLES}),
+                     {"choices": PART_TABLES, "allow_empty": True}),
     },
     "model": {
         "zeta": _f(0.04, "a number >= 0", lo=0.0),
@@ -252,7 +252,8 @@ def _convert(v, k: Key):
             raise _Bad(f"must be {k.rule}, got {v!r}")
         return v
     if kind == "choices":
-        if not isinstance(v, list) or not all(isinstance(s, str) for s in v) or not v:
+        if not isinstance(v, list) or not all(isinstance(s, str) for s in v) or \
+                (not v and not k.args.get("allow_empty")):
             raise _Bad(f"must be {k.rule}, got {v!r}")
         for s in v:
             if s not in k.args["choices"]:

@@ -1,0 +1,150 @@
+"""Bad input: every case is one line ``geardyn: error: ...`` on stderr, exit code 2, no
+traceback (in process through ``geardyn.cli.main.run``, and through the real entry point)."""
+
+from __future__ import annotations
+
+import subprocess
+
+import pytest
+
+from geardyn.cli.main import run
+from support.studies import EMPTY, TINY, env, geardyn_cmd, write
+
+
+def _check(capsys, argv, *needles):
+    code = run(argv)
+    cap = capsys.readouterr()
+    lines = cap.err.splitlines()
+    assert code == 2, (argv, code, cap.err, cap.out)
+    assert len(lines) == 1, cap.err
+    assert lines[0].startswith("geardyn: error: "), lines[0]
+    assert "Traceback" not in cap.err and "Traceback" not in cap.out
+    for n in needles:
+        assert n.lower() in lines[0].lower(), (n, lines[0])
+    return lines[0]
+
+
+FLAG_CASES = [
+    (["orbit", "--bb", "1"], ["--bb", "did you mean", "--b"]),
+    (["orbit", "--phi", "pie"], ["--phi", "multiple of pi"]),
+    (["orbit", "--phi", "pi/0"], ["division by zero"]),
+    (["orbit", "--b", "-1"], ["b >= 0"]),
+    (["orbit", "--omega", "0"], ["Omega > 0"]),
+    (["orbit", "--chi", "1.5"], ["0 <= chi < 1"]),
+    (["orbit", "--beta", "95"], ["beta_deg < 90"]),
+    (["orbit", "--zeta", "nan"], ["--zeta"]),
+    (["orbit", "--guess", "1,2,3"], ["--guess", "2 comma-separated"]),
+    (["orbit", "--guess", "abc,1"], ["--guess"]),
+    (["orbit", "--period", "0"], ["--period"]),
+    (["orbit", "--period", "two"], ["--period", "not a valid integer"]),
+    (["continue", "--b", "0.6"], ["--to"]),
+    (["continue", "--omega", "0.2", "--to", "0.2"], ["equals the start value"]),
+    (["continue", "--omega", "0.2", "--to", "2", "--step", "0.1", "--max-step", "0.01"],
+     ["--step", "--max-step"]),
+    (["continue", "--param", "speed", "--to", "1"], ["--param", "speed"]),
+    (["diagram", "--from", "1", "--to", "0.5"], ["greater than --from"]),
+    (["diagram", "--from", "0.5", "--to", "1", "--grid", "0x3"], ["--grid"]),
+    (["diagram", "--from", "0.5", "--to", "1", "--record", "8", "--max-period", "8"],
+     ["--record >= 16"]),
+    (["basins", "--window=1,0,0,1"], ["y1min < y1max"]),
+    (["basins", "--resolution", "2"], ["--resolution"]),
+    (["basins", "--method", "monte-carlo"], ["--method"]),
+    (["simulate", "--samples", "4"], ["--samples"]),
+    (["lyapunov", "--periods", "-5"], ["--periods"]),
+    (["orbitt"], ["no such command", "orbit"]),
+    (["reproduce", "--profile", "medium"], ["--profile", "medium"]),
+]
+
+
+@pytest.mark.parametrize("argv,needles", FLAG_CASES, ids=[" ".join(c[0]) for c in FLAG_CASES])
+def test_bad_flags(capsys, argv, needles):
+    _check(capsys, argv, *needles)
+
+
+STUDY_CASES = [
+    ("[figure1\nb = [0.2]\n", ["invalid TOML", "line 1"]),
+    ("x = \n", ["invalid TOML"]),
+    ("[figur1]\nb = [0.2]\n", ["unknown table 'figur1'", "did you mean 'figure1'"]),
+    ("[figure1]\nresoluton = 100\n", ["[figure1]", "resoluton", "did you mean 'resolution'"]),
+    ("[basins]\nmanifold = true\n", ["did you mean 'manifolds'"]),
+    ("[model]\nomega = 1.2\n", ["[model] omega", "omega_range"]),
+    ("[model]\nb = 0.6\n", ["[model] b", "set by each part"]),
+    ("[figure1]\nresolution = \"100\"\n", ["[figure1] resolution", "integer", "string"]),
+    ("[figure1]\nresolution = 1\n", ["[figure1] resolution", "2 <= resolution"]),
+    ("[figure1]\nresolution = 12.5\n", ["[figure1] resolution", "float"]),
+    ("[figure1]\nb = [0.2, 0.2]\n", ["[figure1] b", "repeated"]),
+    ("[figure1]\nb = 0.2\n", ["[figure1] b", "a list"]),
+    ("[figure1]\nomega_range = [2.0, 0.2]\n", ["omega_range", "lo < hi"]),
+    ("[figure1]\nrecord = 10\n", ["max_period = 64", "record >= 2 * max_period"]),
+    ("[figure1]\nenabled = \"yes\"\n", ["[figure1] enabled", "true or false"]),
+    ("[model]\nchi = 1.0\n", ["[model] chi", "0 <= chi < 1"]),
+    ("[model]\nzeta = -0.1\n", ["[model] zeta", ">= 0"]),
+    ("[model]\nphi = \"tau\"\n", ["[model] phi", "multiple of pi"]),
+    ("[model]\nphi = true\n", ["[model] phi", "boolean"]),
+    ("[basins]\nwindow = [[1.0, -1.0], [-2.0, 2.0]]\n", ["[basins] window", "min < max"]),
+    ("[basins]\nmethod = \"cell\"\n", ["[basins] method", "scm, recurrence"]),
+    ("[basins.intervals]\nA = [0.65, 0.61]\n", ["interval 'A'", "increasing"]),
+    ("[basins]\nresolution = [4000000, 10]\n", ["[basins] resolution", "4..4000"]),
+    ("[output]\nformats = [\"svg\"]\n", ["[output] formats", "contains png"]),
+    ("[output]\nformats = [\"png\", \"jpg\"]\n", ["[output] formats", "jpg"]),
+    ("[study]\nparts = [\"figure\"]\n", ["[study] parts", "did you mean 'figure1'"]),
+    ("[study]\nparts = [\"basins\"]\n[figure1]\nb = [0.2]\n",
+     ["[figure1] is given but [study] parts does not list it"]),
+    ("[phi_comparison]\nphi = \"pi\"\n", ["[phi_comparison] phi", "must differ"]),
+    ("[continuation]\nstep = 0.2\nmax_step = 0.1\n", ["[continuation] step", "max_step"]),
+    ("figure1 = 3\n", ["figure1 must be a table"]),
+]
+
+
+@pytest.mark.parametrize("text,needles", STUDY_CASES, ids=[c[0][:40] for c in STUDY_CASES])
+def test_bad_study_files(capsys, tmp_path, text, needles):
+    f = write(tmp_path / "bad.toml", text)
+    line = _check(capsys, ["study", str(f), "--out", str(tmp_path / "run")], *needles)
+    assert str(f) in line  # the file is named
+    assert not (tmp_path / "run").exists()  # nothing was written
+
+
+def test_study_file_missing_directory_and_binary(capsys, tmp_path):
+    _check(capsys, ["study", str(tmp_path / "none.toml")], "no such study file")
+    _check(capsys, ["study", str(tmp_path)], "is a directory")
+    f = tmp_path / "bin.toml"
+    f.write_bytes(b"\xff\xfe\x00[study]")
+    _check(capsys, ["study", str(f)], "not UTF-8")
+
+
+def test_unwritable_and_misused_output_dirs(capsys, tmp_path):
+    afile = write(tmp_path / "afile", "x")
+    study = write(tmp_path / "empty.toml", EMPTY)
+    _check(capsys, ["orbit", "--omega", "0.61", "--out", str(afile)], "is a file")
+    _check(capsys, ["orbit", "--omega", "0.61", "--out", str(afile / "sub")], "cannot write")
+    _check(capsys, ["study", str(study), "--out", str(afile)], "is a file")
+    _check(capsys, ["study", str(study), "--out", "/proc/geardyn-test/run"], "cannot write")
+    busy = tmp_path / "busy"
+    busy.mkdir()
+    write(busy / "notes.txt", "mine")
+    _check(capsys, ["study", str(study), "--out", str(busy)], "not a geardyn run directory")
+    _check(capsys, ["report", str(tmp_path / "nothing")], "no such run directory")
+    _check(capsys, ["report", str(busy)], "no run.json")
+
+
+def test_existing_run_dir_with_other_settings(capsys, tmp_path):
+    out = tmp_path / "run"
+    empty = write(tmp_path / "empty.toml", EMPTY)
+    assert run(["study", str(empty), "--out", str(out), "--progress", "quiet"]) == 0
+    capsys.readouterr()
+    other = write(tmp_path / "other.toml", TINY)
+    _check(capsys, ["study", str(other), "--out", str(out)], "holds a run of other settings",
+           "new: basins_A, continuation_b0.6", "--update")
+    # the refused run left the directory as it was
+    assert not (out / "parts").exists()
+
+
+def test_real_entry_point_one_line(tmp_path):
+    """Through ``python -m geardyn.cli.main``: the same one-line contract, exit code 2."""
+    bad = write(tmp_path / "bad.toml", "[figure1]\nresoluton = 100\n")
+    for argv in (["orbit", "--phi", "pie"], ["study", str(bad)], ["frobnicate"]):
+        p = subprocess.run([*geardyn_cmd(), *argv], capture_output=True, text=True, env=env(),
+                           timeout=120)
+        assert p.returncode == 2, (argv, p.stderr)
+        assert p.stderr.count("\n") == 1 and p.stderr.startswith("geardyn: error: "), p.stderr
+        assert "Traceback" not in p.stderr
