@@ -123,6 +123,7 @@ def test_unwritable_and_misused_output_dirs(capsys, tmp_path):
     busy.mkdir()
     write(busy / "notes.txt", "mine")
     _check(capsys, ["study", str(study), "--out", str(busy)], "not a geardyn run directory")
+    assert sorted(p.name for p in busy.iterdir()) == ["notes.txt"]  # left as it was
     _check(capsys, ["report", str(tmp_path / "nothing")], "no such run directory")
     _check(capsys, ["report", str(busy)], "no run.json")
 
@@ -137,6 +138,18 @@ def test_existing_run_dir_with_other_settings(capsys, tmp_path):
            "new: basins_A, continuation_b0.6", "--update")
     # the refused run left the directory as it was
     assert not (out / "parts").exists()
+
+
+def test_run_dir_in_use_by_another_process(capsys, tmp_path):
+    import fcntl
+
+    out = tmp_path / "run"
+    out.mkdir()
+    empty = write(tmp_path / "empty.toml", EMPTY)
+    with open(out / ".geardyn.lock", "a+b") as fh:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        _check(capsys, ["study", str(empty), "--out", str(out)], "another geardyn process")
+    assert run(["study", str(empty), "--out", str(out), "--progress", "quiet"]) == 0
 
 
 def test_real_entry_point_one_line(tmp_path):

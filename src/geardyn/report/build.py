@@ -126,7 +126,7 @@ td.v-finding{background:#dde8fb!important}td.v-beyond-the-seed{background:#e8e1f
 figure{margin:1rem 0 1.6rem 0}img{max-width:100%;height:auto;border:1px solid #ddd}
 figcaption{font-size:.85rem;color:#444;margin-top:.3rem}
 pre{background:#f6f8fa;padding:.6rem;overflow:auto;font-size:.8rem}
-table.claims td:nth-child(3){max-width:22rem}
+table.claims td:nth-child(3){max-width:22rem}td:first-child{white-space:nowrap}
 """
 
 

@@ -45,6 +45,7 @@ from ..storage import atomic_write_json, atomic_write_text, canonical, settings_
 from .spec import PartSpec, Study
 
 RUN_FORMAT = "geardyn-study-run-1"
+LOCK = ".geardyn.lock"
 PART_FORMAT = "geardyn-study-part-1"
 
 
@@ -266,7 +267,8 @@ def prepare(study: Study, out, *, update: bool = False) -> tuple[RunDir, dict, d
     planned = {p.name: part_hash(p, eng) for p in study.parts()}
     old = rd.manifest()
     if old is None:
-        others = [p.name for p in out.iterdir() if not p.name.startswith(".geardyn-write")]
+        others = [p.name for p in out.iterdir()
+                  if not p.name.startswith(".geardyn-write") and p.name != LOCK]
         if others:
             raise RunDirError(f"{out} is not empty and is not a geardyn run directory (no "
                               f"run.json); choose an empty or new directory")
@@ -374,6 +376,33 @@ def run_study(study: Study, out, *, update: bool = False, progress: str = "auto"
     """Run every part of ``study`` into the run directory ``out`` (see the module docstring)
     and, with ``report``, write the report.  ``progress``: "auto", "bar", "plain", "quiet"."""
     t_start = time.perf_counter()
+    out = Path(out)
+    _check_writable(out)
+    if not (out / "run.json").exists() and any(
+            p.name != LOCK and not p.name.startswith(".geardyn-write") for p in out.iterdir()):
+        raise RunDirError(f"{out} is not empty and is not a geardyn run directory (no "
+                          f"run.json); choose an empty or new directory")
+    with _lock(out):
+        return _run_locked(study, out, update, progress, report, stream, t_start)
+
+
+@contextlib.contextmanager
+def _lock(out: Path):
+    """An exclusive lock on the run directory (released by the OS when the process dies)."""
+    import fcntl
+
+    fh = open(out / LOCK, "a+b")  # noqa: SIM115 - held for the whole run
+    try:
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise RunDirError(f"another geardyn process is running a study in {out}") from None
+        yield
+    finally:
+        fh.close()
+
+
+def _run_locked(study, out, update, progress, report, stream, t_start) -> RunResult:
     rd, planned, _ = prepare(study, out, update=update)
     res = RunResult(rd.path)
     started = _now()
