@@ -49,12 +49,13 @@ def _open(path):
         assert path.read_bytes().startswith(b"%PDF")
         return None
     if suf == ".zarr":
-        ds = xr.open_zarr(path)
+        ds = xr.open_zarr(path, consolidated=False)
         assert len(ds.data_vars) > 0
         return ds
     if suf == ".nc":
         ds = xr.open_dataset(path)
-        assert "labels" in ds
+        assert ("labels" in ds) or ("verdict" in ds)
+        ds.load()
         ds.close()
         return ds
     raise AssertionError(f"unexpected result file {path}")
@@ -62,7 +63,7 @@ def _open(path):
 
 def test_every_output_file_exists_and_opens(ref):
     top = ["run.json", "study.toml", "log.jsonl", "timings.json", "claims.csv", "claims.json",
-           "claims.md", "report.md", "report.html"]
+           "claims.md", "report.md", "report.html", "results.nc"]
     for name in top:
         assert (ref / name).exists(), name
         if name != "report.html":
@@ -99,9 +100,20 @@ def test_stored_settings_versions_and_study_file(ref):
     assert m["settings"]["figure1"]["resolution"] == 12
     assert m["environment"]["geardyn"] and m["environment"]["packages"]["numpy"]
     assert set(m["parts"]) == set(PARTS)
-    ds = xr.open_zarr(ref / "parts" / "figure1_b0.6" / "diagram_b0.6.zarr")
+    ds = xr.open_zarr(ref / "parts" / "figure1_b0.6" / "diagram_b0.6.zarr", consolidated=False)
     assert ds.attrs["model_b"] == 0.6 and abs(ds.attrs["model_phi"] - np.pi) < 1e-15
     assert ds.sizes["Omega"] == 12
+
+
+def test_results_dataset_carries_the_study(ref):
+    ds = xr.open_dataset(ref / "results.nc")
+    assert ds.sizes["claim"] == len(CLAIMS)
+    assert ds.attrs["study_toml"] == TINY
+    assert json.loads(ds.attrs["settings_json"])["basins"]["resolution"] == [24, 24]
+    assert json.loads(ds.attrs["environment_json"])["geardyn"] == ds.attrs["geardyn_version"]
+    assert list(ds["verdict"].values) == [r["verdict"] for r in
+                                         json.loads((ref / "claims.json").read_text())]
+    ds.close()
 
 
 def test_claims_table_has_a_row_per_claim(ref):
@@ -124,6 +136,8 @@ def test_claims_table_has_a_row_per_claim(ref):
     assert by_id["P-01"]["verdict"] == "disagrees"  # phi = 0: PD near 1.41
     assert 1.35 < float(by_id["P-01"]["value"]) < 1.45
     assert by_id["P-02"]["verdict"] == "agrees"  # phi = pi: PD 1.1236
+    assert by_id["P-05"]["verdict"] == "finding"
+    assert "correspond to phi = 3.142, not to phi = 0" in by_id["P-05"]["measured"]
     out = reference_output()
     assert out["report"]["claims"] == len(CLAIMS)
 
@@ -153,7 +167,7 @@ def test_update_recomputes_only_the_changed_part(ref, tmp_path, capsys):
     status = {p["name"]: p["status"] for p in info["parts"]}
     assert status == {"continuation_b0.6": "reused", "figure1_b0.6": "computed",
                       "basins_A": "reused", "phi_comparison": "reused"}
-    ds = xr.open_zarr(out / "parts" / "figure1_b0.6" / "diagram_b0.6.zarr")
+    ds = xr.open_zarr(out / "parts" / "figure1_b0.6" / "diagram_b0.6.zarr", consolidated=False)
     assert ds.sizes["Omega"] == 10
     assert json.loads((out / "run.json").read_text())["settings"]["figure1"]["resolution"] == 10
 

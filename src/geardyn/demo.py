@@ -1,6 +1,6 @@
 """``python -m geardyn.demo --out DIR``: the quick seed study end to end (``make demo``).
 
-Runs ``geardyn reproduce --profile quick --out DIR`` (Figure 1, Figure 2, the basins of
+Runs ``geardyn reproduce --profile quick --out DIR --update`` (Figure 1, Figure 2, the basins of
 intervals A and B and the phase-convention comparison at reduced resolution, resumable) and
 prints the path of the report.
 """
@@ -18,8 +18,10 @@ def main(argv=None) -> int:
     parser.add_argument("--out", default="results/demo", help="run directory")
     parser.add_argument("--progress", default="auto", choices=("auto", "bar", "plain", "quiet"))
     args = parser.parse_args(argv)
-    code = run(["reproduce", "--profile", "quick", "--out", args.out, "--progress",
-                args.progress])
+    # --update: a results directory from an older version is brought up to date (only the
+    # parts whose settings or numerics changed are recomputed) instead of refused
+    code = run(["reproduce", "--profile", "quick", "--out", args.out, "--update",
+                "--progress", args.progress])
     if code == 0:
         from pathlib import Path
 

@@ -201,6 +201,7 @@ def build_report(run_dir) -> dict:
     d_claims = Doc()
     d_claims.table(CLAIM_HEADERS, claims_table_rows(rows))
     atomic_write_text(run / "claims.md", d_claims.markdown())
+    write_results_dataset(run, manifest, rows)
 
     doc = Doc()
     st = manifest["settings"]
@@ -261,6 +262,46 @@ def build_report(run_dir) -> dict:
     atomic_write_text(run / "report.html", doc.html(f"geardyn report: {name}"))
     return {"report_md": str(run / "report.md"), "report_html": str(run / "report.html"),
             "claims": len(rows), "counts": counts, "missing_parts": missing}
+
+
+def write_results_dataset(run: Path, manifest: dict, rows) -> Path:
+    """``results.nc``: the claims table as an xarray Dataset (dimension ``claim``) with the
+    study file, every setting, the package versions and the engine fingerprint as
+    attributes, so the numbers and what produced them travel together."""
+    import numpy as np
+    import xarray as xr
+
+    from ..basins.result import netcdf_engine
+    from ..storage import atomic_path
+
+    def num(k):
+        return np.array([np.nan if r[k] is None else float(r[k]) for r in rows])
+
+    def txt(k):
+        return np.array([str(r[k]) for r in rows], dtype=object)
+
+    ds = xr.Dataset(
+        {"value": ("claim", num("value")), "tolerance": ("claim", num("tolerance")),
+         "delta": ("claim", num("delta")), "verdict": ("claim", txt("verdict")),
+         "measured": ("claim", txt("measured")), "seed": ("claim", txt("seed")),
+         "statement": ("claim", txt("claim")), "topic": ("claim", txt("topic")),
+         "part": ("claim", txt("part")), "how": ("claim", txt("how"))},
+        coords={"claim": txt("id")},
+        attrs={"title": f"geardyn study {manifest['study']['name']}: seed claims vs this run",
+               "study_toml": (run / "study.toml").read_text(encoding="utf-8")
+               if (run / "study.toml").exists() else "",
+               "settings_json": json.dumps(manifest["settings"], sort_keys=True),
+               "parts_json": json.dumps({k: {"kind": v["kind"], "hash": v["hash"]}
+                                         for k, v in manifest["parts"].items()},
+                                        sort_keys=True),
+               "environment_json": json.dumps(manifest.get("environment", {}),
+                                              sort_keys=True),
+               "geardyn_version": str(manifest.get("environment", {}).get("geardyn", "")),
+               "engine_fingerprint": manifest.get("engine", "")})
+    engine = netcdf_engine()
+    with atomic_path(run / "results.nc") as tmp:
+        ds.to_netcdf(tmp, engine=engine)
+    return run / "results.nc"
 
 
 def _model_section(doc: Doc, st):

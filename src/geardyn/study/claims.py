@@ -509,23 +509,31 @@ def _phi_chaos(role):
 
 
 def _phi_finding(res, c):
-    rows = {}
+    """Which phase reproduces the seed's PD ~1.11 and chaos 1.32-1.82 (b = 0.6): the one with
+    more agreeing values, ties broken by the summed deviation from the seed."""
+    score, text = {}, {}
     for role in ("alt", "preset"):
         pd = _phi_pd(role)(res, SeedClaim("", "", "", "", "~1.11", 1.11, "", None))
         ch = _phi_chaos(role)(res, SeedClaim("", "", "", "", "~1.32-1.82", (1.32, 1.82), "",
                                              None))
-        rows[role] = sum(m.verdict == "agrees" for m in (pd, ch))
-    a, p = res["alt"]["phi"], res["preset"]["phi"]
-    meas = f"phi = {p:.4g}: {rows['preset']}/2 agree; phi = {a:.4g}: {rows['alt']}/2 agree"
-    if rows["preset"] == 2 and rows["alt"] < 2:
-        how = (f"the seed's PD ~1.11 and chaos 1.32-1.82 appear with phi = {p:.4g}, not with "
-               f"phi = {a:.4g}")
-    elif rows["alt"] == 2 and rows["preset"] < 2:
-        how = f"the seed's numbers appear with phi = {a:.4g}, not with the preset {p:.4g}"
+        agree = sum({"agrees": 1.0, "partly disagrees": 0.5}.get(m.verdict, 0.0)
+                    for m in (pd, ch))
+        dev = (abs(pd.delta) if pd.delta is not None else 1.0) + \
+            (ch.delta if ch.delta is not None else 1.0)
+        score[role] = (agree, -dev)
+        text[role] = (f"phi = {res[role]['phi']:.4g}: PD {pd.measured}, chaos {ch.measured} "
+                      f"({agree:g}/2 agree, summed deviation {dev:.3g})")
+    best = max(score, key=lambda r: score[r])
+    other = "alt" if best == "preset" else "preset"
+    meas = "; ".join(text[r] for r in ("preset", "alt"))
+    if score[best] == score[other]:
+        how = "the two conventions are indistinguishable by these numbers"
+    elif score[best][0] == 0:
+        how = "neither convention reproduces the seed's numbers"
     else:
-        how = "neither convention alone reproduces both numbers" if max(rows.values()) < 2 \
-            else "both conventions reproduce both numbers"
-    return Measured(meas, "finding", how)
+        how = (f"the seed's PD ~1.11 and chaos 1.32-1.82 correspond to phi = "
+               f"{res[best]['phi']:.4g}, not to phi = {res[other]['phi']:.4g}")
+    return Measured(how, "finding", meas)
 
 
 def _phi_claims() -> list[SeedClaim]:
