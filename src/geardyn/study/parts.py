@@ -331,7 +331,7 @@ def run_phi_part(part, work: Path, progress):
                 ds.to_zarr(tmp, mode="w")
         task.done()
         files.append(f"diagram_{tag}.zarr")
-        fig = plot_diagram(ds, title=f"b = {b:g}, phi = {phi:.4g}")
+        fig = plot_diagram(ds, title=rf"b = {b:g}, $\varphi = {_pi_text(phi)}$")
         files += _rel(work, save_figure(fig, work / f"diagram_{tag}", formats=s["formats"]))
         plt.close(fig)
         sps = [{"name": sp.name, "kind": sp.kind, "value": float(sp.value),
@@ -342,14 +342,21 @@ def run_phi_part(part, work: Path, progress):
                      "sn": sorted(p["value"] for p in sps if p["kind"] in ("SN", "GR-SN")),
                      "diagram": _diagram_summary(ds), "branch": bfile,
                      "figure": f"diagram_{tag}.png"}
-    # both period-1 branches in one figure
+    # both period-1 branches in one figure; the period doublings named (the comparison)
     fig, ax = plt.subplots(figsize=(8, 4.8), constrained_layout=True)
     for (role, phi), col in zip(phis, ("tab:red", "tab:blue"), strict=True):
-        plot_branch(branches[role], ax, color=col, label_segments=False,
-                    prefix=f"phi={phi:.3g}: ")
-        ax.plot([], [], color=col, label=f"phi = {phi:.4g}")
-    ax.set_title(f"Period-1 orbits, b = {b:g}: phi = {phis[0][1]:.4g} (as written) vs "
-                 f"phi = {phis[1][1]:.4g} (solid stable, dashed unstable)", fontsize=9)
+        br = branches[role]
+        plot_branch(br, ax, color=col, label_segments=False, name_points=False)
+        ax.plot([], [], color=col, label=rf"$\varphi = {_pi_text(phi)}$")
+        for sp in br.special("PD"):
+            y = float(sp.orbit.y1_max)
+            ax.annotate(f"PD {sp.value:.4f}", (sp.value, y), textcoords="offset points",
+                        xytext=(-10, 9 if role == "alt" else -14), fontsize=7, color=col)
+    ax.set_xlabel(r"$\Omega$")
+    ax.set_title(rf"Period-1 orbits, b = {b:g}: $\varphi = {_pi_text(phis[0][1])}$ (as "
+                 rf"written) vs $\varphi = {_pi_text(phis[1][1])}$; stable solid, unstable "
+                 "dashed; markers: \u25cb SN, \u25a1 PD, \u25b3 GR, \u2605 GR-SN",
+                 fontsize=8)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     files += _rel(work, save_figure(fig, work / "phi_branches", formats=s["formats"]))
@@ -358,6 +365,18 @@ def run_phi_part(part, work: Path, progress):
                "resolution": s["resolution"], "alt": out["alt"], "preset": out["model"],
                "figures": ["phi_branches.png", out["alt"]["figure"], out["model"]["figure"]]}
     return results, files
+
+
+def _pi_text(phi: float) -> str:
+    """``phi`` for a mathtext label: 0, \\pi, \\pi/2, or a decimal multiple of \\pi."""
+    r = phi / math.pi
+    for num, den in ((0, 1), (1, 1), (-1, 1), (1, 2), (-1, 2), (3, 2), (1, 4), (2, 1)):
+        if abs(r - num / den) < 1e-12:
+            if num == 0:
+                return "0"
+            top = {1: "", -1: "-"}.get(num, str(num))
+            return rf"{top}\pi" + (f"/{den}" if den != 1 else "")
+    return rf"{r:.4g}\pi"
 
 
 RUNNERS = {"figure1": run_figure1_part, "continuation": run_continuation_part,
