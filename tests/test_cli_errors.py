@@ -93,6 +93,7 @@ STUDY_CASES = [
     ("[phi_comparison]\nphi = \"pi\"\n", ["[phi_comparison] phi", "must differ"]),
     ("[continuation]\nstep = 0.2\nmax_step = 0.1\n", ["[continuation] step", "max_step"]),
     ("figure1 = 3\n", ["figure1 must be a table"]),
+    ("[study]\nname = \"../../etc\"\n", ["[study] name", "not starting with '.'"]),
 ]
 
 

@@ -116,7 +116,8 @@ def _diagram_keys(resolution, grid, transient, record, lle):
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "study": {
-        "name": Key("str", "study", "a non-empty string of at most 80 characters", {}),
+        "name": Key("str", "study", "1..80 letters, digits, spaces, '.', '_' or '-', not "
+                    "starting with '.' (it names the default run directory)", {}),
         "description": Key("str0", "", "a string", {}),
         "profile": Key("str0", "", "a string", {}),
         "parts": Key("choices", list(PART_TABLES),
@@ -228,7 +229,7 @@ def _convert(v, k: Key):
     if kind in ("str", "str0"):
         if not isinstance(v, str):
             raise _Bad(f"must be {k.rule}, got {_tname(v)} {v!r}")
-        if kind == "str" and not (0 < len(v.strip()) <= 80):
+        if kind == "str" and not re.fullmatch(r"[A-Za-z0-9_-][A-Za-z0-9 ._-]{0,79}", v):
             raise _Bad(f"must be {k.rule}, got {v!r}")
         return v
     if kind == "float":
