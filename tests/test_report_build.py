@@ -34,7 +34,7 @@ def test_markdown_sections_and_tables(ref):
     for f in figs:
         assert (ref / f).exists(), f
     # the census rows carry fractions with standard errors
-    assert re.search(r"\| 0\.61 \| 1-1-1 \| periodic \| 1 \| \d+\.\d% \+- \d+\.\d \|", md)
+    assert re.search(r"\| 0\.61 \| 1-1-1 \| periodic \| 1 \| \d+\.\d% \+- \d+\.\d\d \|", md)
 
 
 def test_html_embeds_decodable_pngs(ref):

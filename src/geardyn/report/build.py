@@ -145,7 +145,7 @@ def _f(v, digits: int = 4) -> str:
 def _pct(f, se=None) -> str:
     if f is None:
         return "-"
-    return f"{100 * f:.1f}%" + (f" +- {100 * se:.1f}" if se is not None else "")
+    return f"{100 * f:.1f}%" + (f" +- {100 * se:.2f}" if se is not None else "")
 
 
 def _mults(m) -> str:
@@ -385,13 +385,17 @@ def _basins_section(doc: Doc, run: Path, parts, results):
     for pname, res in parts:
         doc.h(3, f"Interval {res['interval']}: Omega = "
                  f"{', '.join(f'{o:g}' for o in res['omegas'])} (b = {res['b']:g})")
+        at = {f"basins_Omega_{o:.3f}".replace(".", "p") + ".png": o for o in res["omegas"]}
         for f in res["figures"]:
             p = run / "parts" / pname / f
             if p.exists():
-                what = "basin evolution and fractions" if f.startswith("evolution") else \
-                    "basins, attractors (points), saddles (crosses) and stable manifolds"
+                if f in at:
+                    what = (f"Omega = {at[f]:g}: basins, attractors, saddles and (when "
+                            f"computed) their stable manifolds")
+                else:
+                    what = "basin evolution and basin fractions against Omega"
                 doc.fig(p, f"parts/{pname}/{f}",
-                        f"Interval {res['interval']}: {what}; {res['resolution'][0]} x "
+                        f"Interval {res['interval']}, {what}; {res['resolution'][0]} x "
                         f"{res['resolution'][1]} cells ({res['method']}).")
         rows = []
         for om in res["omegas"]:
