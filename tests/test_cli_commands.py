@@ -21,6 +21,8 @@ def _json(capsys, argv, code=0):
 
 
 def test_help_lists_every_command_and_model_flag(capsys):
+    assert run([]) == 0  # bare ``geardyn``: the help
+    assert capsys.readouterr().out.startswith("Usage: geardyn")
     assert run(["--help"]) == 0
     top = capsys.readouterr().out
     for name in COMMANDS:

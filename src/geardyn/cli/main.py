@@ -35,6 +35,9 @@ COMMANDS = {
 }
 OPTIONAL = {"design": ("geardyn.cli.design", "design")}
 
+#: click >= 8.2 raises this for a group called without a command (older versions print help)
+_NO_ARGS_IS_HELP = getattr(click.exceptions, "NoArgsIsHelpError", ())
+
 
 def _optional_available(module: str) -> bool:
     try:
@@ -108,6 +111,10 @@ def run(argv=None) -> int:
     except click.exceptions.Abort:
         _error("aborted")
         return 130
+    except _NO_ARGS_IS_HELP as exc:  # bare ``geardyn`` (click >= 8.2): the help, success
+        click.echo(exc.ctx.get_help() if exc.ctx is not None else cli.get_help(
+            click.Context(cli, info_name="geardyn")))
+        return 0
     except click.UsageError as exc:
         where = f" (see '{exc.ctx.command_path} --help')" if exc.ctx is not None else ""
         _error(exc.format_message() + where)
