@@ -117,13 +117,6 @@ def test_sigkill_at_several_points_then_resume(tmp_path, tmp_path_factory):
     for part in ("continuation_b0.6", "figure1_b0.6", "basins_A", "phi_comparison"):
         a = json.loads((out / "parts" / part / "results.json").read_text())
         b = json.loads((ref / "parts" / part / "results.json").read_text())
-        if part == "basins_A":
-            # the SCM-vs-recurrence cross-check uses the threaded fast recurrence mapper,
-            # whose basin-cell shortcut depends on thread timing: equal to ~1 %, not bitwise
-            ca, cb = a.pop("cross_check"), b.pop("cross_check")
-            assert ca.keys() == cb.keys()
-            for k in ca:
-                assert abs(ca[k]["agreement"] - cb[k]["agreement"]) < 0.02, k
         assert a == b, part
     assert json.loads((out / "claims.json").read_text()) == \
         json.loads((ref / "claims.json").read_text())

@@ -171,7 +171,8 @@ class RecurrenceMapper(AttractorMapper):
     max_iter : periods per initial condition before it is handed to identification.
     att_hits : consecutive periods in one attractor's cells that decide.
     bas_hits : consecutive periods in cells labelled as one basin that decide (0: never; each
-        label is then that of the initial condition's own trajectory, deterministic).
+        label is then that of the initial condition's own trajectory). Both modes are
+        bit-reproducible: basin labels are merged serially in waves.
     discovery : side of the coarse grid that seeds attractor identification.
     """
 
