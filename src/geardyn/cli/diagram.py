@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from ..model import PARAMETERS
 from .common import (
     NUMBER,
     Cells,
@@ -16,7 +17,7 @@ from .common import (
     out_option,
 )
 
-PARAMS = ("Omega", "b", "zeta", "Wm", "We", "chi", "beta_deg", "phi")
+PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the default
 
 
 @click.command("diagram", epilog="\b\nExamples:\n"
