@@ -44,7 +44,7 @@ def main(n_ic: int = 100_000, periods: int = 10, n_check: int = 12) -> dict:
 
     # reference on a subset, accurate solve_ivp with event localisation
     check = y0[:n_check]
-    ref = np.array([geardyn.reference_map(model, y, periods, max_step=model.period / 400)[0]
+    ref = np.array([geardyn.reference_map(model, y, periods)[0]
                     for y in check])
 
     # (1) the exact map
@@ -62,8 +62,10 @@ def main(n_ic: int = 100_000, periods: int = 10, n_check: int = 12) -> dict:
         if err_rk <= target or n_rk >= 1 << 16:
             break
         n_rk *= 2
-    t_rk, _ = _best_of(lambda: rk4_batch(model.params, y0, periods, n_rk), 2)
-    rate_rk = n_ic * periods / t_rk
+    # the same work per trajectory-period on a tenth of the batch (RK4 is slow)
+    y_rk = y0[: n_ic // 10]
+    t_rk, _ = _best_of(lambda: rk4_batch(model.params, y_rk, periods, n_rk), 1)
+    rate_rk = len(y_rk) * periods / t_rk
 
     # (3) solve_ivp, DOP853 rtol 1e-10 with events (single core, a few trajectories)
     t0 = time.perf_counter()

@@ -45,13 +45,18 @@ def _segment_rhs(model: GearModel, region: int):
 
 
 def _first_exit(sol, region: int, b: float):
-    """Earliest time in the solved segment at which y1 leaves ``region``, or None."""
-    ts = sol.t
-    for i in range(len(ts) - 1):
+    """Earliest time in the solved segment at which y1 leaves ``region``, or None.
+
+    Only solver steps whose end lies outside the region or across which the velocity changes
+    sign are examined (on the dense output); the others cannot leave the region.
+    """
+    ts, y1, y2 = sol.t, sol.y[0], sol.y[1]
+    regions = np.where(y1 > b, 2, np.where(y1 < -b, 0, 1))
+    suspects = np.flatnonzero((y2[:-1] * y2[1:] < 0.0) | (regions[1:] != region))
+    for i in suspects:
         t0, t1 = ts[i], ts[i + 1]
-        v0, v1 = sol.sol(t0)[1], sol.sol(t1)[1]
         tp = None
-        if v0 * v1 < 0.0:
+        if y2[i] * y2[i + 1] < 0.0:
             tp = brentq(lambda t: sol.sol(t)[1], t0, t1, xtol=1e-15, rtol=1e-15)
         left = t0  # latest time known to lie inside the region
         for t_end in ([tp] if tp is not None else []) + [t1]:
