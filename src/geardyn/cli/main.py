@@ -7,8 +7,7 @@ program with exactly one line ``geardyn: error: ...`` on stderr and exit code 2,
 traceback.  Unexpected failures are one line too (exit code 1); set ``GEARDYN_DEBUG=1`` to see
 the traceback.
 
-Subcommands are imported when used (``geardyn --help`` stays fast); ``design`` comes from
-``geardyn.cli.design`` when that module exists.
+Subcommands are imported when used (``geardyn --help`` stays fast).
 """
 
 from __future__ import annotations
@@ -32,43 +31,22 @@ COMMANDS = {
     "study": ("geardyn.cli.study", "study"),
     "reproduce": ("geardyn.cli.reproduce", "reproduce"),
     "report": ("geardyn.cli.report", "report"),
+    "design": ("geardyn.cli.design", "design"),
 }
-OPTIONAL = {"design": ("geardyn.cli.design", "design")}
 
 #: click >= 8.2 raises this for a group called without a command (older versions print help)
 _NO_ARGS_IS_HELP = getattr(click.exceptions, "NoArgsIsHelpError", ())
 
 
-def _optional_available(module: str) -> bool:
-    try:
-        return importlib.util.find_spec(module) is not None
-    except (ImportError, ValueError):
-        return False
-
-
 class LazyGroup(click.Group):
     def list_commands(self, ctx):
-        names = list(COMMANDS)
-        names += [n for n, (mod, _) in OPTIONAL.items() if _optional_available(mod)]
-        return names
+        return list(COMMANDS)
 
     def get_command(self, ctx, name):
-        if name in COMMANDS:
-            mod, attr = COMMANDS[name]
-            return getattr(importlib.import_module(mod), attr)
-        if name in OPTIONAL:
-            mod, attr = OPTIONAL[name]
-            if not _optional_available(mod):
-                return None
-            try:
-                m = importlib.import_module(mod)
-            except ModuleNotFoundError as exc:
-                if exc.name == mod:
-                    return None
-                raise
-            cmd = getattr(m, attr, None)
-            return cmd if isinstance(cmd, click.Command) else None
-        return None
+        if name not in COMMANDS:
+            return None
+        mod, attr = COMMANDS[name]
+        return getattr(importlib.import_module(mod), attr)
 
 
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"],
@@ -88,6 +66,7 @@ def cli():
       geardyn diagram --b 0.6 --from 0.2 --to 2.0 --n 181 --out runs/diag
       geardyn reproduce --profile quick --out results/quick
       geardyn report results/quick
+      geardyn design --out runs/design
     """
 
 
