@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 
@@ -27,8 +26,6 @@ def test_help_lists_every_command_and_model_flag(capsys):
     top = capsys.readouterr().out
     for name in COMMANDS:
         assert f"  {name}" in top, name
-    if importlib.util.find_spec("geardyn.cli.design") is not None:
-        assert "  design" in top
     for name in COMMANDS:
         assert run([name, "--help"]) == 0
         text = capsys.readouterr().out

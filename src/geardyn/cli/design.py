@@ -37,7 +37,10 @@ def _range(name, lo, hi):
 
 
 @click.command("design", context_settings={"help_option_names": ["-h", "--help"],
-                                             "max_content_width": 100})
+                                             "max_content_width": 100},
+               epilog="\b\nExamples:\n"
+               "  geardyn design --out runs/design\n"
+               "  geardyn design --torque 17 --backlash 8 --out runs/design_8um")
 @click.option("--z1", type=int, default=25, show_default=True, help="pinion teeth")
 @click.option("--z2", type=int, default=46, show_default=True, help="gear teeth")
 @click.option("--module", "mn", type=float, default=3.0, show_default=True,
