@@ -260,7 +260,7 @@ def test_run_figure1_small(tmp_path):
         assert (tmp_path / f).exists()
     import xarray as xr
 
-    back = xr.open_zarr(tmp_path / "diagram_b0.6.zarr").load()
+    back = xr.open_zarr(tmp_path / "diagram_b0.6.zarr", consolidated=False).load()
     np.testing.assert_array_equal(back.label.values, res["datasets"][0.6].label.values)
     # resumed: the second call finds every piece in the stores
     seen = []

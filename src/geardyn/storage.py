@@ -6,7 +6,7 @@ Two building blocks, independent of what is stored:
   manager (for writers that want a file name, e.g. ``savefig``): the data go to a temporary file
   in the target's directory, are flushed and fsync'ed, and ``os.replace`` puts them in place.
   A reader sees either the old file or the complete new one, never a torn one.
-  ``atomic_dir`` does the same for a directory tree (e.g. ``Dataset.to_zarr``).
+  ``atomic_dir`` does the same for a directory tree; ``write_zarr`` writes a Dataset through it.
 * ``ChunkStore``: a zarr group plus ``manifest.json``.  The manifest records the settings and
   their content hash (``settings_hash``) and the keys of completed *pieces* with small metadata
   (e.g. the state a parameter sweep continues from).  A piece is written region by region into
@@ -128,6 +128,19 @@ def atomic_dir(path) -> Iterator[Path]:
     _fsync_dir(path.parent)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
+
+
+def write_zarr(ds, path) -> Path:
+    """Write the xarray Dataset ``ds`` to the zarr store ``path`` (replacing it), atomically.
+
+    Fixed-width unicode variables are stored as variable-length strings (the string type of
+    the Zarr v3 specification) and no consolidated metadata is written (not part of v3).
+    """
+    strings = {name: ds[name].astype(object) for name in ds.variables
+               if ds[name].dtype.kind == "U"}
+    with atomic_dir(path) as tmp:
+        ds.assign(strings).to_zarr(tmp, mode="w", consolidated=False)
+    return Path(path)
 
 
 # -- content hashing ----------------------------------------------------------------------------

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import PARAMETERS, GearModel
+from ..storage import write_zarr
 from .attractors import DIVERGED, OUTCOME_NAMES, SINK, UNRESOLVED, Attractor
 from .grid import Grid
 from .saddles import Saddle
@@ -219,7 +220,7 @@ class BasinResult:
         path = Path(path)
         ds = self.to_dataset()
         if path.suffix == ".zarr":
-            ds.to_zarr(path, mode="w")
+            write_zarr(ds, path)
         elif path.suffix in (".nc", ".h5", ".nc4"):
             ds.to_netcdf(path, engine=netcdf_engine())
         else:
@@ -232,7 +233,7 @@ class BasinResult:
 
         path = Path(path)
         if path.suffix == ".zarr":
-            ds = xr.open_zarr(path).load()
+            ds = xr.open_zarr(path, consolidated=False).load()
         elif path.suffix in (".nc", ".h5", ".nc4"):
             with xr.open_dataset(path, engine=netcdf_engine()) as f:
                 ds = f.load()

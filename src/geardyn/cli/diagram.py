@@ -82,12 +82,10 @@ def diagram(model, param, lo, hi, n, grid, sweeps, transient, record, lle_period
             "labels": {str(k): int(v) for k, v in tab["label"].value_counts().items()}}
     if out is not None:
         from ..plots.diagram import plot_diagram
-        from ..storage import atomic_dir, atomic_path
+        from ..storage import atomic_path, write_zarr
         from .common import save_fig
 
-        with atomic_dir(out / "diagram.zarr") as tmp, warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            ds.to_zarr(tmp, mode="w")
+        write_zarr(ds, out / "diagram.zarr")
         with atomic_path(out / "census.csv") as tmp:
             tab.to_csv(tmp, index=False)
         with atomic_path(out / "chaos.csv") as tmp:

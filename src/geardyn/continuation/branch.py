@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..storage import write_zarr
 from .problem import MapProblem, problem_from_attrs
 
 KINDS = ("SN", "PD", "NS", "GR", "GR-SN")
@@ -338,7 +339,7 @@ class Branch:
                 raise ImportError(f"saving {path!r} as netCDF needs h5py for the h5netcdf "
                                   f"engine ({exc}); save to a '.zarr' path instead") from exc
         elif path.endswith(".zarr"):
-            ds.to_zarr(path, mode="w", consolidated=False)
+            write_zarr(ds, path)
         else:
             raise ValueError(f"branch file {path!r} must end with '.zarr' or '.nc'")
         return path

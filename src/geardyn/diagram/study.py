@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import GearModel
-from ..storage import atomic_dir, atomic_path, atomic_write_text
+from ..storage import atomic_path, atomic_write_text, write_zarr
 from .census import census_table, hysteresis_intervals
 from .events import chaos_intervals, segments, sweep_events
 from .sweep import bifurcation_diagram
@@ -300,11 +300,7 @@ def run_figure1(b_values=(0.2, 0.6), out_dir="results/figure1", resolution: int 
         ds = bifurcation_diagram(m, "Omega", values, store=store, progress=progress, **kw)
         datasets[float(b)] = ds
         if save_datasets:
-            import warnings
-
-            with atomic_dir(out / f"diagram_b{b:g}.zarr") as tmp, warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # zarr-3 notes on string dtypes / consolidation
-                ds.to_zarr(tmp, mode="w")
+            write_zarr(ds, out / f"diagram_b{b:g}.zarr")
             files.append(out / f"diagram_b{b:g}.zarr")
         stem = out / f"figure1_b{b:g}"
         fig = plot_diagram(ds, title=f"b = {b:g}")

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..storage import atomic_dir
+from ..storage import write_zarr
 
 #: parts whose work directory holds resumable stores (kept when a killed run restarts)
 RESUMABLE = ("figure1", "phi_comparison")
@@ -327,8 +327,7 @@ def run_phi_part(part, work: Path, progress):
                                      lle_periods=s["lle_periods"], max_period=s["max_period"],
                                      chunk=s["chunk"], store=work / "store" / f"{tag}.zarr",
                                      progress=cb)
-            with atomic_dir(work / f"diagram_{tag}.zarr") as tmp:
-                ds.to_zarr(tmp, mode="w")
+            write_zarr(ds, work / f"diagram_{tag}.zarr")
         task.done()
         files.append(f"diagram_{tag}.zarr")
         fig = plot_diagram(ds, title=rf"b = {b:g}, $\varphi = {_pi_text(phi)}$")
