@@ -13,8 +13,9 @@ import hashlib
 from pathlib import Path
 
 
-def _drop_stale_numba_cache() -> None:
-    here = Path(__file__).parent
+def _drop_stale_numba_cache(here: Path = Path(__file__).parent) -> None:
+    """Delete numba's cached kernels under ``here/__pycache__`` unless the stored digest of the
+    sources in ``here`` matches."""
     digest = hashlib.sha256()
     for src in sorted(here.glob("*.py")):
         digest.update(src.name.encode())
