@@ -116,6 +116,19 @@ def _converging_divisor(pts, n):
 
 
 @njit(cache=True)
+def _advance_periods(coef, endmap, h, b, x, r, jac, st, log, bound, n):
+    """Advance ``x`` over up to ``n`` periods (stopping on failure); returns
+    ``(region, periods done)`` -- used to phase-align a settled cycle with the full window."""
+    done = 0
+    for _ in range(n):
+        r = advance_period(coef, endmap, h, b, x, r, jac, False, st, log, 0.0, bound)
+        done += 1
+        if r < 0:
+            break
+    return r, done
+
+
+@njit(cache=True)
 def run_row(coef, endmap, h, b, x, n_transient, n_record, n_lle, settle_tol, period_tol,
             n_max, bound, pts, iout, fout, ring, ring_m, imp):
     """One row (see the module docstring).  ``x`` (2,) is the start state, advanced in place
@@ -160,12 +173,8 @@ def run_row(coef, endmap, h, b, x, n_transient, n_record, n_lle, settle_tol, per
             if n > 0:
                 settled = j
                 extra = (n_transient - j) % n
-                for _ in range(extra):
-                    r = advance_period(coef, endmap, h, b, x, r, jac, False, st, log, 0.0,
-                                       bound)
-                    work += 1
-                    if r < 0:
-                        break
+                r, done = _advance_periods(coef, endmap, h, b, x, r, jac, st, log, bound, extra)
+                work += done
                 break
     iout[IO_SETTLED] = settled
     if r < 0:
@@ -247,12 +256,8 @@ def run_row(coef, endmap, h, b, x, n_transient, n_record, n_lle, settle_tol, per
                     s1 += l1
                 n_lle_done = n_lle
                 extra = (n_window - k) % n
-                for _ in range(extra):
-                    r = advance_period(coef, endmap, h, b, x, r, jac, False, st, log, 0.0,
-                                       bound)
-                    work += 1
-                    if r < 0:
-                        break
+                r, done = _advance_periods(coef, endmap, h, b, x, r, jac, st, log, bound, extra)
+                work += done
                 break
     iout[IO_WORK] = work
     fout[FO_X1] = x[0]
