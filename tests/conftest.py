@@ -5,6 +5,38 @@ import pytest
 
 from geardyn import GearModel
 
+#: The long end-to-end tests (subprocesses, killed and resumed runs, whole studies, the CLI
+#: writing figures, the browser): marked ``slow`` here, in one place, so that
+#: ``pytest -m "not slow"`` (``make test-fast``) skips them and ``make test`` still runs them.
+#: Chosen from ``pytest --durations=30`` of the full suite (each took 1.5 s or more).  A test
+#: module named without ``::`` is slow as a whole; tests/test_suite_marks.py checks that every
+#: entry names an existing test.
+SLOW_TESTS = (
+    "tests/test_study_resume.py::test_sigkill_at_several_points_then_resume",
+    "tests/test_basins.py::test_single_attractor_fills_the_window",
+    "tests/test_report_browser.py",
+    "tests/test_cli_commands.py::test_diagram_writes_a_resumable_dataset",
+    "tests/test_design_cli.py::test_design_writes_maps_report_and_prints_zones",
+    "tests/test_scaleout.py::test_worker_killed_mid_sweep_completes_identically",
+    "tests/test_scaleout.py::test_interrupted_sweep_resumes",
+    "tests/test_readme.py::test_readme_example_runs",
+    "tests/test_diagram.py::test_figure_files",
+    "tests/test_cli_errors.py::test_real_entry_point_one_line",
+    "tests/test_diagram_resume.py::test_killed_subprocess_resumes_bit_identical",
+)
+
+
+def is_slow(nodeid: str) -> bool:
+    """Whether the test ``nodeid`` is one of ``SLOW_TESTS`` (parameters ignored)."""
+    base = nodeid.split("[", 1)[0]
+    return any(base == s or (("::" not in s) and base.startswith(s + "::")) for s in SLOW_TESTS)
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if is_slow(item.nodeid):
+            item.add_marker(pytest.mark.slow)
+
 
 @pytest.fixture(scope="session")
 def interval_a():
