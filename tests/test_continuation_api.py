@@ -2,7 +2,7 @@
 
 import csv
 import importlib.util
-import math
+import time
 
 import numpy as np
 import pytest
@@ -211,12 +211,16 @@ def test_linear_problem_validation():
 def test_study_writes_files(tmp_path):
     from geardyn.continuation.study import run_continuation_study
 
+    t0 = time.perf_counter()
     res = run_continuation_study(geardyn.GearModel.seed_study(), tmp_path, b_values=(0.6,),
                                  omega_range=(1.0, 1.3), max_period=2, verbose=False)
+    wall = time.perf_counter() - t0
     files = res.files[0.6]
     assert any(f.endswith(".png") for f in files) and any(f.endswith(".csv") for f in files)
     branches = res.branches[0.6]
     assert branches[0].n == 1 and any(b.n == 2 for b in branches[1:])
-    assert math.isfinite(res.seconds[0.6])
+    # the recorded time is the b = 0.6 computation's: positive and within the call's wall time
+    assert set(res.seconds) == {0.6}
+    assert 0.0 < res.seconds[0.6] <= wall
     reloaded = load_branch([f for f in files if f.endswith(".zarr")][0])
     assert len(reloaded) == len(branches[0])
