@@ -15,6 +15,10 @@ Two building blocks, independent of what is stored:
   at any moment leaves every piece either complete-and-marked or unmarked; unmarked pieces are
   recomputed and overwritten on restart.  Opening a store with different settings is refused
   (or, with ``overwrite=True``, starts afresh).
+
+``sha256_file``, ``file_record`` and ``check_record`` record the size and SHA-256 of a file, or
+of every file of a directory tree (a zarr store), and check a path against such a record,
+naming the first file that differs (the study runner verifies stored parts with them).
 """
 
 from __future__ import annotations
@@ -144,6 +148,60 @@ def write_zarr(ds, path) -> Path:
 
 
 # -- content hashing ----------------------------------------------------------------------------
+def sha256_file(path) -> str:
+    """SHA-256 (hex) of the bytes of the file ``path``."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def file_record(path) -> dict:
+    """``{"bytes", "sha256"}`` of a file, or for a directory (a zarr store)
+    ``{"directory": True, "files": {relative path: {"bytes", "sha256"}}}`` of every file in
+    its tree (relative paths with ``/``, sorted)."""
+    path = Path(path)
+    if path.is_dir():
+        files = {}
+        for p in sorted(path.rglob("*")):
+            if p.is_file():
+                files[p.relative_to(path).as_posix()] = file_record(p)
+        return {"directory": True, "files": files}
+    return {"bytes": path.stat().st_size, "sha256": sha256_file(path)}
+
+
+def check_record(path, record: dict, name: str | None = None) -> str | None:
+    """``None`` when ``path`` matches ``record`` (from ``file_record``); otherwise a sentence
+    that names the first file that differs (``name`` is how ``path`` is shown) and how."""
+    path = Path(path)
+    name = str(path) if name is None else name
+    if record.get("directory"):
+        if not path.is_dir():
+            return f"{name} is missing (a directory was recorded)"
+        files = record.get("files")
+        if not isinstance(files, dict):
+            return f"{name} was recorded without file hashes, so it cannot be verified"
+        present = {p.relative_to(path).as_posix() for p in path.rglob("*") if p.is_file()}
+        for rel in sorted(present | set(files)):
+            if rel not in files:
+                return f"{name}/{rel} is not one of the recorded files"
+            bad = check_record(path / rel, files[rel], f"{name}/{rel}")
+            if bad is not None:
+                return bad
+        return None
+    if not path.is_file():
+        return f"{name} is missing"
+    size = path.stat().st_size
+    if "bytes" in record and size != record["bytes"]:
+        return f"{name} has {size} bytes, {record['bytes']} were recorded (truncated or changed)"
+    if "sha256" not in record:
+        return f"{name} was recorded without a hash, so it cannot be verified"
+    if sha256_file(path) != record["sha256"]:
+        return f"{name} does not match its recorded SHA-256 (changed since it was written)"
+    return None
+
+
 def canonical(obj):
     """A JSON-serialisable, order-stable form of ``obj`` (dataclasses, numpy, tuples, sets).
 

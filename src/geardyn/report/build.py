@@ -193,7 +193,8 @@ def build_report(run_dir) -> dict:
     manifest = _read_json(run / "run.json")
     if manifest is None:
         raise ValueError(f"{run} is not a geardyn run directory (no readable run.json)")
-    results = C.load_results(run)
+    corrupt: dict = {}
+    results = C.load_results(run, corrupt=corrupt)
     rows = C.evaluate(results)
     counts = C.counts(rows)
     atomic_write_text(run / "claims.csv", claims_csv(rows))
@@ -219,17 +220,20 @@ def build_report(run_dir) -> dict:
             f"{pk.get('numpy')}, numba {pk.get('numba')}, scipy {pk.get('scipy')}, xarray "
             f"{pk.get('xarray')}, zarr {pk.get('zarr')}, matplotlib {pk.get('matplotlib')}",
             f"machine: {env.get('platform')}, {env.get('cpu_count')} CPUs",
-            f"engine fingerprint (kernel sources, numba/numpy versions): "
+            f"engine fingerprint (sources of the numerics, numba/numpy/scipy versions): "
             f"{manifest.get('engine', '')[:16]}"])
 
     planned = manifest.get("parts", {})
-    missing = [p for p in planned if p not in results]
+    missing = [p for p in planned if p not in results and p not in corrupt]
     doc.h(2, "Summary")
     summary = [f"{counts[v]} {v}" for v in C.VERDICTS if counts[v]]
     doc.p(f"{len(rows)} claims of the seed checked: " + ", ".join(summary) + ".")
     if missing:
         doc.p("Parts not finished in this run directory (their claims read 'not run'): "
               + ", ".join(missing) + ".")
+    if corrupt:
+        doc.p("Parts whose stored results failed verification and were not read (run the "
+              "study again to recompute them): " + "; ".join(corrupt.values()) + ".")
 
     _model_section(doc, st)
     _settings_section(doc, manifest)
@@ -261,7 +265,8 @@ def build_report(run_dir) -> dict:
     atomic_write_text(run / "report.md", md)
     atomic_write_text(run / "report.html", doc.html(f"geardyn report: {name}"))
     return {"report_md": str(run / "report.md"), "report_html": str(run / "report.html"),
-            "claims": len(rows), "counts": counts, "missing_parts": missing}
+            "claims": len(rows), "counts": counts, "missing_parts": missing,
+            "corrupt_parts": corrupt}
 
 
 def write_results_dataset(run: Path, manifest: dict, rows) -> Path:

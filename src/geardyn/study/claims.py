@@ -559,16 +559,39 @@ CLAIMS: tuple[SeedClaim, ...] = tuple(_figure1_claims() + _continuation_claims()
 
 
 # -- evaluation -----------------------------------------------------------------------------------
-def load_results(run_dir) -> dict:
-    """``{part name: results}`` of the finished parts of a run directory."""
+def load_results(run_dir, corrupt: dict | None = None) -> dict:
+    """``{part name: results}`` of the finished parts of a run directory.
+
+    A part's ``results.json`` is read only when it matches the size and SHA-256 recorded in
+    its ``part.json`` (``geardyn.study.runner`` writes both); a part that does not is left
+    out, and when ``corrupt`` is a dict its ``{part name: reason naming the file}`` is added
+    there."""
+    from ..storage import check_record
+
     out = {}
     parts = Path(run_dir) / "parts"
     if parts.is_dir():
         for d in sorted(parts.iterdir()):
             f = d / "results.json"
-            if f.is_file() and (d / "part.json").is_file():
-                with open(f, encoding="utf-8") as fh:
-                    out[d.name] = json.load(fh)
+            if not (f.is_file() and (d / "part.json").is_file()):
+                continue
+            shown = f"parts/{d.name}"
+            try:
+                with open(d / "part.json", encoding="utf-8") as fh:
+                    rec = json.load(fh)["files"]["results.json"]
+            except (OSError, ValueError, KeyError, TypeError):
+                bad = f"{shown}/part.json is unreadable or lists no results.json"
+            else:
+                bad = check_record(f, rec, f"{shown}/results.json")
+            if bad is None:
+                try:
+                    with open(f, encoding="utf-8") as fh:
+                        out[d.name] = json.load(fh)
+                    continue
+                except (OSError, ValueError) as exc:
+                    bad = f"{shown}/results.json is unreadable ({exc})"
+            if corrupt is not None:
+                corrupt[d.name] = bad
     return out
 
 

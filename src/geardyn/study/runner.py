@@ -12,9 +12,13 @@ Layout of a run directory::
       claims.{csv,md,json}, report.md, report.html   (written by geardyn.report)
 
 Each part (``geardyn.study.spec.PartSpec``) has a content hash: SHA-256 of its settings, the
-package version and the engine fingerprint of the numerics (kernel sources, numba and numpy
-versions).  A part whose ``parts/<part>/part.json`` carries the same hash (and whose files are
-all there) is not recomputed.  A part runs in ``.work/<part>-<hash>`` and is moved into
+package version and the engine fingerprint of the numerics (``numerics_fingerprint``: the
+sources of every module that computes a part's numbers or files, numba / numpy / scipy
+versions).  ``part.json`` records the size and SHA-256 of every file of the part, and of every
+file inside its zarr stores.  A part whose ``parts/<part>/part.json`` carries the same hash is
+reused only when all its files match those records (``verify_part``); a changed, truncated,
+missing, extra or swapped file is reported by name (progress line and a ``part_corrupt`` log
+event) and the part is recomputed.  A part runs in ``.work/<part>-<hash>`` and is moved into
 ``parts/`` with a rename once its ``part.json`` is written, so a process killed at any point
 leaves every part either finished (and kept) or unfinished (and redone); the Figure-1 and phase
 comparison parts keep their resumable chunk stores in the work directory, so even an unfinished
@@ -41,7 +45,15 @@ from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 
-from ..storage import atomic_write_json, atomic_write_text, canonical, settings_hash
+from ..storage import (
+    atomic_write_json,
+    atomic_write_text,
+    canonical,
+    check_record,
+    file_record,
+    settings_hash,
+    sha256_file,  # noqa: F401 - re-exported: the tests check recorded hashes with it
+)
 from .spec import PartSpec, Study
 
 RUN_FORMAT = "geardyn-study-run-1"
@@ -54,11 +66,42 @@ class RunDirError(ValueError):
 
 
 # -- environment ----------------------------------------------------------------------------------
-def engine() -> str:
-    """The engine fingerprint of the numerics (see ``geardyn.diagram.sweep``)."""
-    from ..diagram.sweep import engine_fingerprint
+#: package paths (relative to ``geardyn/``) that cannot change a part's numbers or files: the
+#: command line, the report and claims (built from the stored results at report time), the
+#: study file schema (its settings are hashed themselves), the gear-geometry front end (no part
+#: uses it) and the demo.  Every other module of the package is numerics.
+PRESENTATION = ("cli/", "report/", "gears/", "plots/design.py", "demo.py", "study/runner.py",
+                "study/claims.py", "study/spec.py", "study/profiles.py", "study/__init__.py")
 
-    return engine_fingerprint()
+
+def numerics_fingerprint(package=None) -> str:
+    """SHA-256 of the sources of every ``.py`` module of the package ``package`` (default: the
+    installed geardyn) except ``PRESENTATION`` -- the kernels, the map, shooting, Floquet,
+    Lyapunov, the diagram, continuation and basins code, the plots and the part runners --
+    together with the numba, numpy and scipy versions.  Part of every part's hash, so a change
+    to any of them recomputes the parts instead of reusing stale ones."""
+    import numba
+    import numpy as np
+    import scipy
+
+    pkg = Path(package) if package is not None else Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    for f in sorted(pkg.rglob("*.py")):
+        rel = f.relative_to(pkg).as_posix()
+        if "__pycache__" in rel or any(rel == x or (x.endswith("/") and rel.startswith(x))
+                                       for x in PRESENTATION):
+            continue
+        h.update(rel.encode() + b"\0")
+        h.update(f.read_bytes())
+        h.update(b"\0")
+    h.update(f"numba {numba.__version__} numpy {np.__version__} scipy {scipy.__version__}"
+             .encode())
+    return h.hexdigest()
+
+
+def engine() -> str:
+    """The engine fingerprint of a study's parts (``numerics_fingerprint``)."""
+    return numerics_fingerprint()
 
 
 def environment() -> dict:
@@ -91,12 +134,21 @@ def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="seconds")
 
 
-def sha256_file(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
+def verify_part(d: Path, meta: dict, shown: str | None = None) -> str | None:
+    """``None`` when every file recorded in the part's ``meta["files"]`` (its ``part.json``)
+    matches its recorded size and SHA-256 (zarr stores file by file, with no file missing or
+    extra); otherwise a sentence naming the first file that does not, as ``parts/<part>/<file>``
+    (or ``shown/<file>``)."""
+    d = Path(d)
+    shown = f"parts/{d.name}" if shown is None else shown
+    files = meta.get("files")
+    if not isinstance(files, dict) or "results.json" not in files:
+        return f"{shown}/part.json lists no results.json"
+    for rel in sorted(files):
+        bad = check_record(d / rel, files[rel], f"{shown}/{rel}")
+        if bad is not None:
+            return bad
+    return None
 
 
 # -- progress -------------------------------------------------------------------------------------
@@ -172,6 +224,7 @@ class PartOutcome:
     status: str  # computed / resumed / reused / finalized
     seconds: float
     hash: str
+    note: str = ""  # e.g. why a finished part was recomputed
 
 
 @dataclass
@@ -333,15 +386,28 @@ def _finalize(rd: RunDir, name: str, work: Path) -> None:
 def run_part(rd: RunDir, part: PartSpec, h: str, progress: Progress) -> PartOutcome:
     from . import parts as P
 
+    note = ""
     done = rd.finished_part(part.name, h)
     if done is not None:
-        rd.log("part_reused", part=part.name, hash=h)
-        return PartOutcome(part.name, part.kind, "reused", 0.0, h)
+        bad = verify_part(rd.part_dir(part.name), done)
+        if bad is None:
+            rd.log("part_reused", part=part.name, hash=h)
+            return PartOutcome(part.name, part.kind, "reused", 0.0, h)
+        note = f"stored results failed verification: {bad}; recomputing the part"
+        rd.log("part_corrupt", part=part.name, hash=h, file=bad.split(" ", 1)[0], reason=bad)
+        progress.line(f"{part.name}: {note}")
     work = rd.work_dir(part.name, h).resolve()
-    if _complete_part(work, h) is not None:  # killed between part.json and the rename
-        _finalize(rd, part.name, work)
-        rd.log("part_finalized", part=part.name, hash=h)
-        return PartOutcome(part.name, part.kind, "finalized", 0.0, h)
+    fin = _complete_part(work, h)
+    if fin is not None:  # killed between part.json and the rename
+        bad = verify_part(work, fin, f".work/{work.name}")
+        if bad is None:
+            _finalize(rd, part.name, work)
+            rd.log("part_finalized", part=part.name, hash=h)
+            return PartOutcome(part.name, part.kind, "finalized", 0.0, h, note)
+        rd.log("part_corrupt", part=part.name, hash=h, file=bad.split(" ", 1)[0], reason=bad)
+        progress.line(f"{part.name}: finished work directory failed verification: {bad}; "
+                      f"recomputing the part")
+        shutil.rmtree(work)
     resumable = part.kind in P.RESUMABLE
     resumed = work.exists() and any(work.iterdir())
     if resumed and not resumable:
@@ -356,19 +422,17 @@ def run_part(rd: RunDir, part: PartSpec, h: str, progress: Progress) -> PartOutc
     listing = {}
     for rel in sorted(set(files) | {"results.json"}):
         p = work / rel
-        if p.is_file():
-            listing[rel] = {"bytes": p.stat().st_size, "sha256": sha256_file(p)}
-        elif p.is_dir():
-            listing[rel] = {"directory": True}
-        else:
+        if not p.exists():
             raise RuntimeError(f"part {part.name} did not write its file {rel}")
+        listing[rel] = file_record(p)
     meta = {"format": PART_FORMAT, "name": part.name, "kind": part.kind, "hash": h,
             "settings": part.settings, "files": listing, "seconds": seconds,
             "resumed": resumed, "finished": _now(), "environment": environment()}
     atomic_write_json(work / "part.json", meta)
     _finalize(rd, part.name, work)
     rd.log("part_done", part=part.name, hash=h, seconds=seconds)
-    return PartOutcome(part.name, part.kind, "resumed" if resumed else "computed", seconds, h)
+    return PartOutcome(part.name, part.kind, "resumed" if resumed else "computed", seconds, h,
+                       note)
 
 
 def run_study(study: Study, out, *, update: bool = False, progress: str = "auto",
