@@ -49,7 +49,7 @@ def test_uncertainty_exponent_of_a_fractal_boundary_is_below_one():
     reg = gb.AttractorRegistry(m)
     for g in ((0.8, 0.0), (1.0, -0.5), (0.3, -0.9)):
         reg.seed_orbit(g)
-    mapper = gb.RecurrenceMapper(m, Grid.make(gb.DEFAULT_WINDOW, (50, 50)), reg, bas_hits=0)
+    mapper = gb.RecurrenceMapper(m, Grid.make(gb.DEFAULT_WINDOW, (50, 50)), reg)
     ue = gb.uncertainty_exponent(mapper, n_samples=400, seed=1)
     assert 0.0 < ue.alpha < 1.0 and ue.dimension > 1.0
 

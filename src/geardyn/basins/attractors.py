@@ -27,7 +27,7 @@ import numpy as np
 
 from ..kernels.invariant import lyapunov_batch
 from ..model import GearModel
-from ..shooting import PeriodicOrbit, shoot
+from ..shooting import PeriodicOrbit, characterise, shoot
 from ..stroboscopic import DEFAULT_BOUND, propagators, strobe
 
 DIVERGED = -2
@@ -59,6 +59,8 @@ class Attractor:
     p_mean, q_mean : impacts per excitation period.
     fraction, fraction_se, n_cells : basin share of the window, binomial standard error
         ``sqrt(f (1 - f) / N)``, number of cells (filled by ``basins``).
+    trap_radius : radius of the verified trapping discs around the Poincaré points of a
+        periodic attractor (``trapping_radius``; NaN until computed).
     """
 
     index: int
@@ -75,6 +77,7 @@ class Attractor:
     fraction: float = float("nan")
     fraction_se: float = float("nan")
     n_cells: int = 0
+    trap_radius: float = float("nan")
     _occ: tuple | None = field(default=None, repr=False)
 
     @property
@@ -122,6 +125,55 @@ class Attractor:
         inside = np.all((y >= lo) & (y < hi), axis=1)
         idx = np.clip(((y[inside] - lo) / (hi - lo) * n).astype(int), 0, n - 1)
         return float(occ[idx[:, 0], idx[:, 1]].sum()) / len(y)
+
+
+#: largest trapping-disc radius tried, relative to ``1 + max |point|``
+TRAP_MAX = 0.05
+#: share of the distance to the nearest other attractor point (or own orbit point) allowed
+TRAP_SHARE = 0.3
+#: points on the circle of each trapping disc that are mapped to verify it
+TRAP_CIRCLE = 32
+
+
+def trapping_radius(model: GearModel, a: Attractor, *, bound: float = DEFAULT_BOUND) -> float:
+    """Radius ``r`` of discs around the Poincaré points of the periodic attractor ``a`` that are
+    verified to be trapped: ``TRAP_CIRCLE`` points on the circle of radius ``r`` around every
+    orbit point, mapped ``k n`` periods with the exact map (``k`` the smallest with
+    ``||M_j^k|| <= 1/4`` for the monodromies ``M_j`` of ``P^n`` at all orbit points), must all
+    land within ``r / 2`` of their orbit point; ``r`` starts at ``TRAP_MAX (1 + max|y|)``
+    (at most ``TRAP_SHARE`` of the distance between the orbit's own points) and is halved
+    until the test passes (0 if it never does within 30 halvings).  P is a homeomorphism, so
+    the image of the disc is the region bounded by the image of its circle: a passed test means
+    the disc is mapped into itself (up to the sampling of the circle), and a trajectory that
+    enters it has converged to the attractor.  Cached in ``a.trap_radius``."""
+    if a.kind != "periodic":
+        return 0.0
+    if np.isfinite(a.trap_radius):
+        return a.trap_radius
+    n = a.period
+    pts = a.points
+    r = TRAP_MAX * (1.0 + float(np.abs(pts).max()))
+    if n > 1:
+        d = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=2)
+        r = min(r, TRAP_SHARE * float(d[d > 0].min()))
+    monos = [characterise(model, p, n).monodromy for p in pts]
+    k = 1
+    while k * n < 400 and max(np.linalg.norm(np.linalg.matrix_power(mm, k), 2)
+                              for mm in monos) > 0.25:
+        k += 1
+    th = 2.0 * np.pi * np.arange(TRAP_CIRCLE) / TRAP_CIRCLE
+    circ = np.column_stack((np.cos(th), np.sin(th)))
+    target = np.repeat(pts, TRAP_CIRCLE, axis=0)
+    for _ in range(30):
+        starts = (pts[:, None, :] + r * circ[None, :, :]).reshape(-1, 2)
+        res = strobe(model, starts, periods=k * n, bound=bound)
+        if np.all(res.status == 0) and np.all(np.linalg.norm(res.y - target, axis=1) < 0.5 * r):
+            break
+        r *= 0.5
+    else:
+        r = 0.0
+    a.trap_radius = float(r)
+    return a.trap_radius
 
 
 class AttractorRegistry:
@@ -223,6 +275,38 @@ class AttractorRegistry:
         if orb.converged and orb.stable:
             return self.add_periodic(orb)
         return -1
+
+    # -- convergence targets of the recurrence kernel -------------------------------------
+    def recurrence_targets(self):
+        """Arrays for ``geardyn.kernels.recurrence.recurrence_map``: the Poincaré points of the
+        periodic attractors with their attractor index and squared convergence radius (the
+        verified ``trapping_radius``, at most ``TRAP_SHARE`` of the distance to any other
+        attractor's points), and the dilated fine occupancy grids of the chaotic clouds.
+        Returns ``(pts (K, 2), pt_att (K,), pt_r2 (K,), occ (C, M, M), occ_box (C, 4),
+        occ_att (C,))``."""
+        per = [a for a in self.attractors if a.kind == "periodic"]
+        pts, att, r2 = [np.empty((0, 2))], [], []
+        for a in per:
+            r = trapping_radius(self.model, a, bound=self.bound)
+            others = [b.points for b in self.attractors if b.index != a.index]
+            if others:
+                o = np.vstack(others)
+                d = np.linalg.norm(a.points[:, None, :] - o[None, :, :], axis=2).min()
+                r = min(r, TRAP_SHARE * float(d))
+            pts.append(a.points)
+            att += [a.index] * len(a.points)
+            r2 += [r * r] * len(a.points)
+        chaos = [a for a in self.attractors if a.kind == "chaotic"]
+        m = chaos[0]._occupancy()[2] if chaos else 1
+        occ = np.zeros((len(chaos), m, m), dtype=np.bool_)
+        box = np.zeros((len(chaos), 4))
+        for c, a in enumerate(chaos):
+            lo, hi, _n, dil = a._occupancy()
+            occ[c] = dil
+            box[c] = (lo[0], hi[0], lo[1], hi[1])
+        return (np.ascontiguousarray(np.vstack(pts)), np.array(att, dtype=np.int32),
+                np.array(r2, dtype=float), occ, box,
+                np.array([a.index for a in chaos], dtype=np.int32))
 
     # -- identification ------------------------------------------------------------------
     def _detect_period(self, rec) -> int:

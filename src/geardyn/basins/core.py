@@ -13,7 +13,7 @@ from ..model import GearModel
 from .attractors import DIVERGED, SINK, UNRESOLVED, AttractorRegistry
 from .grid import Grid, check_resolution, check_window
 from .manifolds import project_to_stable, sample_manifold, stable_manifold
-from .mappers import METHODS, RecurrenceMapper, make_mapper
+from .mappers import METHODS, SINK_WARN, RecurrenceMapper, make_mapper
 from .measures import basin_entropy, fractions
 from .result import BasinResult
 from .saddles import find_saddles
@@ -27,8 +27,8 @@ def check_method(method) -> str:
 
 
 def exact_mapper(model, grid, registry, **options) -> RecurrenceMapper:
-    """A recurrence mapper whose labels are those of each point's own exact trajectory."""
-    return RecurrenceMapper(model, grid, registry, bas_hits=0, **options)
+    """A recurrence mapper: its labels are those of each point's own exact trajectory."""
+    return RecurrenceMapper(model, grid, registry, **options)
 
 
 def unstable_targets(mapper, saddle, delta) -> tuple:
@@ -68,8 +68,12 @@ def basins(model: GearModel, window=DEFAULT_WINDOW, resolution=(200, 200), metho
     window : ``((y1_min, y1_max), (y2_min, y2_max))`` on the section tau = 0.
     resolution : ``(n1, n2)`` cells (an int for a square grid), each >= 2; grids that would
         not fit in memory are refused before anything is allocated.
-    method : ``"scm"`` (simple cell mapping with true-map refinement) or ``"recurrence"``
-        (exact point mapping with cell bookkeeping); see ``geardyn.basins.mappers``.
+    method : ``"scm"`` (simple cell mapping on a dynamics window that holds the attractors,
+        with true-map refinement and an exact check on a sample of cells) or ``"recurrence"``
+        (each cell centre's own trajectory, run until it has converged to an attractor); see
+        ``geardyn.basins.mappers``.  Problems the result should not hide (a large sink share,
+        a low agreement of SCM with the exact sample, an attractor the cell graph lost) are
+        listed in ``result.warnings``.
     saddles : search the saddle orbits in the window (periods ``saddle_periods``, default 1, 2
         and the periods <= 4 of the attractors found; ``saddle_guesses`` adds starting points,
         e.g. from continuation branches).
@@ -95,8 +99,13 @@ def basins(model: GearModel, window=DEFAULT_WINDOW, resolution=(200, 200), metho
     timings = dict(mapper.timings)
     stats = {"cells": grid.n_cells, "kernel_maps": mapper.kernel_maps,
              "identify_maps": registry.map_periods}
+    warn = list(getattr(mapper, "warnings", []))
     if method == "scm":
         stats["periodic_groups"] = mapper.n_groups
+        stats["dynamics_window"] = [list(w) for w in mapper.dynamics.window]
+        stats["dynamics_resolution"] = list(mapper.dynamics.shape)
+        stats["sample_agreement"] = mapper.sample_agreement
+        stats["relabelled_exactly"] = mapper.relabelled
     # the attractor table of this result
     present = sorted(int(v) for v in np.unique(labels) if v >= 0)
     keys = list(range(len(registry))) + [SINK, DIVERGED, UNRESOLVED]
@@ -138,6 +147,9 @@ def basins(model: GearModel, window=DEFAULT_WINDOW, resolution=(200, 200), metho
             atts.append(dataclasses.replace(a, fraction=0.0, fraction_se=0.0, n_cells=0))
     entropy = basin_entropy(labels, min(entropy_box, *grid.shape))
     timings["total"] = time.perf_counter() - t_start
+    if outcomes["diverged"][0] > SINK_WARN:
+        warn.append(f"{100 * outcomes['diverged'][0]:.1f}% of the cells diverged "
+                    f"(|y| > bound)")
     return BasinResult(model=model, grid=grid, method=method, labels=labels, attractors=atts,
                        saddles=found, outcomes=outcomes, entropy=entropy, timings=timings,
-                       stats=stats)
+                       stats=stats, warnings=warn)

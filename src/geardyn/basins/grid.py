@@ -14,6 +14,8 @@ import numpy as np
 BYTES_PER_CELL = 96
 #: refuse grids that would use more than this share of the available memory
 MEMORY_SHARE = 0.5
+#: narrowest window range, relative to max(1, |bound|)
+MIN_RELATIVE_WIDTH = 1e-9
 #: hard cap on the number of cells, whatever the memory
 MAX_CELLS = 400_000_000
 
@@ -34,7 +36,8 @@ def available_memory() -> int:
 
 
 def check_window(window) -> tuple[tuple[float, float], tuple[float, float]]:
-    """``((y1_min, y1_max), (y2_min, y2_max))`` with finite, strictly increasing bounds."""
+    """``((y1_min, y1_max), (y2_min, y2_max))`` with finite, strictly increasing bounds, each
+    range at least ``MIN_RELATIVE_WIDTH x max(1, |bound|)`` wide."""
     try:
         (a1, b1), (a2, b2) = window
     except (TypeError, ValueError) as exc:
@@ -55,6 +58,10 @@ def check_window(window) -> tuple[tuple[float, float], tuple[float, float]]:
         if lo > hi:
             raise ValueError(f"window {name} range ({lo}, {hi}) is inverted: need "
                              f"{name}_min < {name}_max")
+        if hi - lo < MIN_RELATIVE_WIDTH * max(1.0, abs(lo), abs(hi)):
+            raise ValueError(f"window {name} range ({lo!r}, {hi!r}) is too narrow: its width "
+                             f"{hi - lo:.3g} is below {MIN_RELATIVE_WIDTH:g} x max(1, |{name}|), "
+                             f"so cells could not be told apart in floating point")
         out.append((lo, hi))
     return out[0], out[1]
 

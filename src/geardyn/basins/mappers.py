@@ -11,21 +11,31 @@ to attractor indices (>= 0) or the outcomes ``SINK`` (-1: left the window, cell 
 only), ``DIVERGED`` (-2).  Two implementations:
 
 ``SCMMapper``
-    Simple cell mapping (Hsu): one exact period map per cell centre (images outside the window
-    followed for up to ``exterior`` periods until they re-enter; 0 = Hsu's sink), the cell graph
-    unravelled
-    into periodic groups and domains in compiled code; each periodic group is refined with the
-    true map and shooting (``AttractorRegistry.identify``), so groups that are pieces of one
-    attractor (period-n orbits, chaotic sets, duplicated cycles) merge into one label and
-    spurious groups are assigned to the attractor their cells really go to.  Arbitrary points
-    get the label of their cell.
+    Simple cell mapping (Hsu) on a *dynamics window* that holds the initial-condition window
+    and the attractors (as Attractors.jl separates the two): attractors are first identified
+    from a coarse grid of the window; when their points lie outside it (or more than
+    ``SINK_WARN`` of the cells end in the sink) the dynamics window grows (same cell size, at
+    most ``DYN_MAX_FACTOR`` times the cells; coarser beyond that), and each window cell gets the
+    label of the dynamics cell its centre's exact image lies in.  One exact period map per cell
+    centre (images outside the dynamics window followed for up to ``exterior`` periods until
+    they re-enter; 0 = Hsu's sink), the cell graph unravelled into periodic groups and domains
+    in compiled code; each periodic group is refined with the true map and shooting
+    (``AttractorRegistry.identify``), so groups that are pieces of one attractor merge into one
+    label and spurious groups are assigned to the attractor their cells really go to.
+    Finally ``sample`` window cells are mapped with the exact ``RecurrenceMapper``: an
+    attractor that the sample finds and the cell graph lost (or under-represents) makes the
+    whole grid be relabelled exactly (a warning says so), and a sample agreement below
+    ``AGREEMENT_WARN`` or a sink share above ``SINK_WARN`` is a warning in ``warnings``.
+    Arbitrary points get the label of their cell.
 
 ``RecurrenceMapper``
     Exact point mapping: each initial condition is iterated with the true map, in parallel,
-    until it recurs in the cells of a known attractor or runs into cells already labelled (see
+    until its own trajectory has *converged* to a known attractor: inside the verified trapping
+    disc of a periodic attractor's point (``attractors.trapping_radius``), or ``chaos_hits``
+    consecutive periods in the fine occupied cells of a chaotic cloud (see
     ``geardyn.kernels.recurrence``); undecided ones are identified by long integration and
-    shooting (which may discover new attractors).  Grid cells run coarse to fine so that the
-    labelled cells of early passes shorten later trajectories.
+    shooting (which may discover new attractors).  No labels are shared between cells, so each
+    label is the fate of that cell centre's own trajectory.
 """
 
 from __future__ import annotations
@@ -39,7 +49,7 @@ from ..kernels.cellmap import scm_destinations, scm_solve
 from ..kernels.recurrence import UNRESOLVED as K_UNRESOLVED
 from ..kernels.recurrence import recurrence_map
 from ..model import GearModel
-from ..stroboscopic import DEFAULT_BOUND, propagators
+from ..stroboscopic import DEFAULT_BOUND, propagators, strobe
 from .attractors import DIVERGED, SINK, AttractorRegistry
 from .grid import Grid
 
@@ -92,52 +102,112 @@ class AttractorMapper(ABC):
         return int(self.map_points(np.asarray(y0, dtype=float)[None, :])[0])
 
 
+#: a sink share of the window above this grows the SCM dynamics window, and is a warning
+SINK_WARN = 0.05
+#: SCM labels agreeing with the exact recurrence on less than this share of the sample: warning
+AGREEMENT_WARN = 0.9
+#: the SCM dynamics grid has at most this many times the cells of the window's grid
+DYN_MAX_FACTOR = 4
+
+
 class SCMMapper(AttractorMapper):
-    """Simple cell mapping with attractor refinement by the true map (module docstring)."""
+    """Simple cell mapping with attractor refinement by the true map (module docstring).
+
+    Parameters
+    ----------
+    reps_per_group : cells of each periodic group identified with the true map.
+    exterior : periods an image outside the dynamics window is followed until it re-enters.
+    discovery : side of the coarse grid of the window whose attractors shape the dynamics
+        window.
+    grow : grow the dynamics window (False: the cell graph lives on the window only).
+    max_growth : growth rounds while the sink share exceeds ``SINK_WARN``.
+    sample : window cells checked with the exact recurrence mapper (0: no check).
+    """
 
     name = "scm"
 
     def __init__(self, model, grid, registry=None, *, seeds=None, bound=DEFAULT_BOUND,
-                 reps_per_group: int = 3, exterior: int = 16):
+                 reps_per_group: int = 3, exterior: int = 16, discovery: int = 8,
+                 grow: bool = True, max_growth: int = 3, sample: int = 2000, seed: int = 0):
         super().__init__(model, grid, registry, seeds=seeds, bound=bound)
         self.reps_per_group = int(reps_per_group)
         self.exterior = int(exterior)
+        self.discovery = int(discovery)
+        self.grow = bool(grow)
+        self.max_growth = int(max_growth)
+        self.sample = int(sample)
+        self.seed = int(seed)
+        self.dynamics = grid
         self.dest = None
         self.group = None
         self.n_groups = 0
         self.group_attractor = None
+        self.sample_agreement = float("nan")
+        self.relabelled = False
+        self.warnings: list[str] = []
 
-    def map_grid(self) -> np.ndarray:
+    # -- the dynamics window ----------------------------------------------------------------
+    def _extent_grid(self, lo1, hi1, lo2, hi2) -> Grid:
+        """A grid of the box with the window's cell size (coarser beyond ``DYN_MAX_FACTOR``)."""
         g = self.grid
+        n1 = max(2, int(np.ceil((hi1 - lo1) / g.d1)))
+        n2 = max(2, int(np.ceil((hi2 - lo2) / g.d2)))
+        cap = DYN_MAX_FACTOR * g.n_cells
+        if n1 * n2 > cap:
+            f = np.sqrt(n1 * n2 / cap)
+            n1, n2 = max(2, int(n1 / f)), max(2, int(n2 / f))
+        return Grid.make(((lo1, hi1), (lo2, hi2)), (n1, n2))
+
+    def dynamics_grid(self) -> Grid:
+        """The window, grown to hold every known attractor's points (with a margin)."""
+        g = self.grid
+        pts = [a.points for a in self.registry if len(a.points)]
+        if not pts:
+            return g
+        p = np.vstack(pts)
+        p = p[np.all(np.isfinite(p), axis=1)]
+        m1, m2 = 2 * g.d1, 2 * g.d2
+        if len(p) == 0 or (p[:, 0].min() >= g.lo1 + m1 and p[:, 0].max() <= g.hi1 - m1
+                           and p[:, 1].min() >= g.lo2 + m2 and p[:, 1].max() <= g.hi2 - m2):
+            return g
+        span1 = max(p[:, 0].max() - p[:, 0].min(), g.hi1 - g.lo1)
+        span2 = max(p[:, 1].max() - p[:, 1].min(), g.hi2 - g.lo2)
+        pad1, pad2 = max(m1, 0.05 * span1), max(m2, 0.05 * span2)
+        return self._extent_grid(min(g.lo1, p[:, 0].min() - pad1),
+                                 max(g.hi1, p[:, 0].max() + pad1),
+                                 min(g.lo2, p[:, 1].min() - pad2),
+                                 max(g.hi2, p[:, 1].max() + pad2))
+
+    def _grown(self, d: Grid) -> Grid:
+        w1, w2 = 0.5 * (d.hi1 - d.lo1), 0.5 * (d.hi2 - d.lo2)
+        return self._extent_grid(d.lo1 - w1, d.hi1 + w1, d.lo2 - w2, d.hi2 + w2)
+
+    # -- cell mapping -----------------------------------------------------------------------
+    def _scm(self, d: Grid) -> np.ndarray:
+        """SCM labels of the cells of the dynamics grid ``d`` (flat)."""
         prop = propagators(self.model)
         t0 = time.perf_counter()
-        dest = scm_destinations(*prop.args, *g.kernel_args, self.bound, self.exterior)
+        dest = scm_destinations(*prop.args, *d.kernel_args, self.bound, self.exterior)
         self._tick("map_kernel", t0)
-        self.kernel_maps += g.n_cells
+        self.kernel_maps += d.n_cells
         t0 = time.perf_counter()
         group, periodic, _step, gper, ng = scm_solve(dest)
-        self._tick("graph", t0)
-        t0 = time.perf_counter()
         pc = np.nonzero(periodic)[0]
         pg = group[pc]
         order = np.argsort(pg, kind="stable")
         pc, pg = pc[order], pg[order]
         ids, first, counts = np.unique(pg, return_index=True, return_counts=True)
-        reps, rep_group = [], []
+        reps, rep_group = [np.empty(0, dtype=np.int64)], [np.empty(0, dtype=np.int64)]
         for gid, f, c in zip(ids, first, counts, strict=True):
             k = min(self.reps_per_group, int(c))
-            sel = pc[f + (np.arange(k) * c) // k]
-            reps.append(sel)
+            reps.append(pc[f + (np.arange(k) * c) // k])
             rep_group.append(np.full(k, gid))
         reps = np.concatenate(reps)
         rep_group = np.concatenate(rep_group)
         self._tick("graph", t0)
         t0 = time.perf_counter()
-        if self.seeds is not None and len(self.seeds):
-            self.registry.identify(self.seeds)
-        idx = self.registry.identify(g.centres(reps))
+        idx = self.registry.identify(d.centres(reps))
         self._tick("identify", t0)
-        t0 = time.perf_counter()
         gatt = np.full(ng + 1, SINK, dtype=np.int64)
         for gid in ids:
             v = idx[rep_group == gid]
@@ -147,12 +217,100 @@ class SCMMapper(AttractorMapper):
             elif np.all(v == DIVERGED):
                 gatt[gid] = DIVERGED
         gatt[1] = SINK
-        labels = gatt[group].astype(np.int32).reshape(g.shape)
         self.dest, self.group, self.n_groups = dest, group, int(ng - 1)
         self.group_attractor = gatt
-        self.labels = labels
-        self._tick("graph", t0)
-        return labels
+        return gatt[group]
+
+    def _window_labels(self, d: Grid, dlab: np.ndarray) -> np.ndarray:
+        """Labels of the window's cells from those of the dynamics grid ``d``: each centre
+        gets the label of the dynamics cell its exact image lies in (``exterior`` periods
+        more while the image is outside)."""
+        g = self.grid
+        if d == g:
+            return dlab
+        t0 = time.perf_counter()
+        x = g.centres()
+        out = np.full(g.n_cells, SINK, dtype=np.int64)
+        todo = np.arange(g.n_cells)
+        for _ in range(self.exterior + 1):
+            res = strobe(self.model, x[todo], periods=1, bound=self.bound)
+            self.kernel_maps += len(todo)
+            x[todo] = res.y
+            div = res.status != 0
+            out[todo[div]] = DIVERGED
+            c = d.locate(res.y)
+            inside = (c >= 0) & ~div
+            out[todo[inside]] = dlab[c[inside]]
+            todo = todo[~inside & ~div]
+            if not len(todo):
+                break
+        self._tick("map_kernel", t0)
+        return out
+
+    def map_grid(self) -> np.ndarray:
+        g = self.grid
+        self.warnings = []
+        t0 = time.perf_counter()
+        if self.seeds is not None and len(self.seeds):
+            self.registry.identify(self.seeds)
+        if self.grow:
+            self.discover(self.discovery)
+        self._tick("identify", t0)
+        d = self.dynamics_grid() if self.grow else g
+        for rnd in range(self.max_growth + 1):
+            labels = self._window_labels(d, self._scm(d))
+            sink = float(np.mean(labels == SINK))
+            if not self.grow or sink <= SINK_WARN or rnd == self.max_growth:
+                break
+            d = self._grown(d)
+        self.dynamics = d
+        self.labels = labels.astype(np.int32).reshape(g.shape)
+        if self.sample > 0:
+            self.check_sample()
+        sink = float(np.mean(self.labels == SINK))
+        if sink > SINK_WARN:
+            self.warnings.append(
+                f"{100 * sink:.1f}% of the cells end in the sink (left the dynamics window "
+                f"{_fmt_window(self.dynamics.window)} for more than {self.exterior} periods): "
+                f"their attractors are not in the census; widen the window")
+        return self.labels
+
+    def check_sample(self) -> None:
+        """Map ``sample`` window cells with the exact recurrence mapper; relabel the grid
+        exactly when the sample meets an attractor the cell graph lost or under-represents."""
+        g = self.grid
+        t0 = time.perf_counter()
+        n = min(self.sample, g.n_cells)
+        rng = np.random.default_rng(self.seed)
+        cells = np.sort(rng.choice(g.n_cells, n, replace=False))
+        exact = RecurrenceMapper(self.model, g, self.registry, bound=self.bound)
+        truth = exact.map_points(g.centres(cells))
+        self.kernel_maps += exact.kernel_maps
+        flat = self.labels.ravel()
+        self.sample_agreement = float(np.mean(truth == flat[cells]))
+        lost = []
+        for a in self.registry:
+            k = int(np.sum(truth == a.index))
+            f = float(np.mean(flat == a.index))
+            if k >= 1 and (f == 0.0 or k > n * f + 4.0 * np.sqrt(n * f * (1 - f)) + 3):
+                lost.append(a.label)
+        self._tick("sample_check", t0)
+        if lost:
+            t0 = time.perf_counter()
+            full = RecurrenceMapper(self.model, g, self.registry, bound=self.bound)
+            self.labels = full.map_grid()
+            self.kernel_maps += full.kernel_maps
+            self.relabelled = True
+            self._tick("relabel", t0)
+            self.warnings.append(
+                f"the cell graph lost or under-represented {', '.join(lost)} (found by the exact "
+                f"check of {n} sampled cells, SCM agreement {100 * self.sample_agreement:.1f}%): "
+                f"every cell was relabelled with its own trajectory's fate (recurrence)")
+        elif self.sample_agreement < AGREEMENT_WARN:
+            self.warnings.append(
+                f"SCM labels agree with the cells' own trajectories on only "
+                f"{100 * self.sample_agreement:.1f}% of {n} sampled cells (below "
+                f"{100 * AGREEMENT_WARN:.0f}%): use method='recurrence' or a finer grid")
 
     def map_points(self, points) -> np.ndarray:
         if self.labels is None:
@@ -163,69 +321,53 @@ class SCMMapper(AttractorMapper):
         return out
 
 
+def _fmt_window(w) -> str:
+    return f"(({w[0][0]:.4g}, {w[0][1]:.4g}), ({w[1][0]:.4g}, {w[1][1]:.4g}))"
+
+
 class RecurrenceMapper(AttractorMapper):
-    """Exact point mapping with cell bookkeeping (module docstring).
+    """Exact point mapping: each label is the fate of the point's own trajectory (module
+    docstring).
 
     Parameters
     ----------
-    max_iter : periods per initial condition before it is handed to identification.
-    att_hits : consecutive periods in one attractor's cells that decide.
-    bas_hits : consecutive periods in cells labelled as one basin that decide (0: never; each
-        label is then that of the initial condition's own trajectory). Both modes are
-        bit-reproducible: basin labels are merged serially in waves.
+    max_iter : periods per initial condition in the compiled kernel before it is handed to
+        identification (long integration and shooting).
+    chaos_hits : consecutive periods in the fine occupied cells of a chaotic cloud that decide.
     discovery : side of the coarse grid that seeds attractor identification.
     """
 
     name = "recurrence"
 
     def __init__(self, model, grid, registry=None, *, seeds=None, bound=DEFAULT_BOUND,
-                 max_iter: int = 300, att_hits: int = 3, bas_hits: int = 3,
-                 discovery: int = 8, strides=(16, 8, 4, 2, 1)):
+                 max_iter: int = 300, chaos_hits: int = 100, discovery: int = 8):
         super().__init__(model, grid, registry, seeds=seeds, bound=bound)
         self.max_iter = int(max_iter)
-        self.att_hits = int(att_hits)
-        self.bas_hits = int(bas_hits)
+        self.chaos_hits = int(chaos_hits)
         self.discovery = int(discovery)
-        self.strides = tuple(strides)
-        self._attr_cell = None
-        self._attr_n = -1
-        self.basin_cell = None
+        self._targets = None
+        self._targets_n = -1
         self.iterations = None
+        self.warnings: list[str] = []
 
-    def attractor_cells(self) -> np.ndarray:
-        """Flat (N,) int32: attractor index of the cells holding attractor points (3 x 3
-        neighbourhood), -1 elsewhere or where two attractors claim a cell."""
-        if self._attr_cell is not None and self._attr_n == len(self.registry):
-            return self._attr_cell
-        g = self.grid
-        owner = np.full(g.shape, -1, dtype=np.int32)
-        clash = np.zeros(g.shape, dtype=bool)
-        for a in self.registry:
-            c = g.locate(a.points)
-            c = c[c >= 0]
-            if not len(c):
-                continue
-            mark = np.zeros(g.shape, dtype=bool)
-            i1, i2 = np.divmod(c, g.n2)
-            for s1 in (-1, 0, 1):
-                for s2 in (-1, 0, 1):
-                    mark[np.clip(i1 + s1, 0, g.n1 - 1), np.clip(i2 + s2, 0, g.n2 - 1)] = True
-            clash |= mark & (owner >= 0) & (owner != a.index)
-            owner[mark & (owner < 0)] = a.index
-        owner[clash] = -1
-        self._attr_cell = np.ascontiguousarray(owner.ravel())
-        self._attr_n = len(self.registry)
-        return self._attr_cell
+    def targets(self):
+        """The registry's convergence targets (``AttractorRegistry.recurrence_targets``),
+        rebuilt when attractors were added."""
+        if self._targets is None or self._targets_n != len(self.registry):
+            self._targets = self.registry.recurrence_targets()
+            self._targets_n = len(self.registry)
+        return self._targets
 
-    def _run(self, ics, basin_cell, bas_hits, label_visited):
+    def _run(self, ics):
         prop = propagators(self.model)
         if not len(self.registry):
             self.discover(self.discovery)
         t0 = time.perf_counter()
-        lab, it, yend = recurrence_map(*prop.args, np.ascontiguousarray(ics),
-                                       *self.grid.kernel_args, self.attractor_cells(),
-                                       basin_cell, self.max_iter, self.att_hits, bas_hits,
-                                       self.bound, label_visited)
+        tg = self.targets()
+        self._tick("identify", t0)
+        t0 = time.perf_counter()
+        lab, it, yend = recurrence_map(*prop.args, np.ascontiguousarray(ics), *tg,
+                                       self.chaos_hits, self.max_iter, self.bound)
         self._tick("map_kernel", t0)
         self.kernel_maps += int(it.sum())
         lab = lab.astype(np.int64)
@@ -239,33 +381,18 @@ class RecurrenceMapper(AttractorMapper):
     def map_points(self, points) -> np.ndarray:
         """Labels of arbitrary initial conditions, each from its own exact trajectory."""
         pts = np.atleast_2d(np.asarray(points, dtype=float))
-        empty = np.full(self.grid.n_cells, -1, dtype=np.int32)
-        lab, _ = self._run(pts, empty, 0, False)
+        lab, _ = self._run(pts)
         return lab
 
     def map_grid(self) -> np.ndarray:
         g = self.grid
-        if not len(self.registry):
-            self.discover(self.discovery)
-        basin_cell = np.full(g.n_cells, -1, dtype=np.int32)
-        labels = np.full(g.n_cells, SINK, dtype=np.int64)
-        iters = np.zeros(g.n_cells, dtype=np.int32)
-        i1, i2 = np.divmod(np.arange(g.n_cells), g.n2)
-        taken = np.zeros(g.n_cells, dtype=bool)
-        centres = g.centres()
-        for s in self.strides:
-            sel = np.nonzero(~taken & (i1 % s == 0) & (i2 % s == 0))[0]
-            if not len(sel):
-                continue
-            taken[sel] = True
-            lab, it = self._run(centres[sel], basin_cell, self.bas_hits, self.bas_hits > 0)
-            labels[sel] = lab
-            iters[sel] = it
-            ok = lab >= 0
-            basin_cell[sel[ok]] = lab[ok].astype(np.int32)
-        self.basin_cell = basin_cell
-        self.iterations = iters.reshape(g.shape)
-        self.labels = labels.astype(np.int32).reshape(g.shape)
+        if self.seeds is not None and len(self.seeds):
+            t0 = time.perf_counter()
+            self.registry.identify(self.seeds)
+            self._tick("identify", t0)
+        lab, it = self._run(g.centres())
+        self.iterations = it.reshape(g.shape)
+        self.labels = lab.astype(np.int32).reshape(g.shape)
         return self.labels
 
 

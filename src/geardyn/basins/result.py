@@ -32,7 +32,10 @@ class BasinResult:
         (``saddle.manifold``: polylines) when computed.
     outcomes : ``{name: (fraction, se, count)}`` for sink / diverged / unresolved.
     entropy : ``(Sb, Sbb)`` basin entropy and boundary basin entropy.
-    timings : seconds per stage; ``stats``: counters (cells, periodic groups, period maps).
+    timings : seconds per stage; ``stats``: counters (cells, periodic groups, period maps,
+        the SCM dynamics window and its sample agreement with the exact recurrence).
+    warnings : what a reader of the census must know (a large sink or diverged share, a low
+        SCM-vs-recurrence agreement on the sample, attractors the cell graph lost).
     """
 
     model: GearModel
@@ -45,6 +48,7 @@ class BasinResult:
     entropy: tuple = (float("nan"), float("nan"))
     timings: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)
 
     # -- views ----------------------------------------------------------------------------
     @property
@@ -118,6 +122,7 @@ class BasinResult:
                      basin_entropy=self.entropy[0], boundary_basin_entropy=self.entropy[1],
                      outcomes=json.dumps({k: list(v) for k, v in self.outcomes.items()}),
                      timings=json.dumps(self.timings), stats=json.dumps(self.stats),
+                     warnings=json.dumps(list(self.warnings)),
                      label_codes=json.dumps({str(k): v for k, v in OUTCOME_NAMES.items()}))
         ds = xr.Dataset(
             {
@@ -211,7 +216,8 @@ class BasinResult:
                    saddles=saddles, outcomes=outcomes,
                    entropy=(float(ds.attrs["basin_entropy"]),
                             float(ds.attrs["boundary_basin_entropy"])),
-                   timings=json.loads(ds.attrs["timings"]), stats=json.loads(ds.attrs["stats"]))
+                   timings=json.loads(ds.attrs["timings"]), stats=json.loads(ds.attrs["stats"]),
+                   warnings=json.loads(ds.attrs.get("warnings", "[]")))
 
     # -- disk -----------------------------------------------------------------------------
     def save(self, path) -> Path:

@@ -3,8 +3,10 @@
 ``run_basin_study(model, omegas, out_dir)`` computes, for the ``phi = pi`` preset with
 ``b = 0.6`` by default, the basins at the seed's frequencies (interval A: 0.56, 0.61, 0.65;
 interval B: 1.20, 1.22, 1.24) with attractors matched across each interval, the saddles and
-their stable manifolds, a recurrence cross-check of the cell-mapping labels, the basin entropy
-and the uncertainty exponent, and tests the seed's trend claims against the numbers:
+their stable manifolds, a recurrence cross-check of the cell-mapping labels (an agreement below
+``mappers.AGREEMENT_WARN`` is a warning, with the result's own warnings in
+``cross_check[Omega]["warnings"]``), the basin entropy and the uncertainty exponent, and tests
+the seed's trend claims against the numbers:
 
 * interval A: the 1-0-0 basin shrinks, the 1-1-1 basin contracts, the 1-1-0 basin expands as
   Omega increases;
@@ -29,6 +31,7 @@ from ..model import GearModel
 from .continuation import BasinContinuation, basin_continuation
 from .core import DEFAULT_WINDOW, basins, exact_mapper
 from .grid import Grid
+from .mappers import AGREEMENT_WARN
 from .measures import uncertainty_exponent
 
 SEED_OMEGAS = (0.56, 0.61, 0.65, 1.20, 1.22, 1.24)
@@ -81,6 +84,8 @@ class BasinStudy:
                 c = self.cross_check[om]
                 lines.append(f"  SCM vs recurrence agreement {100 * c['agreement']:.2f}% "
                              f"({c['resolution']} grid)")
+                for w in c.get("warnings", []):
+                    lines.append(f"  warning: {w}")
             if om in self.boundary:
                 bnd = self.boundary[om]
                 lines.append(f"  basin entropy Sb = {bnd['Sb']:.3f}, Sbb = {bnd['Sbb']:.3f}; "
@@ -185,9 +190,17 @@ def run_basin_study(model: GearModel | None = None, omegas=SEED_OMEGAS, out_dir=
                            seeds=np.vstack([a.points[:8] for a in r.attractors]))
         a_lab = scm_small.label_grid()
         b_lab = rc.label_grid()
-        cross[om] = {"agreement": float(np.mean(a_lab == b_lab)),
+        agreement = float(np.mean(a_lab == b_lab))
+        warn = list(r.warnings)
+        if agreement < AGREEMENT_WARN:
+            warn.append(f"SCM and recurrence (each cell's own trajectory) agree on only "
+                        f"{100 * agreement:.1f}% of the {cross_check_resolution[0]}x"
+                        f"{cross_check_resolution[1]} cross-check grid (below "
+                        f"{100 * AGREEMENT_WARN:.0f}%)")
+        cross[om] = {"agreement": agreement,
                      "resolution": f"{cross_check_resolution[0]}x{cross_check_resolution[1]}",
-                     "recurrence_census": [(lab, f) for lab, f, _ in rc.census()]}
+                     "recurrence_census": [(lab, f) for lab, f, _ in rc.census()],
+                     "warnings": warn}
         from .attractors import AttractorRegistry
 
         reg = AttractorRegistry(m)

@@ -56,6 +56,7 @@ def basins_cmd(model, window, resolution, method, saddles, manifolds, out, as_js
     data = {"model": model_dict(model), "window": [[a, b], [c, d]],
             "resolution": list(resolution), "method": method, "census": census,
             "saddles": sad, "entropy": list(r.entropy)}
+    data["warnings"] = list(r.warnings)
     if out is not None:
         import matplotlib
 
@@ -78,6 +79,8 @@ def basins_cmd(model, window, resolution, method, saddles, manifolds, out, as_js
         lines.append(f"  saddle {s['label']} at ({s['point'][0]:.5f}, {s['point'][1]:.5f}), "
                      f"mu_u = {s['mu_u']:.4g}, boundary share {s['boundary_fraction']:.2f}")
     lines.append(f"  basin entropy Sb = {r.entropy[0]:.4f}, Sbb = {r.entropy[1]:.4f}")
+    for w in r.warnings:
+        lines.append(f"  warning: {w}")
     if out is not None:
         lines.append(f"  files in {out}")
     emit(as_json, data, "\n".join(lines))

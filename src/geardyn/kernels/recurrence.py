@@ -1,41 +1,69 @@
-"""Recurrence mapping: exact point mapping with cells used only for bookkeeping.
+"""Recurrence mapping: each initial condition's own trajectory, iterated until it converges.
 
-Every initial condition is iterated with the true stroboscopic map (``advance_period``) until
+Every initial condition is iterated with the exact stroboscopic map (``advance_period``) until
 
-* it has stayed ``att_hits`` consecutive periods in cells of one known attractor
-  (``attr_cell[c] = a``), or
-* it has stayed ``bas_hits`` consecutive periods in cells already labelled as basin of one
-  attractor (``basin_cell[c] = a``; disabled with ``bas_hits = 0``), or
-* it diverges (``|y| > bound``, outcome ``DIVERGED``), or
+* it lies within ``sqrt(pt_r2[k])`` of a Poincaré point ``pts[k]`` of a known periodic attractor
+  ``pt_att[k]`` (the radius of a verified trapping disc around that point, see
+  ``geardyn.basins.attractors.trapping_radius``): the trajectory has converged to the attractor,
+  outcome ``pt_att[k]``; or
+* it has stayed ``chaos_hits`` consecutive periods in the occupied fine cells of the cloud of a
+  known chaotic attractor ``c`` (``occ[c]``, an ``M x M`` grid over the box ``occ_box[c]``):
+  outcome ``occ_att[c]``; or
+* it diverges (``|y| > bound``, outcome ``DIVERGED``); or
 * ``max_iter`` periods have passed (outcome ``UNRESOLVED``: the caller identifies the end state
   with long integration and shooting, possibly discovering a new attractor).
 
-Once an initial condition is resolved to attractor ``a``, the first ``VISIT_CAP`` window cells
-its trajectory visited that are still unlabelled are labelled ``a`` (the basin bookkeeping of
-Attractors.jl's recurrence mapper).  The initial conditions run in parallel in waves of
-``WAVE`` rows: inside a wave ``basin_cell`` is read-only, and after the wave the visited cells
-are labelled serially in row order, so the result does not depend on the number of threads or
-their scheduling (bit-reproducible).  With ``bas_hits = 0`` each label is that of the initial
-condition's own exact trajectory.
+No cell labels are shared between trajectories, so every label is the fate of the initial
+condition's own trajectory, and the result does not depend on thread scheduling.
 """
 
 import numpy as np
 from numba import njit, prange
 
-from .cellmap import cell_index
 from .layout import N_STATS
 from .periodmap import advance_period, reset_stats
 from .stepper import region_of
 
 DIVERGED = -2
 UNRESOLVED = -3
-WAVE = 16384
-VISIT_CAP = 64
+CHUNK = 64
+
+
+@njit(cache=True)
+def converged_to(x0, x1, pts, pt_att, pt_r2):
+    """Attractor index of the first periodic point within its trapping radius, else -1."""
+    for k in range(pts.shape[0]):
+        e0 = x0 - pts[k, 0]
+        e1 = x1 - pts[k, 1]
+        if e0 * e0 + e1 * e1 < pt_r2[k]:
+            return pt_att[k]
+    return -1
+
+
+@njit(cache=True)
+def in_cloud(x0, x1, occ, occ_box):
+    """Index ``c`` of the first chaotic cloud whose occupied fine cells contain the state."""
+    m = occ.shape[1]
+    for c in range(occ.shape[0]):
+        lo1 = occ_box[c, 0]
+        hi1 = occ_box[c, 1]
+        lo2 = occ_box[c, 2]
+        hi2 = occ_box[c, 3]
+        if x0 >= lo1 and x0 < hi1 and x1 >= lo2 and x1 < hi2:
+            i1 = int((x0 - lo1) / (hi1 - lo1) * m)
+            i2 = int((x1 - lo2) / (hi2 - lo2) * m)
+            if i1 >= m:
+                i1 = m - 1
+            if i2 >= m:
+                i2 = m - 1
+            if occ[c, i1, i2]:
+                return c
+    return -1
 
 
 @njit(parallel=True, cache=True)
-def recurrence_map(coef, endmap, h, b, ics, lo1, lo2, d1, d2, n1, n2, attr_cell, basin_cell,
-                   max_iter, att_hits, bas_hits, bound, label_visited):
+def recurrence_map(coef, endmap, h, b, ics, pts, pt_att, pt_r2, occ, occ_box, occ_att,
+                   chaos_hits, max_iter, bound):
     """Map every row of ``ics`` (m, 2) to an attractor index (see module docstring).
 
     Returns ``(label (m,) int32, iterations (m,) int32, y_end (m, 2))``; ``y_end`` is the
@@ -46,86 +74,50 @@ def recurrence_map(coef, endmap, h, b, ics, lo1, lo2, d1, d2, n1, n2, attr_cell,
     label = np.empty(m, dtype=np.int32)
     iters = np.empty(m, dtype=np.int32)
     y_end = np.empty((m, 2))
-    chunk = 64
-    vis = np.empty((min(m, WAVE), VISIT_CAP), dtype=np.int64)
-    nvis = np.zeros(min(m, WAVE), dtype=np.int64)
-    for w0 in range(0, m, WAVE):
-        w1 = min(m, w0 + WAVE)
-        n_chunks = (w1 - w0 + chunk - 1) // chunk
-        for ch in prange(n_chunks):
-            x = np.empty(2)
-            jac = np.eye(2)
-            st = np.empty(N_STATS)
-            log = np.empty((0, 4))
-            stop = min(w1, w0 + (ch + 1) * chunk)
-            for i in range(w0 + ch * chunk, stop):
-                x[0] = ics[i, 0]
-                x[1] = ics[i, 1]
-                reset_stats(st, x[0])
-                r = region_of(x[0], b)
-                nv = 0
-                cand_a = -1
-                cnt_a = 0
-                cand_b = -1
-                cnt_b = 0
-                out = UNRESOLVED
-                it = 0
-                while True:
-                    c = cell_index(x[0], x[1], lo1, lo2, d1, d2, n1, n2)
+    n_chunks = (m + CHUNK - 1) // CHUNK
+    for ch in prange(n_chunks):
+        x = np.empty(2)
+        jac = np.eye(2)
+        st = np.empty(N_STATS)
+        log = np.empty((0, 4))
+        stop = min(m, (ch + 1) * CHUNK)
+        for i in range(ch * CHUNK, stop):
+            x[0] = ics[i, 0]
+            x[1] = ics[i, 1]
+            reset_stats(st, x[0])
+            r = region_of(x[0], b)
+            cand = -1
+            cnt = 0
+            out = UNRESOLVED
+            it = 0
+            while True:
+                a = converged_to(x[0], x[1], pts, pt_att, pt_r2)
+                if a >= 0:
+                    out = a
+                    break
+                if occ.shape[0] > 0:
+                    c = in_cloud(x[0], x[1], occ, occ_box)
                     if c >= 0:
-                        if nv < VISIT_CAP:
-                            vis[i - w0, nv] = c
-                            nv += 1
-                        a = attr_cell[c]
-                        if a >= 0:
-                            if a == cand_a:
-                                cnt_a += 1
-                            else:
-                                cand_a = a
-                                cnt_a = 1
-                            if cnt_a >= att_hits:
-                                out = a
-                                break
+                        if c == cand:
+                            cnt += 1
                         else:
-                            cand_a = -1
-                            cnt_a = 0
-                        if bas_hits > 0:
-                            lb = basin_cell[c]
-                            if lb >= 0:
-                                if lb == cand_b:
-                                    cnt_b += 1
-                                else:
-                                    cand_b = lb
-                                    cnt_b = 1
-                                if cnt_b >= bas_hits:
-                                    out = lb
-                                    break
-                            else:
-                                cand_b = -1
-                                cnt_b = 0
+                            cand = c
+                            cnt = 1
+                        if cnt >= chaos_hits:
+                            out = occ_att[c]
+                            break
                     else:
-                        cand_a = -1
-                        cnt_a = 0
-                        cand_b = -1
-                        cnt_b = 0
-                    if it >= max_iter:
-                        break
-                    r = advance_period(coef, endmap, h, b, x, r, jac, False, st, log, 0.0,
-                                       bound)
-                    it += 1
-                    if r < 0:
-                        out = DIVERGED
-                        break
-                label[i] = out
-                iters[i] = it
-                nvis[i - w0] = nv
-                y_end[i, 0] = x[0]
-                y_end[i, 1] = x[1]
-        if label_visited:  # serial, in row order: independent of thread scheduling
-            for i in range(w0, w1):
-                if label[i] >= 0:
-                    for k in range(nvis[i - w0]):
-                        c = vis[i - w0, k]
-                        if basin_cell[c] < 0:
-                            basin_cell[c] = label[i]
+                        cand = -1
+                        cnt = 0
+                if it >= max_iter:
+                    break
+                r = advance_period(coef, endmap, h, b, x, r, jac, False, st, log, 0.0, bound)
+                it += 1
+                if r < 0:
+                    out = DIVERGED
+                    break
+            label[i] = out
+            iters[i] = it
+            y_end[i, 0] = x[0]
+            y_end[i, 1] = x[1]
     return label, iters, y_end

@@ -433,6 +433,12 @@ def _basins_section(doc: Doc, run: Path, parts, results):
                           f"{_pct(cc.get('agreement'))} ({cc.get('resolution', '-')})"])
         doc.table(["Omega", "basin entropy Sb", "Sbb", "uncertainty exponent",
                    "boundary dimension", "SCM vs recurrence"], mrows)
+        wrows = [[f"{om:g}", w] for om in res["omegas"]
+                 for w in res["cross_check"].get(f"{om:g}", {}).get("warnings", [])]
+        if wrows:
+            doc.p("Warnings on these basins (sink share, SCM agreement with the cells' own "
+                  "trajectories, attractors the cell graph lost):")
+            doc.table(["Omega", "warning"], wrows)
         f1 = results.get(f"figure1_b{res['b']:g}")
         if f1:
             crow = []

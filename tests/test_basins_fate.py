@@ -1,0 +1,121 @@
+"""Basin labels are the fate of each cell's own trajectory (issue 11).
+
+Ground truth at a point no other test uses: every cell centre's own trajectory, run with
+``geardyn.strobe`` until it is within 1e-7 of one of the three stable orbits found by shooting
+(1-1-1, 1-1-0 and a 5-4-3 whose basin is about half a percent of the window).
+"""
+
+import numpy as np
+import pytest
+
+import geardyn
+import geardyn.basins as gb
+from geardyn import GearModel
+
+WINDOW = ((-3.0, 3.5), (-3.5, 3.5))
+GUESSES = {"1-1-1": ((-1.302, -1.9505), 1), "1-1-0": ((0.8917, -0.1182), 1),
+           "5-4-3": ((0.4669, -0.1470), 5)}
+
+
+@pytest.fixture(scope="module")
+def unseen():
+    return GearModel.seed_study(Omega=0.85, b=0.4, zeta=0.03, chi=0.2)
+
+
+@pytest.fixture(scope="module")
+def truth(unseen):
+    """(labels (100, 100) as strings, {label: fraction}) from each centre's own trajectory."""
+    orbits = {}
+    for lab, (g, n) in GUESSES.items():
+        orb = geardyn.shoot(unseen, g, period=n)
+        assert orb.converged and orb.stable and orb.label == lab
+        orbits[lab] = orb.poincare_points
+    grid = gb.Grid.make(WINDOW, (100, 100))
+    y = grid.centres()
+    out = np.full(len(y), "", dtype=object)
+    todo = np.arange(len(y))
+    for _ in range(20):
+        res = geardyn.strobe(unseen, y[todo], periods=150)
+        assert np.all(res.status == 0)
+        y[todo] = res.y
+        for lab, pts in orbits.items():
+            d = np.linalg.norm(res.y[:, None, :] - pts[None, :, :], axis=2).min(axis=1)
+            out[todo[d < 1e-7]] = lab
+        todo = todo[out[todo] == ""]
+        if not len(todo):
+            break
+    assert not len(todo), f"{len(todo)} trajectories did not converge"
+    out = out.reshape(grid.shape)
+    return out, {lab: float(np.mean(out == lab)) for lab in GUESSES}
+
+
+def test_truth_has_a_small_fifth_period_basin(truth):
+    _, frac = truth
+    assert 0.003 <= frac["5-4-3"] <= 0.008, frac
+
+
+def test_recurrence_labels_are_each_cells_own_fate(unseen, truth):
+    lab, frac = truth
+    r = gb.basins(unseen, WINDOW, (100, 100), "recurrence", saddles=False)
+    agree = float(np.mean(r.label_grid() == lab))
+    assert agree >= 0.995, agree
+    for name, f in frac.items():
+        assert abs(r.fraction(name) - f) <= 0.005, (name, r.fraction(name), f)
+
+
+def test_default_method_misses_no_attractor(unseen, truth):
+    _, frac = truth
+    r = gb.basins(unseen, WINDOW, (100, 100), saddles=False)
+    assert r.method == "scm"
+    for name, f in frac.items():
+        if f >= 0.002:
+            assert r.fraction(name) > 0.0, (name, r.census())
+            assert abs(r.fraction(name) - f) <= 0.005, (name, r.fraction(name), f)
+
+
+def test_window_of_initial_conditions_only_is_not_a_silent_sink():
+    # all three attractors of Omega = 0.61 lie in y1 < 1.6: this window holds none of them
+    m = GearModel.seed_study(b=0.6, Omega=0.61)
+    win = ((2.0, 4.0), (-3.0, 3.0))
+    r = gb.basins(m, win, (60, 60), saddles=False)
+    sink = r.outcomes["sink"][0]
+    assert sink <= 0.05 or any("sink" in w for w in r.warnings), (sink, r.warnings)
+    assert sink <= 0.05, (sink, r.stats["dynamics_window"])
+    dyn = r.stats["dynamics_window"]
+    for a in r.attractors:
+        if a.n_cells:
+            assert dyn[0][0] <= a.points[:, 0].min() and a.points[:, 0].max() <= dyn[0][1]
+    # the labels are those of the cells' own trajectories on a sample
+    ex = gb.basins(m, win, (60, 60), "recurrence", saddles=False)
+    assert np.mean(r.label_grid() == ex.label_grid()) >= 0.9
+
+
+def test_low_scm_agreement_is_a_warning():
+    # Omega = 1.2: period-2 and period-4 basins with fractal boundaries; on a coarse grid the
+    # cell graph's labels differ from the cells' own trajectories on many cells
+    m = GearModel.seed_study(b=0.6, Omega=1.2)
+    r = gb.basins(m, gb.DEFAULT_WINDOW, (50, 50), saddles=False)
+    agree = r.stats["sample_agreement"]
+    assert 0.0 < agree <= 1.0
+    if agree < gb.mappers.AGREEMENT_WARN:
+        assert any("agree" in w for w in r.warnings), r.warnings
+    else:
+        assert not any("agree" in w for w in r.warnings)
+    ex = gb.basins(m, gb.DEFAULT_WINDOW, (50, 50), "recurrence", saddles=False)
+    true_agree = float(np.mean(r.label_grid() == ex.label_grid()))
+    # the sample estimate of the agreement is within a few binomial errors of the full grid
+    assert abs(agree - true_agree) <= 0.05 or r.stats["relabelled_exactly"], (agree, true_agree)
+
+
+@pytest.mark.parametrize("window", [((0.0, 1e-300), (0.0, 1.0)), ((1e12, 1e12 + 1e-4), (0, 1))])
+def test_degenerate_windows_get_a_clear_message(window):
+    m = GearModel.seed_study(b=0.6, Omega=0.61)
+    with pytest.raises(ValueError, match="too narrow"):
+        gb.basins(m, window, (10, 10))
+
+
+def test_window_far_from_the_attractors_is_labelled():
+    m = GearModel.seed_study(b=0.6, Omega=0.61)
+    r = gb.basins(m, ((100.0, 101.0), (100.0, 101.0)), (10, 10), saddles=False)
+    assert r.outcomes["sink"][0] <= 0.05 or r.warnings
+    assert sum(a.fraction for a in r.attractors) > 0.95, (r.census(), r.warnings)
