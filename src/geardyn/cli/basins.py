@@ -50,12 +50,18 @@ def basins_cmd(model, window, resolution, method, saddles, manifolds, out, as_js
         warnings.simplefilter("ignore")
         r = basins(model, ((a, b), (c, d)), resolution, method, saddles=saddles,
                    manifolds=manifolds and saddles)
-    census = [{"label": lab, "fraction": f, "se": se} for lab, f, se in r.census()]
+    att = {at.label: at for at in r.attractors}
+    census = [{"label": lab, "fraction": f, "se": se, "kind": att[lab].kind,
+               "point": att[lab].point,
+               "multipliers": None if att[lab].multipliers is None else
+               [complex(z) for z in att[lab].multipliers]} for lab, f, se in r.census()]
     sad = [{"label": s.label, "point": s.points[0].tolist(), "mu_u": s.mu_u,
+            "multipliers": [complex(z) for z in s.multipliers],
             "boundary_fraction": s.boundary_fraction} for s in r.saddles]
     data = {"model": model_dict(model), "window": [[a, b], [c, d]],
             "resolution": list(resolution), "method": method, "census": census,
-            "saddles": sad, "entropy": list(r.entropy)}
+            "saddles": sad, "basin_entropy": r.entropy[0],
+            "boundary_basin_entropy": r.entropy[1]}
     data["warnings"] = list(r.warnings)
     if out is not None:
         import matplotlib

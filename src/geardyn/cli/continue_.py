@@ -71,8 +71,12 @@ def continue_cmd(model, param, stop, guess, period, max_period, step, max_step, 
     info = [{"index": k, "period": br.n, "points": len(br), "range": [float(br.param.min()),
                                                                      float(br.param.max())],
              "end_reason": br.end_reason} for k, br in enumerate(branches)]
+    # JSON: the multipliers as numbers ({"re", "im"} pairs), not the table's text
+    mults = [[complex(z) for z in sp.multipliers] for br in branches
+             for sp in br.special_points]
     data = {"model": model_dict(model), "param": param, "start": start, "stop": stop,
-            "branches": info, "special_points": rows}
+            "branches": info, "special_points": [dict(r, multipliers=m) for r, m in
+                                                 zip(rows, mults, strict=True)]}
     if out is not None:
         files = [br.save(out / f"branch_{k:02d}_P{br.n}.zarr") for k, br in enumerate(branches)]
         files.append(save_table(branches, out / "bifurcations.csv"))

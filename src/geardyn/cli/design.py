@@ -99,11 +99,14 @@ def _range(name, lo, hi):
               help="workers of the local cluster")
 @click.option("--formats", default="png,svg", show_default=True,
               help="figure formats, comma separated")
+@click.option("--json", "as_json", is_flag=True,
+              help="print machine-readable JSON on stdout (the danger zones, the map's axes, "
+                   "the files written) instead of the text")
 def design(z1, z2, mn, alpha_n, beta, width, torque, te_um, zeta, bc_um, backlash_um,
            backlash_kind, speed_range, speed_points, backlash_range, backlash_points, ics,
            line_ics, transient, record, speeds,
            basin_resolution, curves, do_basins, out_dir, store, overwrite, scheduler, workers,
-           formats):
+           formats, as_json):
     """Design maps of a helical pair (default: the seed's Table 2, 25/46 teeth, mn 3 mm,
     alpha_n 20 deg, beta 21 deg, b 30 mm, steel) over pinion speed x backlash; prints the
     danger zones in rpm at the design backlash and writes the maps (PNG + SVG), the datasets
@@ -182,7 +185,8 @@ def design(z1, z2, mn, alpha_n, beta, width, torque, te_um, zeta, bc_um, backlas
     except (ValueError, TypeError) as exc:
         _fail(exc)
     zones = D.danger_zones(line)
-    click.echo(D.format_danger_zones(zones, line))
+    if not as_json:
+        click.echo(D.format_danger_zones(zones, line))
     figs = []
     for stem, fig in (("design_map", plot_design_map(dm, cv)),
                       ("danger_zones", plot_danger_zones(line, zones))):
@@ -199,8 +203,26 @@ def design(z1, z2, mn, alpha_n, beta, width, torque, te_um, zeta, bc_um, backlas
     pngs = [p.name for p in figs if p.suffix == ".png"] or [p.name for p in figs]
     text = D.report_section(dm, zones, curves=cv, robustness=rob, figures=pngs)
     atomic_write_text(out / "design_report.md", text)
+    seconds = time.perf_counter() - t0
     click.echo(f"wrote {len(figs)} figures, datasets and design_report.md to {out} "
-               f"({time.perf_counter() - t0:.1f} s)", err=True)
+               f"({seconds:.1f} s)", err=True)
+    if as_json:
+        import dataclasses
+
+        from .common import emit
+
+        files = [str(p) for p in figs] + [str(out / f"{n}.nc") for n in (
+            "design_map", "design_line", *(["bifurcation_curves"] if cv is not None else []),
+            *(["basin_robustness"] if rob is not None else []))] + [str(out / "design_report.md")]
+        data = {"pair": pair.summary(), "operating_point": dataclasses.asdict(op),
+                "design_backlash_um": backlash_um, "backlash_kind": backlash_kind,
+                "map": {"speed_range_rpm": list(speed_range), "speed_points": speed_points,
+                        "backlash_range_um": list(backlash_range),
+                        "backlash_points": backlash_points, "ics": ics, "line_ics": line_ics,
+                        **settings},
+                "danger_zones": [dataclasses.asdict(z) for z in zones],
+                "files": files, "seconds": seconds}
+        emit(True, data, "")
 
 
 def _save_nc(ds, path):

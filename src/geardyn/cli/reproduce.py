@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from .common import json_option
+from .common import emit, json_option
 from .study import execute, progress_option
 
 
@@ -21,7 +21,8 @@ from .study import execute, progress_option
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="run directory [default: results/<profile>]")
 @click.option("--print-study", is_flag=True,
-              help="print the profile's study file (TOML) and exit")
+              help="print the profile's study file (TOML) and exit (with --json: as the "
+                   "string field study_toml)")
 @progress_option
 @json_option
 def reproduce(profile, out, print_study, update, no_report, progress, as_json):
@@ -31,7 +32,10 @@ def reproduce(profile, out, print_study, update, no_report, progress, as_json):
     from ..study import load_profile, profile_text
 
     if print_study:
-        click.echo(profile_text(profile), nl=False)
+        if as_json:
+            emit(True, {"profile": profile, "study_toml": profile_text(profile)}, "")
+        else:
+            click.echo(profile_text(profile), nl=False)
         return 0
     st = load_profile(profile)
     out = Path("results") / profile if out is None else out
