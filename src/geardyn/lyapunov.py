@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _checks
+from . import _checks, limits
 from .kernels import layout as L
 from .kernels.lyapunov import lyapunov_batch, lyapunov_run, two_trajectory_lle
 from .model import GearModel
@@ -79,7 +79,8 @@ class LyapunovResult:
         return self.status == L.STATUS_OK
 
 
-def _check_periods(periods, transient, max_periods):
+def _check_periods(periods, transient, max_periods, model=None, states=1, n_steps=None,
+                   what="lyapunov"):
     periods = _checks.as_count(periods, "periods", 1)
     transient = _checks.as_count(transient, "transient", 0)
     max_periods = _checks.as_count(max_periods, "max_periods", 1)
@@ -87,6 +88,8 @@ def _check_periods(periods, transient, max_periods):
         if v > max_periods:
             raise ValueError(f"{name} = {v} exceeds the limit max_periods = {max_periods}; "
                              f"pass max_periods= to lift it")
+    if model is not None:
+        limits.check_run(model, states, transient + periods, n_steps=n_steps, what=what)
     return periods, transient
 
 
@@ -104,7 +107,8 @@ def lyapunov(model: GearModel, y0, periods: int = 2000, transient: int = 500, *,
     if not single:
         raise ValueError(f"y0 must be one state of shape (2,), got shape {np.shape(y0)}; "
                          f"use lyapunov_batch for many")
-    periods, transient = _check_periods(periods, transient, max_periods)
+    periods, transient = _check_periods(periods, transient, max_periods, model,
+                                        n_steps=n_steps)
     history = _checks.as_count(history, "history", 1)
     bound = _checks.as_positive(bound, "bound")
     stride = max(1, periods // history)
@@ -133,7 +137,8 @@ def lyapunov_many(model: GearModel, y0, periods: int = 2000, transient: int = 50
     averaging period."""
     _checks.require_model(model)
     y, _ = _checks.as_states(y0)
-    periods, transient = _check_periods(periods, transient, max_periods)
+    periods, transient = _check_periods(periods, transient, max_periods, model, len(y),
+                                        n_steps, "lyapunov_many")
     bound = _checks.as_positive(bound, "bound")
     prop = propagators(model, n_steps)
     ex, _n_done, status = lyapunov_batch(*prop.args, y, transient, periods, bound)
@@ -150,7 +155,8 @@ def lle_two_trajectories(model: GearModel, y0, periods: int = 2000, transient: i
     y, single = _checks.as_states(y0)
     if not single:
         raise ValueError(f"y0 must be one state of shape (2,), got shape {np.shape(y0)}")
-    periods, transient = _check_periods(periods, transient, max_periods)
+    periods, transient = _check_periods(periods, transient, max_periods, model, 2, n_steps,
+                                        "lle_two_trajectories")
     if isinstance(d0, bool) or not isinstance(d0, numbers.Real) or not 0 < d0 < 1:
         raise ValueError(f"d0 must be a real number in (0, 1), got {d0!r}")
     bound = _checks.as_positive(bound, "bound")

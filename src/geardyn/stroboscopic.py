@@ -12,7 +12,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import _checks
+from . import _checks, limits
 from .kernels import layout as L
 from .kernels.periodmap import orbit_map, strobe_batch
 from .kernels.tables import build_tables
@@ -59,14 +59,22 @@ def propagators(model: GearModel, n_steps: int | None = None) -> Propagators:
 
     The lowest Taylor degree of ``TAYLOR_DEGREES`` whose last two coefficients are below
     ``TAIL_TOLERANCE`` (relative to the step map) is used; if none is, the step count is
-    doubled (large damping or stiffness need shorter steps).
+    doubled (large damping or stiffness need shorter steps).  The size of every table is
+    checked against ``geardyn.limits`` before it is built.
     """
     _checks.require_model(model)
     n = default_steps(model) if n_steps is None else _checks.as_count(n_steps, "n_steps", 2)
+    limits.check_model(model, n)
     params = model.params
     while True:
         for degree in TAYLOR_DEGREES:
+            limits.check_memory(limits.propagator_bytes(n, degree),
+                                f"the exact propagators at Omega = {model.Omega:g} ({n} steps "
+                                f"per period, Taylor degree {degree})")
             coef, endmap, h, tail = build_tables(params, n, degree)
+            if not np.isfinite(tail):
+                raise ValueError(f"cannot build finite propagators for {model}: the Taylor "
+                                 f"coefficients overflow (Omega = {model.Omega:g})")
             if tail <= TAIL_TOLERANCE:
                 return Propagators(model, coef, endmap, float(h), n, float(tail))
         if n > 1_000_000:
@@ -120,6 +128,10 @@ def strobe(model: GearModel, y0, periods: int = 1, *, monodromy: bool = False,
     if record > periods:
         raise ValueError(f"record must be <= periods ({periods}), got {record}")
     bound = _checks.as_positive(bound, "bound")
+    m = len(states)
+    limits.check_run(model, m, periods, n_steps=n_steps,
+                     what="strobe",
+                     record_bytes=m * (16.0 * record + 16.0 + 32.0 + 8.0 * L.N_STATS))
     prop = propagators(model, n_steps)
     y_end, poin, mono, st = strobe_batch(*prop.args, states, periods, record, bool(monodromy),
                                          bound)
@@ -141,6 +153,8 @@ def map_orbit(model: GearModel, y0: np.ndarray, periods: int, *, monodromy: bool
     Returns the raw kernel tuple ``(y_end, jac, stats, log, poincare)``; used by shooting and
     continuation (which need the turning points for grazing distances).
     """
+    limits.check_run(model, 1, periods, n_steps=n_steps, what="the orbit map",
+                     record_bytes=16.0 * periods + 32.0 * log_capacity)
     prop = propagators(model, n_steps)
     return orbit_map(*prop.args, np.ascontiguousarray(y0, dtype=float), periods,
                      monodromy, bound, log_capacity)

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _checks
+from . import _checks, limits
 from .kernels import layout as L
 from .kernels.periodmap import sample_trajectory
 from .model import GearModel
@@ -58,6 +58,9 @@ class Trajectory:
         return self.y[:: self.samples_per_period]
 
 
+#: bytes held per dense grid step: the states (16), their times (8), the sampled copies (24)
+DENSE_BYTES = 48
+
 #: dense grids are large and a sweep uses each once: build them outside the LRU cache
 _dense_propagators = propagators.__wrapped__
 
@@ -76,6 +79,13 @@ def simulate(model: GearModel, y0, periods: int = 1, *, samples_per_period: int 
     periods = _checks.as_count(periods, "periods", 1)
     transient = _checks.as_count(transient, "transient", 0)
     samples_per_period = _checks.as_count(samples_per_period, "samples_per_period", 2)
+    # resources, before anything runs: the dense grid is a multiple of the map's grid
+    n_map = limits.check_run(model, 1, transient + periods, what="simulate")
+    n_dense = samples_per_period * -(-n_map // samples_per_period)
+    limits.check_memory(float(periods) * (DENSE_BYTES * n_dense + 32 * 64)
+                        + limits.propagator_bytes(n_dense),
+                        f"simulate with dense output of {periods} periods x "
+                        f"{samples_per_period} samples per period ({n_dense} steps per period)")
     x = states[0]
     if transient:
         res = strobe(model, x, transient, bound=bound)

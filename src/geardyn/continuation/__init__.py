@@ -13,11 +13,14 @@ study).
 
 from __future__ import annotations
 
+import math
+import numbers
 import sys
 import types
 
 import numpy as np
 
+from .. import limits
 from ..model import GearModel
 from ..shooting import PeriodicOrbit
 from . import study as study
@@ -91,6 +94,7 @@ def continuation(model, param: str | None, start, stop, *, period: int | None = 
             if direction is not None:
                 raise ValueError("direction cannot be set when switching at a PD point: the "
                                  "period-2n branch leaves it in the direction it has")
+            _check_resources(problem, start.value, stop)
             return switch_at_pd(problem.at(start.value), start, stop, bounds=bounds,
                                 options=options, **overrides)
         start = BranchPoint(start.value, start.y0, start.period,
@@ -132,9 +136,19 @@ def continuation(model, param: str | None, start, stop, *, period: int | None = 
             raise ValueError(f"a start state must be {problem.dim} finite numbers, got "
                              f"{start!r}")
         start = _shoot_start(problem, arr)
+    _check_resources(problem, start.value, stop)
     return continue_problem(problem.at(start.value) if isinstance(start, BranchPoint) else
                             problem, start, stop, direction=direction, bounds=bounds,
                             options=options, **overrides)
+
+
+def _check_resources(problem, value, stop) -> None:
+    """Refuse, before the branch starts, a range whose propagators exceed ``geardyn.limits``
+    (the lowest Omega of the range has the most steps per period)."""
+    if isinstance(problem, GearProblem) and problem.param == "Omega" and \
+            isinstance(stop, numbers.Real) and math.isfinite(float(stop)) and float(stop) > 0:
+        limits.check_range(problem.model, problem.param, [float(value), float(stop)],
+                           f"the continuation in {problem.param} to {float(stop):g}")
 
 
 def _shoot_start(problem: MapProblem, guess: np.ndarray) -> BranchPoint:

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _checks
+from .. import _checks, limits
 from .._checks import as_choice, as_real
 from ..kernels import sweep as K
 from ..model import PARAMETERS, GearModel
@@ -146,12 +146,34 @@ def check_param(param) -> str:
     return as_choice(param, "param", PARAMETERS, "a GearModel field name (str)", "parameter")
 
 
+#: bytes held per run, value and recorded period (y1, y2 in the results and the assembled
+#: dataset) and per run and value (labels, exponents, counts, diagnostics)
+RECORD_BYTES = 32
+RUN_BYTES = 256
+
+
+def check_resources(model, param, vals, n_runs, transient, record, window, rows=1,
+                    what="the bifurcation diagram") -> None:
+    """Refuse, before anything is allocated or written, a diagram (``rows`` of them) whose
+    propagators, results or work exceed ``geardyn.limits``."""
+    limits.check_range(model, param, vals, what)
+    nv = len(vals) * rows
+    limits.check_memory(nv * n_runs * (RECORD_BYTES * float(record) + RUN_BYTES),
+                        f"{what} ({nv} values x {n_runs} runs x record = {record})")
+    steps = limits.total_steps(model, param, vals) * rows
+    limits.check_work(steps * n_runs * (transient + window),
+                      f"{what} ({nv} values x {n_runs} runs x {transient + window} periods x "
+                      f"{steps / nv:.0f} steps per period on average)")
+
+
 def make_settings(model, param, values, *, ics=None, grid=(5, 5), box=None, random=None,
                   seed=0, sweeps=("up", "down"), sweep_start=None, transient=500, record=128,
                   lle_periods=1000, grid_lle_periods=None, max_period=64, period_tol=1e-6,
                   settle_tol=1e-10, bound=DEFAULT_BOUND, chunk=64,
-                  max_transient=MAX_TRANSIENT) -> DiagramSettings:
-    """Validate the arguments of ``bifurcation_diagram`` (see there) into settings."""
+                  max_transient=MAX_TRANSIENT,
+                  what: str = "the bifurcation diagram") -> DiagramSettings:
+    """Validate the arguments of ``bifurcation_diagram`` (see there) into settings; ``what``
+    names the diagram in a refusal by ``geardyn.limits``."""
     _checks.require_model(model)
     param = check_param(param)
     vals = check_values(values)
@@ -217,6 +239,8 @@ def make_settings(model, param, values, *, ics=None, grid=(5, 5), box=None, rand
         else:
             raise ValueError(f"sweep_start must be one state or one per sweep ({len(sweeps)}), "
                              f"got shape {np.shape(sweep_start)}")
+    check_resources(model, param, vals, len(ic) + len(sweeps), transient, record,
+                    max(record, lle_periods, grid_lle_periods), what=what)
     return DiagramSettings(
         model=model, param=param, values=tuple(float(v) for v in vals),
         ics=tuple((float(a), float(b)) for a, b in ic), sweeps=sweeps,

@@ -77,6 +77,7 @@ from ..diagram.plane import summarize_row
 from ..diagram.sweep import (
     MemorySink,
     assemble,
+    check_resources,
     check_values,
     compute,
     engine_fingerprint,
@@ -217,7 +218,8 @@ class MapSettings:
                              lle_periods=self.lle_periods,
                              grid_lle_periods=self.grid_lle_periods,
                              max_period=self.max_period, period_tol=self.period_tol,
-                             settle_tol=self.settle_tol, chunk=min(n, 256), **kw)
+                             settle_tol=self.settle_tol, chunk=min(n, 256),
+                             what=f"row {j} of the design map", **kw)
 
     def store_settings(self) -> dict:
         return {"kind": "geardyn.design_map", "settings": self, "engine": engine_fingerprint()}
@@ -352,6 +354,9 @@ def design_map(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
         settings.row(len(ax.b) - 1)
     n_runs = len(s0.ics) + len(s0.sweeps)
     nb, nx = len(ax.b), len(ax.Omega)
+    check_resources(s0.model, "Omega", s0.values, n_runs, s0.transient, s0.record,
+                    max(s0.record, s0.lle_periods, s0.grid_lle_periods), rows=nb,
+                    what=f"the design map of {nb} backlash x {nx} speed points")
     sink = MemorySink() if store is None else ChunkStore(store, settings.store_settings(),
                                                          overwrite=overwrite)
     for name, dt in RUN_VARS:
