@@ -15,6 +15,7 @@ from .common import (
     model_options,
     out_option,
 )
+from .progress import CommandProgress, progress_option
 
 
 @click.command("basins", epilog="\b\nExamples:\n"
@@ -33,8 +34,9 @@ from .common import (
 @click.option("--manifolds/--no-manifolds", default=True, show_default=True,
               help="grow the saddles' stable manifolds and test them against the boundaries")
 @out_option(help_text="write basins.nc (xarray/netCDF) and the figure (png, svg) here")
+@progress_option
 @json_option
-def basins_cmd(model, window, resolution, method, saddles, manifolds, out, as_json):
+def basins_cmd(model, window, resolution, method, saddles, manifolds, out, progress, as_json):
     """Basins of attraction of the stroboscopic map on a cell grid: attractors with labels,
     basin fractions with binomial standard errors, saddles and their boundary shares."""
     import warnings
@@ -46,7 +48,8 @@ def basins_cmd(model, window, resolution, method, saddles, manifolds, out, as_js
         raise click.UsageError(f"--window needs y1min < y1max and y2min < y2max, got "
                                f"{a:g},{b:g},{c:g},{d:g}")
     out = ensure_out(out)
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), CommandProgress("basins", progress, as_json) as pg, \
+            pg.stage(f"basins on {resolution[0]}x{resolution[1]} cells ({method})"):
         warnings.simplefilter("ignore")
         r = basins(model, ((a, b), (c, d)), resolution, method, saddles=saddles,
                    manifolds=manifolds and saddles)

@@ -17,6 +17,7 @@ from .common import (
     model_options,
     out_option,
 )
+from .progress import CommandProgress, progress_option
 
 PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the default
 
@@ -44,9 +45,10 @@ PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the
               show_default=True, help="points per branch at most")
 @out_option(help_text="write the branches (zarr), bifurcation table (csv, md) and the diagram "
                       "(png, svg) here")
+@progress_option
 @json_option
 def continue_cmd(model, param, stop, guess, period, max_period, step, max_step, max_points,
-                 out, as_json):
+                 out, progress, as_json):
     """Pseudo-arclength continuation of n-periodic orbits in one parameter, through
     saddle-node (SN), period-doubling (PD), grazing (GR) and grazing-saddle-node (GR-SN)
     points; prints the bifurcation table."""
@@ -63,10 +65,13 @@ def continue_cmd(model, param, stop, guess, period, max_period, step, max_step, 
     out = ensure_out(out)
     y0 = default_state(model) if guess is None else guess
     kw = {"step": step, "max_step": max_step, "max_points": max_points}
-    main = continuation(model, param, list(y0), float(stop), period=period, **kw)
-    branches = [main]
-    if max_period is not None and max_period > period:
-        branches += list(follow_cascade(main, max_period=max_period, **kw))
+    with CommandProgress("continue", progress, as_json) as pg:
+        with pg.stage(f"period-{period} branch, {param} {start:g} -> {stop:g}"):
+            main = continuation(model, param, list(y0), float(stop), period=period, **kw)
+        branches = [main]
+        if max_period is not None and max_period > period:
+            with pg.stage(f"period-doubling cascade up to period {max_period}"):
+                branches += list(follow_cascade(main, max_period=max_period, **kw))
     rows = special_point_rows(branches)
     info = [{"index": k, "period": br.n, "points": len(br), "range": [float(br.param.min()),
                                                                      float(br.param.max())],

@@ -16,6 +16,7 @@ from .common import (
     model_options,
     out_option,
 )
+from .progress import CommandProgress, progress_option
 
 PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the default
 
@@ -44,9 +45,10 @@ PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the
               help="longest period detected [default: record / 2]")
 @out_option(help_text="write the dataset (zarr), figure (png, svg), census and chaos tables; "
                       "the run is resumable there")
+@progress_option
 @json_option
 def diagram(model, param, lo, hi, n, grid, sweeps, transient, record, lle_periods, max_period,
-            out, as_json):
+            out, progress, as_json):
     """Bifurcation diagram over one parameter from a grid of initial conditions and the up /
     down sweeps, with the largest Lyapunov exponent of every run; prints the chaotic and
     hysteresis intervals."""
@@ -66,12 +68,14 @@ def diagram(model, param, lo, hi, n, grid, sweeps, transient, record, lle_period
         raise click.UsageError(f"--max-period {mp} needs --record >= {2 * mp}")
     out = ensure_out(out)
     values = np.linspace(lo, hi, n)
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), CommandProgress("diagram", progress, as_json) as pg, \
+            pg.stage(f"{param} {lo:g} .. {hi:g}, {n} values (chunks done)") as st:
         warnings.simplefilter("ignore")
         ds = bifurcation_diagram(model, param, values, grid=grid, sweeps=sw,
                                  transient=transient, record=record, lle_periods=lle_periods,
                                  max_period=mp,
-                                 store=None if out is None else out / "store.zarr")
+                                 store=None if out is None else out / "store.zarr",
+                                 progress=st.chunk_callback)
     chaos = chaos_intervals(ds, "any", merge_gap=0.005)
     hyst = hysteresis_intervals(ds) if len(sw) == 2 else None
     tab = census_table(ds)

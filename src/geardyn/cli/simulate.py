@@ -15,6 +15,7 @@ from .common import (
     model_options,
     out_option,
 )
+from .progress import CommandProgress, progress_option
 
 
 @click.command("simulate", epilog="\b\nExamples:\n"
@@ -33,8 +34,9 @@ from .common import (
               help="Poincare points (tau = 0 mod T) recorded after the time series")
 @out_option(help_text="write timeseries.csv, events.csv, poincare.csv and the figures "
                       "timeseries / phase / poincare (png, svg) here")
+@progress_option
 @json_option
-def simulate(model, y0, transient, periods, samples, section, out, as_json):
+def simulate(model, y0, transient, periods, samples, section, out, progress, as_json):
     """Integrate one trajectory exactly: a dense time series over --periods periods (every
     crossing of y1 = +-b and every turning point located), then --section Poincare points."""
     import numpy as np
@@ -45,9 +47,12 @@ def simulate(model, y0, transient, periods, samples, section, out, as_json):
 
     out = ensure_out(out)
     y = default_state(model) if y0 is None else y0
-    tr = sim(model, list(y), periods, samples_per_period=samples, transient=transient)
-    start = tr.y[-1]
-    st = strobe(model, start, section, record=section)
+    with CommandProgress("simulate", progress, as_json) as pg:
+        with pg.stage(f"{transient} transient + {periods} dense periods"):
+            tr = sim(model, list(y), periods, samples_per_period=samples, transient=transient)
+        start = tr.y[-1]
+        with pg.stage(f"Poincare section, {section} periods"):
+            st = strobe(model, start, section, record=section)
     pts = np.asarray(st.poincare).reshape(-1, 2)
     kinds = {}
     for k in tr.events[:, 3].astype(int):
