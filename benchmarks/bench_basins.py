@@ -1,7 +1,8 @@
 """Benchmark: 1000 x 1000 basins by simple cell mapping and by recurrence (printed only).
 
-Targets (issue 5): SCM <= 3 s and recurrence <= 30 s wall on the 2-core machine, after
-compilation.  The share of time in the map kernel is measured two ways: the wall time of the
+The whole default call is timed (cells, attractors, sample check, saddles, manifolds, boundary
+check).  Targets (issue 11): SCM <= 2 s and recurrence <= 6 s wall on the 2-core machine,
+after compilation.  The share of time in the map kernel is measured two ways: the wall time of the
 compiled mapping calls themselves, and (number of one-period maps) x (calibrated cost of one
 ``advance_period`` per core) / (cores x wall).
 """
@@ -40,9 +41,9 @@ def main(resolution=(1000, 1000), omega=0.61):
           f"{resolution[0]} x {resolution[1]} cells, {threads} threads")
     print(f"  one-period map: {1e6 * per_map:.2f} us wall per state with {threads} threads "
           f"({1e6 * per_map * threads:.2f} us per core)")
-    for method, target in (("scm", 3.0), ("recurrence", 30.0)):
+    for method, target in (("scm", 2.0), ("recurrence", 6.0)):
         t0 = time.perf_counter()
-        r = gb.basins(model, gb.DEFAULT_WINDOW, resolution, method, saddles=False)
+        r = gb.basins(model, gb.DEFAULT_WINDOW, resolution, method)
         wall = time.perf_counter() - t0
         maps = r.stats["kernel_maps"] + r.stats["identify_maps"]
         kern = r.timings.get("map_kernel", 0.0)

@@ -1,10 +1,12 @@
 """Basin figures: one fixed colour per attractor label, attractors, saddles, stable manifolds.
 
 Colours come from ``label_colour(label)``: a fixed table for the labels of the seed study
-(1-0-0 blue, 1-1-1 cyan, 1-1-0 yellow as in the seed's figures; period-2 greens, period-4 dark
-green, chaos red) and a stable hash into a qualitative palette for any other label, so a label
-has the same colour in every panel and every figure.  Sink / diverged / unresolved cells are
-white / black / grey.
+(1-0-0 blue, 1-1-1 cyan, 1-1-0 yellow as in the seed's figures; the period-2 and period-4
+orbits of interval B in distinct hues: 2-1-0 orange, 2-2-0 purple, 2-1-1 brown, 4-2-0 green,
+4-3-0 magenta, 4-4-0 navy;
+chaos red) and a stable hash into a qualitative palette for any other label, so a label has
+the same colour in every panel and every figure.  Sink / diverged / unresolved cells are
+white / black / grey.  Every attractor and saddle is labelled on the plot.
 """
 
 from __future__ import annotations
@@ -24,17 +26,17 @@ FIXED_COLOURS = {
     "1-0-0": "#1f5fd6",
     "1-1-1": "#36d1e0",
     "1-1-0": "#f2d21b",
-    "2-1-0": "#9ad96b",
-    "2-2-0": "#4fb04f",
-    "2-1-1": "#b5e8a0",
-    "2-2-1": "#7fbf3f",
-    "4-2-0": "#0f5a2a",
-    "4-3-0": "#2e7d32",
-    "4-4-0": "#1b4d3e",
+    "2-1-0": "#ff7f0e",
+    "2-2-0": "#9467bd",
+    "2-1-1": "#8c564b",
+    "2-2-1": "#e377c2",
+    "4-2-0": "#2ca02c",
+    "4-3-0": "#e7298a",
+    "4-4-0": "#000080",
     "chaos": "#d62728",
 }
-PALETTE = ["#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#ff7f0e", "#17becf", "#7f7f7f",
-           "#aec7e8", "#ffbb78", "#98df8a", "#ff9896", "#c5b0d5", "#c49c94", "#f7b6d2"]
+PALETTE = ["#393b79", "#637939", "#8c6d31", "#7b4173", "#ad494a", "#3182bd", "#e6550d",
+           "#31a354", "#756bb1", "#636363", "#d6616b", "#ce6dbd", "#9c9ede", "#e7ba52"]
 OUTCOME_COLOURS = {-1: "#ffffff", -2: "#000000", -3: "#b0b0b0"}
 
 
@@ -80,6 +82,10 @@ def plot_basins(result, ax=None, *, manifolds: bool = True, saddles: bool = True
             pts = a.points if a.kind == "periodic" else a.points[::max(1, len(a.points) // 800)]
             ax.plot(pts[:, 0], pts[:, 1], "o" if a.kind == "periodic" else ".", ms=5 if
                     a.kind == "periodic" else 1.5, mfc=col, mec="k", mew=0.8, ls="none")
+            at = a.point if a.kind == "periodic" else np.median(a.points, axis=0)
+            ax.annotate(a.label, at, xytext=(5, -9), textcoords="offset points", fontsize=7,
+                        color="k", bbox=dict(boxstyle="round,pad=0.15", fc=col, ec="k",
+                                             lw=0.4, alpha=0.85))
     if saddles:
         for s in result.saddles:
             if manifolds:
@@ -87,7 +93,8 @@ def plot_basins(result, ax=None, *, manifolds: bool = True, saddles: bool = True
                     ax.plot(pl[:, 0], pl[:, 1], "-", color="k", lw=0.6, alpha=0.85)
             ax.plot(s.points[:, 0], s.points[:, 1], "x", color="#e8112d", ms=7, mew=2)
             ax.annotate(s.label, s.points[0], xytext=(4, 4), textcoords="offset points",
-                        fontsize=7, color="#e8112d")
+                        fontsize=7, color="#e8112d",
+                        bbox=dict(boxstyle="round,pad=0.15", fc="w", ec="none", alpha=0.7))
     ax.set_xlim(a1, b1)
     ax.set_ylim(a2, b2)
     ax.set_xlabel(r"$y_1$")
@@ -122,6 +129,16 @@ def basin_figure(result, path=None, formats=("png", "svg"), **kw):
     return fig, paths
 
 
+def tracked_name(continuation, j) -> str:
+    """Legend name of the tracked attractor ``j``: its labels along the parameter, in order
+    ("2-2-0 -> 2-1-0" when a grazing changes the impact counts), not only the first one."""
+    seen = []
+    for row in continuation.labels:
+        if row[j] and (not seen or seen[-1] != row[j]):
+            seen.append(row[j])
+    return " \u2192 ".join(seen) if seen else continuation.names[j]
+
+
 def evolution_figure(results, path=None, formats=("png", "svg"), *, parameter="Omega",
                      continuation=None, manifolds=True):
     """One basin panel per result and a panel of basin fractions against the parameter.
@@ -138,12 +155,17 @@ def evolution_figure(results, path=None, formats=("png", "svg"), *, parameter="O
         plot_basins(r, ax, manifolds=manifolds, title=f"{parameter} = {v:g}")
     ax = axes[-1]
     if continuation is not None:
-        for j, name in enumerate(continuation.names):
+        for j in range(len(continuation.names)):
             f = continuation.fractions[:, j]
             if not np.any(f > 0):
                 continue
-            ax.errorbar(continuation.values, f, yerr=continuation.fraction_se[:, j], marker="o",
-                        color=label_colour(name), mec="k", label=name, capsize=3)
+            name = tracked_name(continuation, j)
+            ax.errorbar(continuation.values, f, yerr=continuation.fraction_se[:, j], marker="",
+                        color=label_colour(continuation.names[j]), label=name, capsize=3)
+            for v, fk, lab in zip(continuation.values, f, (row[j] for row in
+                                                           continuation.labels), strict=True):
+                if lab:  # each marker in the colour of the label it has at that value
+                    ax.plot([v], [fk], "o", mfc=label_colour(lab), mec="k", ms=6)
     else:
         labels = sorted({a.label for r in results for a in r.attractors})
         for lab in labels:
