@@ -1,7 +1,8 @@
 """Bifurcation diagrams of continued branches, like the seed's Figure 2 (matplotlib, Agg).
 
-Stable parts solid, unstable parts dashed; every special point marked and named (GR1, SN1,
-GR2-SN2, PD1, ...); every segment of constant label annotated with its n-p-q label.
+Stable parts solid, unstable parts dashed; every special point marked (key: SN \u25cb, PD \u25a1,
+GR \u25b3, GR-SN \u2605) and named (GR1, SN1, GR2-SN2, PD1, ...); every segment of constant
+label annotated with its n-p-q label.  Labels are placed without overlaps (``place_labels``).
 """
 
 from __future__ import annotations
@@ -14,6 +15,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 _MARKERS = {"SN": "o", "PD": "s", "NS": "D", "GR": "^", "GR-SN": "*"}
+#: the marker key every continuation figure carries: kind -> (marker, symbol, meaning)
+MARKER_KEY = {"SN": ("o", "\u25cb", "saddle-node (fold)"),
+              "PD": ("s", "\u25a1", "period doubling"),
+              "GR": ("^", "\u25b3", "grazing"),
+              "GR-SN": ("*", "\u2605", "grazing fold")}
 _COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
 
 
@@ -28,10 +34,30 @@ def _runs(flags):
 
 
 def plot_branch(branch, ax=None, *, measure: str = "y1_max", color=None, label_segments=True,
-                name_points=True, min_label_span: float = 0.02, prefix: str = ""):
-    """Draw ``branch`` (parameter against ``measure``) into ``ax`` (a new figure if None)."""
+                name_points=True, min_label_span: float = 0.02, prefix: str = "",
+                place: bool = True):
+    """Draw ``branch`` (parameter against ``measure``) into ``ax`` (a new figure if None).
+
+    With ``place`` (default) the special-point names and segment labels are placed at once
+    without overlaps (``place_labels``); ``plot_branches`` passes ``place=False`` and places
+    the labels of all its branches together."""
     if ax is None:
         _, ax = plt.subplots(figsize=(9, 5.5))
+    labels = _draw_branch(branch, ax, measure, color, label_segments, name_points,
+                          min_label_span, prefix)
+    ax.set_xlabel({"Omega": r"$\Omega$", "b": "$b$"}.get(branch.param_name, branch.param_name))
+    ax.set_ylabel({"y1_max": "max $y_1$", "y1_min": "min $y_1$", "amplitude":
+                   "$(\\max y_1 - \\min y_1)/2$", "poincare": "Poincaré $y_1$"}[measure])
+    if place:
+        place_labels(ax, labels)
+        return ax
+    ax._geardyn_labels = getattr(ax, "_geardyn_labels", []) + labels
+    return ax
+
+
+def _draw_branch(branch, ax, measure, color, label_segments, name_points, min_label_span,
+                 prefix) -> list[dict]:
+    """Draw the curve and markers; return the labels to place (special points first)."""
     x = branch.param
     y = branch.amplitude(measure)
     color = color or _COLORS[(branch.n.bit_length() - 1) % len(_COLORS)]
@@ -39,25 +65,116 @@ def plot_branch(branch, ax=None, *, measure: str = "y1_max", color=None, label_s
         j1 = min(i1 + 1, len(x) - 1)  # join to the next point so no gap remains
         ax.plot(x[i0:j1 + 1], y[i0:j1 + 1], "-" if st else "--", color=color,
                 lw=1.6 if st else 1.1)
+    points, segs = [], []
+    for sp in branch.special_points:
+        yv = _measure_of(sp, measure, branch)
+        ax.plot([sp.value], [yv], _MARKERS.get(sp.kind, "x"), color="k", ms=6,
+                mfc="none" if sp.kind != "GR-SN" else "k")
+        points.append({"text": prefix + sp.name, "xy": (float(sp.value), float(yv)),
+                       "color": "k", "kind": "point", "value": float(sp.value),
+                       "show": bool(name_points)})
     if label_segments:
         span_x = max(float(np.ptp(x)), 1e-12)
         for i0, i1, lab in branch.segments():
             if i1 - i0 < 2 and abs(x[i1] - x[i0]) < min_label_span * span_x:
                 continue
             k = (i0 + i1) // 2
-            ax.annotate(lab, (x[k], y[k]), textcoords="offset points", xytext=(4, 4),
-                        fontsize=7, color=color)
-    for sp in branch.special_points:
-        yv = _measure_of(sp, measure, branch)
-        ax.plot([sp.value], [yv], _MARKERS.get(sp.kind, "x"), color="k", ms=6,
-                mfc="none" if sp.kind != "GR-SN" else "k")
-        if name_points:
-            ax.annotate(prefix + sp.name, (sp.value, yv), textcoords="offset points",
-                        xytext=(-6, -12), fontsize=7)
-    ax.set_xlabel(branch.param_name)
-    ax.set_ylabel({"y1_max": "max $y_1$", "y1_min": "min $y_1$", "amplitude":
-                   "$(\\max y_1 - \\min y_1)/2$", "poincare": "Poincaré $y_1$"}[measure])
-    return ax
+            segs.append({"text": lab, "xy": (float(x[k]), float(y[k])), "color": color,
+                         "kind": "segment", "show": True})
+    return points + segs
+
+
+#: candidate distances (points) of a label from its anchor, nearest first
+_RADII = (3.0, 8.0, 14.0, 22.0, 32.0, 44.0, 58.0)
+
+
+def _angles(ring: int):
+    base = [270, 0, 180, 90, 315, 45, 225, 135]
+    if ring < 2:
+        return base
+    return base + [292.5, 337.5, 22.5, 67.5, 112.5, 157.5, 202.5, 247.5]
+
+
+def place_labels(ax, labels, *, fontsize: float = 7.0) -> list[dict]:
+    """Place text labels near their anchors so that no two overlap (greedy, in order).
+
+    ``labels``: dicts with ``text``, ``xy`` (data coordinates), ``color``, ``kind``
+    (``"point"`` for a special point, ``"segment"`` for an n-p-q segment label) and ``show``.
+    Each label is tried at growing distances (``_RADII``) and several directions from its
+    anchor (below first, as the seed labels its points) and put at the first position whose
+    box overlaps no placed label, no special-point marker and stays inside the axes; labels
+    put beyond the second ring get a thin leader line.  The axis limits are frozen first (the
+    positions are computed in display coordinates).  Returns the labels that found no place:
+    special points among them are listed beside the axes (``fig.text``), segment labels are
+    left out (they are in the bifurcation table)."""
+    from matplotlib.transforms import Bbox
+
+    fig = ax.figure
+    if fig.canvas is None or not hasattr(fig.canvas, "get_renderer"):
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        FigureCanvasAgg(fig)
+    ax.autoscale_view()
+    ax.set_xlim(ax.get_xlim())
+    ax.set_ylim(ax.get_ylim())
+    renderer = fig.canvas.get_renderer()
+    px = fig.dpi / 72.0
+    frame = ax.get_window_extent(renderer)
+    placed: list = []
+    marker_r = 4.0 * px
+    for lab in labels:
+        if lab["kind"] == "point":
+            cx, cy = ax.transData.transform(lab["xy"])
+            placed.append(Bbox.from_extents(cx - marker_r, cy - marker_r, cx + marker_r,
+                                            cy + marker_r))
+    unplaced = []
+    for lab in labels:
+        if not lab["show"]:
+            continue
+        t = ax.text(0, 0, lab["text"], fontsize=fontsize, color=lab["color"],
+                    ha="center", va="center")
+        ext = t.get_window_extent(renderer)
+        t.remove()
+        w, h = ext.width + 2.0, ext.height + 1.0
+        ax_, ay = ax.transData.transform(lab["xy"])
+        spot = None
+        for ring, r in enumerate(_RADII):
+            for a in _angles(ring):
+                c, s_ = np.cos(np.radians(a)), np.sin(np.radians(a))
+                dx = c * (r * px + 0.5 * w * abs(c) / max(abs(c), abs(s_)))
+                dy = s_ * (r * px + 0.5 * h * abs(s_) / max(abs(c), abs(s_)))
+                box = Bbox.from_extents(ax_ + dx - w / 2, ay + dy - h / 2, ax_ + dx + w / 2,
+                                        ay + dy + h / 2)
+                if box.x0 < frame.x0 or box.x1 > frame.x1 or box.y0 < frame.y0 or \
+                        box.y1 > frame.y1:
+                    continue
+                if any(box.overlaps(b) for b in placed):
+                    continue
+                spot = (ring, dx, dy, box)
+                break
+            if spot is not None:
+                break
+        if spot is None:
+            unplaced.append(lab)
+            continue
+        ring, dx, dy, box = spot
+        placed.append(box)
+        ax.annotate(lab["text"], lab["xy"], xytext=(dx / px, dy / px),
+                    textcoords="offset points", ha="center", va="center",
+                    fontsize=fontsize, color=lab["color"])
+        if ring >= 2:  # a leader from the anchor to the label's nearest edge
+            ex = min(max(ax_, box.x0), box.x1)
+            ey = min(max(ay, box.y0), box.y1)
+            (lx, ly) = ax.transData.inverted().transform((ex, ey))
+            ax.plot([lab["xy"][0], lx], [lab["xy"][1], ly], color="0.55", lw=0.4,
+                    zorder=1)
+    missed = [lab for lab in unplaced if lab["kind"] == "point"]
+    if missed:
+        text = "not labelled in the plot (crowded):\n" + "\n".join(
+            f"{lab['text']}  ({lab['value']:.4f})" for lab in missed)
+        fig.text(0.99, 0.01, text, ha="right", va="bottom", fontsize=6,
+                 transform=fig.transFigure)
+    return unplaced
 
 
 def _measure_of(sp, measure, branch) -> float:
@@ -71,16 +188,32 @@ def _measure_of(sp, measure, branch) -> float:
     return float(sp.y0[0])
 
 
+def marker_handles():
+    """Legend proxies of the marker key (``MARKER_KEY``): SN \u25cb, PD \u25a1, GR \u25b3,
+    GR-SN \u2605."""
+    from matplotlib.lines import Line2D
+
+    return [Line2D([], [], ls="", marker=mk, color="k", ms=6,
+                   mfc="k" if kind == "GR-SN" else "none", label=f"{kind} {what}")
+            for kind, (mk, _sym, what) in MARKER_KEY.items()]
+
+
 def plot_branches(branches, path=None, *, measure: str = "y1_max", title: str | None = None,
                   ax=None):
     """Several branches in one diagram (the period-1 branch and those born at its PD points);
-    saved to ``path`` (png/pdf/svg) when given.  Returns the figure."""
+    saved to ``path`` (png/pdf/svg) when given.  Returns the figure.
+
+    The labels of all branches (special points first, then n-p-q segment labels) are placed
+    together without overlaps (``place_labels``); the legend beside the axes gives the line
+    styles, the periods' colours and the marker key (``MARKER_KEY``)."""
     if ax is None:
-        fig, ax = plt.subplots(figsize=(10, 6))
+        fig, ax = plt.subplots(figsize=(11, 6))
     else:
         fig = ax.figure
+    ax._geardyn_labels = []
     for k, br in enumerate(branches):
-        plot_branch(br, ax, measure=measure, prefix="" if k == 0 else f"P{br.n}:")
+        plot_branch(br, ax, measure=measure, prefix="" if k == 0 else f"P{br.n}:",
+                    place=False)
     from matplotlib.lines import Line2D
 
     handles = [Line2D([], [], ls="-", color="k", label="stable"),
@@ -88,10 +221,16 @@ def plot_branches(branches, path=None, *, measure: str = "y1_max", title: str | 
     periods = sorted({br.n for br in branches})
     handles += [Line2D([], [], color=_COLORS[(n.bit_length() - 1) % len(_COLORS)],
                        label=f"period {n}") for n in periods]
-    ax.legend(handles=handles, fontsize=8, loc="best")
+    handles += marker_handles()
+    ax.legend(handles=handles, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+              borderaxespad=0.0)
     if title:
         ax.set_title(title)
     ax.grid(alpha=0.3)
+    fig.tight_layout()
+    labels = ax._geardyn_labels
+    del ax._geardyn_labels
+    place_labels(ax, sorted(labels, key=lambda lab: lab["kind"] != "point"))
     if path is not None:
         fig.savefig(path, dpi=150, bbox_inches="tight")
         plt.close(fig)

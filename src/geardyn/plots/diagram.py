@@ -3,10 +3,13 @@
 ``plot_diagram(ds)`` draws, on a shared parameter axis,
 
 * top: the Poincare points ``y1`` (section tau = 0 mod T) of every run -- grid initial
-  conditions as small grey dots, the up sweep in blue (right-pointing triangles) and the down
+  conditions as grey dots, the up sweep in blue (right-pointing triangles) and the down
   sweep in red (left-pointing triangles), so that hysteresis shows as blue/red disagreement;
-* bottom: the largest Lyapunov exponent of the up and down sweeps (per unit tau), the grid runs'
-  exponents as faint dots, the zero line, and chaotic intervals shaded in both panels.
+* bottom: the largest Lyapunov exponent lambda_1 (per unit of the dimensionless time tau) of
+  the up and down sweeps, the grid runs' exponents as grey dots, the zero line;
+* shaded in both panels (legend entry "chaotic"): the parameter values where *some* run -- a
+  grid initial condition or a sweep -- is chaotic (``geardyn.diagram.events.chaos_intervals``
+  with ``"any"``, the same rule the study's claims use).
 
 ``save_figure(fig, stem, formats=("png", "pdf", "svg"))`` writes each format atomically.
 Scatter layers are rasterised inside vector outputs (a 1801-value diagram has millions of points;
@@ -21,10 +24,13 @@ import numpy as np
 
 from ..storage import atomic_path
 
-GRID_COLOR = "0.55"
+GRID_COLOR = "0.45"
 UP_COLOR = "#1f5fbf"
 DOWN_COLOR = "#d62728"
 CHAOS_SHADE = "#f4d9a6"
+#: the legend entry of the shading: which runs count
+CHAOS_LABEL = r"chaotic ($\lambda_1 > 0$ on a grid run or a sweep)"
+LE_LABEL = r"largest LE $\lambda_1$ (per unit $\tau$)"
 #: above this many Poincare points the top panel is drawn as pixel images
 RASTER_ABOVE = 300_000
 
@@ -88,7 +94,7 @@ def _raster_layers(ax, fig, layers, vals):
         if dilate:
             mask = binary_dilation(mask, iterations=dilate)
         img = np.zeros((ny, nx, 4))
-        img[mask] = to_rgba(color, 0.75 if label == "grid ICs" else 1.0)
+        img[mask] = to_rgba(color, 0.85 if label == "grid ICs" else 1.0)
         ax.imshow(img, extent=(x0, x1, y0, y1), origin="lower", aspect="auto",
                   interpolation="nearest", zorder=z)
         handles.append(Line2D([], [], ls="", marker="s" if label != "grid ICs" else ".",
@@ -125,7 +131,7 @@ def plot_diagram(ds, *, title: str | None = None, figsize=(7.0, 5.2), point_size
         layers = []  # (X, Y, color, size, dilate, label, marker, zorder)
         if grid_runs.size:
             X = np.broadcast_to(vals[:, None, None], (len(vals), grid_runs.size, y1.shape[2]))
-            layers.append((X, y1[:, grid_runs, :], GRID_COLOR, 0.8, 0, "grid ICs", ".", 1))
+            layers.append((X, y1[:, grid_runs, :], GRID_COLOR, 3.0, 1, "grid ICs", ".", 1))
         for k, r, color, mk in sweeps:
             X = np.broadcast_to(vals[:, None], y1[:, r, :].shape)
             # up: larger marks underneath, down: smaller on top -> where the sweeps agree the
@@ -141,7 +147,7 @@ def plot_diagram(ds, *, title: str | None = None, figsize=(7.0, 5.2), point_size
             for X, Y, color, size, _d, label, mk, z in layers:
                 ok = np.isfinite(Y)
                 ax.scatter(X[ok], Y[ok], s=point_size * size, c=color, marker=mk, lw=0,
-                           alpha=0.6 if label == "grid ICs" else 1.0, rasterized=True,
+                           alpha=0.8 if label == "grid ICs" else 1.0, rasterized=True,
                            label=label, zorder=z)
         for k, r, color, _mk in sweeps:
             bx.plot(vals, lle[:, r], color=color, lw=0.8, label=f"{k} sweep",
@@ -150,16 +156,18 @@ def plot_diagram(ds, *, title: str | None = None, figsize=(7.0, 5.2), point_size
             X = np.broadcast_to(vals[:, None], (len(vals), grid_runs.size))
             L = lle[:, grid_runs]
             ok = np.isfinite(L)
-            bx.scatter(X[ok], L[ok], s=0.8, c=GRID_COLOR, marker=".", lw=0, alpha=0.4,
+            bx.scatter(X[ok], L[ok], s=2.0, c=GRID_COLOR, marker=".", lw=0, alpha=0.6,
                        rasterized=True, label="grid ICs", zorder=1)
         bx.axhline(0.0, color="k", lw=0.6, zorder=0)
+        shaded = False
         if shade_chaos:
             chaotic = np.any(motion == "chaotic", axis=1)
             for a, b in _chaos_spans(vals, chaotic):
+                shaded = True
                 for axx in (ax, bx):
                     axx.axvspan(a, b, color=CHAOS_SHADE, lw=0, alpha=0.5, zorder=0)
         ax.set_ylabel(r"Poincar$\mathrm{\acute{e}}$ section $y_1$")
-        bx.set_ylabel("largest LE")
+        bx.set_ylabel(LE_LABEL)
         bx.set_xlabel(_LABELS.get(param, param))
         if len(vals) > 1:
             ax.set_xlim(vals[0], vals[-1])
@@ -168,14 +176,26 @@ def plot_diagram(ds, *, title: str | None = None, figsize=(7.0, 5.2), point_size
         b = ds.attrs.get("model_b")
         if title is None:
             title = f"b = {b:g}" if (b is not None and param != "b") else None
-        if title:
-            ax.text(0.01, 1.02, title, transform=ax.transAxes, ha="left", va="bottom",
-                    fontsize=10, fontweight="bold")
-        leg = ax.legend(handles=handles, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=3,
-                        markerscale=1 if handles else 4, frameon=False, handletextpad=0.3,
-                        borderaxespad=0.2)
+        if title:  # above the legend row
+            ax.annotate(title, (0.0, 1.0), xycoords="axes fraction", xytext=(2, 17),
+                        textcoords="offset points", ha="left", va="bottom", fontsize=10,
+                        fontweight="bold")
+        if handles is None:
+            handles, _ = ax.get_legend_handles_labels()
+            scale = 4
+        else:
+            scale = 1
+        from matplotlib.patches import Patch
+
+        if shaded:
+            handles = [*handles, Patch(facecolor=CHAOS_SHADE, alpha=0.5, lw=0,
+                                       label=CHAOS_LABEL)]
+        leg = ax.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.0),
+                        ncol=len(handles), markerscale=scale, frameon=False,
+                        handletextpad=0.3, borderaxespad=0.2, columnspacing=1.0, fontsize=7)
         for h in leg.legend_handles:
-            h.set_alpha(1.0)
+            if not isinstance(h, Patch):  # the shading keeps its transparency
+                h.set_alpha(1.0)
         if len(vals) and np.isfinite(lle).any():
             lo = np.nanpercentile(lle, 0.5)
             hi = np.nanmax(lle)

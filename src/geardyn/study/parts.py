@@ -293,7 +293,7 @@ def run_phi_part(part, work: Path, progress):
     from ..continuation import continuation
     from ..continuation.study import period_one_start
     from ..diagram.sweep import bifurcation_diagram
-    from ..plots.branch import plot_branch
+    from ..plots.branch import marker_handles, plot_branch
     from ..plots.diagram import plot_diagram, save_figure
 
     s = part.settings
@@ -345,7 +345,8 @@ def run_phi_part(part, work: Path, progress):
     fig, ax = plt.subplots(figsize=(8, 4.8), constrained_layout=True)
     for (role, phi), col in zip(phis, ("tab:red", "tab:blue"), strict=True):
         br = branches[role]
-        plot_branch(br, ax, color=col, label_segments=False, name_points=False)
+        plot_branch(br, ax, color=col, label_segments=False, name_points=False,
+                    place=False)
         ax.plot([], [], color=col, label=rf"$\varphi = {_pi_text(phi)}$")
         for sp in br.special("PD"):
             y = float(sp.orbit.y1_max)
@@ -354,9 +355,10 @@ def run_phi_part(part, work: Path, progress):
     ax.set_xlabel(r"$\Omega$")
     ax.set_title(rf"Period-1 orbits, b = {b:g}: $\varphi = {_pi_text(phis[0][1])}$ (as "
                  rf"written) vs $\varphi = {_pi_text(phis[1][1])}$; stable solid, unstable "
-                 "dashed; markers: \u25cb SN, \u25a1 PD, \u25b3 GR, \u2605 GR-SN",
-                 fontsize=8)
-    ax.legend(fontsize=8)
+                 "dashed", fontsize=8)
+    handles, _ = ax.get_legend_handles_labels()
+    ax.legend(handles=handles + marker_handles(), fontsize=8, loc="upper left",
+              bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     ax.grid(alpha=0.3)
     files += _rel(work, save_figure(fig, work / "phi_branches", formats=s["formats"]))
     plt.close(fig)
