@@ -17,6 +17,7 @@ SLOW_TESTS = (
     "tests/test_report_browser.py",
     "tests/test_cli_commands.py::test_diagram_writes_a_resumable_dataset",
     "tests/test_design_cli.py::test_design_writes_maps_report_and_prints_zones",
+    "tests/test_cli_json.py::test_design",
     "tests/test_scaleout.py::test_worker_killed_mid_sweep_completes_identically",
     "tests/test_scaleout.py::test_interrupted_sweep_resumes",
     "tests/test_readme.py::test_readme_example_runs",

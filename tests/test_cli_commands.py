@@ -34,6 +34,8 @@ def test_help_lists_every_command_and_model_flag(capsys):
             for flag in ("--zeta", "--wm", "--we", "--chi", "--beta", "--b", "--omega",
                          "--phi", "--json", "--out"):
                 assert flag in text, (name, flag)
+        if name in ("continue", "diagram", "basins", "simulate", "study", "reproduce"):
+            assert "--progress" in text, name
 
 
 def test_orbit_matches_shooting(capsys, tmp_path):
