@@ -283,7 +283,11 @@ def resolve_step(coef, endmap, k, h, b, x, r, jac, want_stm, st, log, tau0):
         t_c = _root(coef, k, r, 0, w1, w2, bnd, tc, t_hi, y1c - bnd, y1p - bnd)
         y2x = _row(coef, k, r, 1, w1, w2, t_c)[0]
         if b == 0.0:
-            r_new = REGION_CONTACT if y2x > 0.0 else REGION_BACK
+            # no backlash: the free region is the line y1 = 0 and f(y) = y on both sides, so
+            # the new region is the one the trajectory reaches (rp, at the turning point or
+            # the end of the segment); the sign of y2x cannot decide it, as it is 0 for a
+            # start at rest on y1 = 0
+            r_new = rp
         elif r == REGION_FREE:
             r_new = REGION_CONTACT if bnd > 0.0 else REGION_BACK
         else:
