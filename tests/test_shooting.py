@@ -97,8 +97,10 @@ def test_non_convergence_is_a_status():
     model = GearModel(zeta=0.0, Wm=1.0, We=0.0, b=1e9)  # accelerates forever: no orbit
     orb = shoot(model, (0.0, 0.0), max_iter=5, bound=1e4)
     assert not orb.converged and orb.message
+    # three iterations from this guess in the chaotic range are not enough (residual ~ 5e-2)
     orb = shoot(GearModel.seed_study(Omega=1.5), (0.3, 0.1), max_iter=3)
-    assert not orb.converged and "iterations" in orb.message or orb.converged
+    assert not orb.converged and orb.iterations == 3
+    assert orb.message == "no convergence in 3 iterations" and orb.residual > 1e-3
 
 
 @pytest.mark.parametrize("kw,exc,match", [
