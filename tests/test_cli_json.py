@@ -116,8 +116,9 @@ def test_basins_named_entropy_and_multipliers(capsys):
     d = _json(capsys, ["basins", *TINY_MODEL, "--resolution", "8", "--no-manifolds", "--json"])
     assert _is_number(d["basin_entropy"]) and _is_number(d["boundary_basin_entropy"])
     assert "entropy" not in d  # no unnamed pair
-    assert d["census"] and all(len(row["multipliers"]) == 2 for row in d["census"]
-                               if row["kind"] == "periodic")
+    periodic = [row for row in d["census"] if row["kind"] == "periodic"]
+    assert periodic and all(len(row["multipliers"]) == 2 for row in periodic)
+    assert d["saddles"]  # interval A has saddles between the three basins
     for s in d["saddles"]:
         assert len(s["multipliers"]) == 2 and _is_number(s["mu_u"])
 
