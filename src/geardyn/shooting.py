@@ -36,6 +36,10 @@ class PeriodicOrbit:
     turning_points : (k, 2) array of (tau, y1) of every velocity turning point over n periods.
     y1_min, y1_max : extrema of y1 over the orbit.
     converged, iterations, residual, message : the Newton status.
+    status : the map's status along the orbit: 0 ok, 1 diverged, 2 chattering.  An orbit whose
+        trajectory did not complete its n periods is no orbit: its label is ``"diverged"`` or
+        ``"chattering"``, it is not stable and not converged, and its monodromy and
+        multipliers are NaN.
     """
 
     model: GearModel
@@ -56,6 +60,7 @@ class PeriodicOrbit:
     iterations: int
     residual: float
     message: str
+    status: int = L.STATUS_OK
 
     @property
     def poincare_points(self) -> np.ndarray:
@@ -68,11 +73,29 @@ def orbit_label(period: int, p: int, q: int, stable: bool) -> str:
     return f"{'' if stable else 'U'}{period}-{p}-{q}"
 
 
+#: the label of a trajectory that did not complete its periods, by kernel status
+FAILED_LABELS = {L.STATUS_DIVERGENT: "diverged", L.STATUS_EVENT_OVERFLOW: "chattering"}
+
+
 def characterise(model: GearModel, y0, period: int, *, converged=True, iterations=0,
                  residual=0.0, message="", n_steps=None) -> PeriodicOrbit:
     """Evaluate multipliers, label and grazing data of the (assumed periodic) orbit from y0."""
     y0 = np.asarray(y0, dtype=float)
     _, jac, st, log, _ = map_orbit(model, y0, period, monodromy=True, n_steps=n_steps)
+    status = int(st[L.ST_STATUS])
+    if status != L.STATUS_OK:  # no orbit: never labelled or classified
+        text = _status_text(status)
+        return PeriodicOrbit(model=model, y0=y0.copy(), period=period,
+                             monodromy=np.full((2, 2), np.nan),
+                             multipliers=np.full(2, complex(np.nan, np.nan)), stable=False,
+                             label=FAILED_LABELS.get(status, text), p=int(st[L.ST_P]),
+                             q=int(st[L.ST_Q]), grazing_plus=float(st[L.ST_GPLUS]),
+                             grazing_minus=float(st[L.ST_GMINUS]),
+                             turning_points=np.empty((0, 2)), y1_min=float(st[L.ST_YMIN]),
+                             y1_max=float(st[L.ST_YMAX]), converged=False,
+                             iterations=iterations, residual=float("inf"),
+                             message=message if text in message else
+                             (f"{message}; {text}" if message else text), status=status)
     mults = multipliers(jac)
     stable = is_stable(mults)
     p, q = int(st[L.ST_P]), int(st[L.ST_Q])

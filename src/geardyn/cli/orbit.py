@@ -46,10 +46,12 @@ def orbit(model, guess, period, tol, max_iter, out, as_json):
     out = ensure_out(out)
     y0 = default_state(model) if guess is None else guess
     orb = shoot(model, list(y0), period=period, tol=tol, max_iter=max_iter)
-    mults = [complex(z) for z in orb.multipliers]
+    failed = orb.status != 0  # diverged / chattering: no orbit, no multipliers, no stability
+    mults = None if failed else [complex(z) for z in orb.multipliers]
     data = {"model": model_dict(model), "guess": list(y0), "period": orb.period,
-            "label": orb.label, "y0": orb.y0.tolist(), "stable": bool(orb.stable),
-            "multipliers": mults, "max_abs_multiplier": max(abs(z) for z in mults),
+            "label": orb.label, "status": "ok" if not failed else orb.label,
+            "y0": orb.y0.tolist(), "stable": bool(orb.stable), "multipliers": mults,
+            "max_abs_multiplier": None if failed else max(abs(z) for z in mults),
             "p": orb.p, "q": orb.q, "grazing_plus": orb.grazing_plus,
             "grazing_minus": orb.grazing_minus, "y1_min": orb.y1_min, "y1_max": orb.y1_max,
             "converged": bool(orb.converged), "iterations": orb.iterations,
@@ -68,13 +70,15 @@ def orbit(model, guess, period, tol, max_iter, out, as_json):
         f"  Newton: {orb.message} after {orb.iterations} iterations, residual "
         f"{orb.residual:.3g}",
         f"  y0 = ({orb.y0[0]:.12g}, {orb.y0[1]:.12g})",
+    ] + ([f"  no orbit: the trajectory from y0 {orb.label} within {orb.period} period(s), so it "
+          f"has no multipliers, stability or label"] if failed else [
         f"  multipliers: {fmt_mults(mults)}  -> {'stable' if orb.stable else 'unstable'}",
         f"  det M = {abs(math.prod(mults)):.10g} "
         f"(Liouville {model.liouville_det(orb.period):.10g})",
         f"  impacts over the orbit: p = {orb.p} (y1 = +b), q = {orb.q} (y1 = -b)",
         f"  y1 in [{orb.y1_min:.6g}, {orb.y1_max:.6g}]; grazing distances {orb.grazing_plus:+.3e} "
         f"(+b), {orb.grazing_minus:+.3e} (-b)",
-    ] + ([f"  files: {', '.join(data['files'])}"] if out is not None else []))
+    ]) + ([f"  files: {', '.join(data['files'])}"] if out is not None else []))
     emit(as_json, data, text)
     return 0 if orb.converged else 1
 
