@@ -162,3 +162,97 @@ def test_real_entry_point_one_line(tmp_path):
         assert p.returncode == 2, (argv, p.stderr)
         assert p.stderr.count("\n") == 1 and p.stderr.startswith("geardyn: error: "), p.stderr
         assert "Traceback" not in p.stderr
+
+
+# -- issue 11: resources, cryptic messages, output directories --------------------------------
+RESOURCE_CASES = [
+    (["orbit", "--omega", "3e-6"], ["Omega = 3e-06", "steps per period", "max_memory",
+                                    "--max-memory"]),
+    (["orbit", "--omega", "1e-5"], ["Omega = 1e-05", "max_memory"]),
+    (["diagram", "--from", "1e-6", "--to", "2", "--n", "3"], ["Omega = 1e-06", "max_memory"]),
+    (["diagram", "--from", "0.2", "--to", "2", "--n", "100000", "--record", "10000"],
+     ["the bifurcation diagram", "record = 10000", "max_memory"]),
+    (["continue", "--omega", "0.2", "--to", "1e-300"], ["Omega = 1e-300", "max_memory"]),
+    (["simulate", "--periods", "10000", "--samples", "8192", "--transient", "0"],
+     ["10000 periods x 8192 samples", "max_memory"]),
+    (["lyapunov", "--periods", "1000000", "--max-work", "1e6"], ["max_work = 1000000"]),
+    (["orbit", "--omega", "0.05", "--max-memory", "100k"], ["max_memory = 100 KiB"]),
+    (["orbit", "--max-memory", "lots"], ["--max-memory", "lots"]),
+    (["orbit", "--max-work", "-3"], ["--max-work"]),
+    (["orbit", "--omega", "1e308"], ["Omega = 1e+308", "too large"]),
+    (["orbit", "--tol", "nan"], ["--tol", "nan"]),
+    (["continue", "--omega", "0.2", "--to", "1", "--step", "nan"], ["--step", "nan"]),
+    (["orbit", "--out", ""], ["--out", "empty"]),
+    (["diagram", "--from", "0.5", "--to", "1", "--out", ""], ["--out", "empty"]),
+]
+
+
+@pytest.mark.parametrize("argv,needles", RESOURCE_CASES,
+                         ids=[" ".join(c[0]) for c in RESOURCE_CASES])
+def test_resources_and_clear_messages(capsys, tmp_path, monkeypatch, argv, needles):
+    monkeypatch.chdir(tmp_path)  # an --out "" must not write into the working directory
+    _check(capsys, argv, *needles)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_design_map_size_is_refused(capsys, tmp_path):
+    _check(capsys, ["design", "--speed-points", "100000", "--backlash-points", "100000",
+                    "--scheduler", "serial", "--out", str(tmp_path / "d")],
+           "design map", "above the limit max_")
+
+
+def test_raised_limit_lets_the_run_through(capsys):
+    assert run(["orbit", "--omega", "0.05", "--max-memory", "64M", "--json"]) in (0, 1)
+
+
+def test_diagram_into_a_locked_directory(capsys, tmp_path):
+    """A second ``diagram --out`` into a directory in use fails cleanly, naming the lock."""
+    import fcntl
+
+    out = tmp_path / "d"
+    out.mkdir()
+    with open(out / ".geardyn.lock", "a+b") as fh:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        _check(capsys, ["diagram", "--from", "0.5", "--to", "1", "--n", "2", "--grid", "1",
+                        "--out", str(out)], "another geardyn process", ".geardyn.lock")
+    assert sorted(p.name for p in out.iterdir()) == [".geardyn.lock"]
+
+
+COMPLEX_CASES = [
+    (["orbit", "--guess", "1+2j,0"], ["--guess"]),
+    (["orbit", "--omega", "1j"], ["--omega"]),
+    (["diagram", "--from", "0.5j", "--to", "1"], ["--from"]),
+]
+
+
+@pytest.mark.parametrize("argv,needles", COMPLEX_CASES, ids=[" ".join(c[0]) for c in COMPLEX_CASES])
+def test_complex_input_is_an_error_cli(capsys, argv, needles):
+    _check(capsys, argv, *needles)
+
+
+def test_complex_input_is_an_error_api():
+    """A complex array is a TypeError naming the argument, not a ComplexWarning and a silently
+    dropped imaginary part."""
+    import warnings
+
+    import numpy as np
+
+    import geardyn
+    from geardyn.continuation import continuation
+
+    model = geardyn.GearModel.seed_study(Omega=0.61)
+    z = np.array([0.8 + 0.0j, 0.0])
+    calls = [
+        ("y0", lambda: geardyn.strobe(model, z)),
+        ("guess", lambda: geardyn.shoot(model, z)),
+        ("y0", lambda: geardyn.simulate(model, z)),
+        ("y0", lambda: geardyn.lyapunov(model, z, periods=10, transient=0)),
+        ("values", lambda: geardyn.bifurcation_diagram(model, "Omega", np.array([0.6 + 0j, 0.7]),
+                                                       transient=1, record=16, max_period=8)),
+        ("start", lambda: continuation(model, "Omega", z, 0.7)),
+    ]
+    for name, call in calls:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            with pytest.raises(TypeError, match=f"{name} must be real, got complex"):
+                call()

@@ -15,13 +15,25 @@ def require_model(model):
     return model
 
 
+def as_float_array(value, name: str, what: str = "an array of real numbers") -> np.ndarray:
+    """``value`` as a float64 array; complex input is a ``TypeError`` (never a silent cast that
+    drops the imaginary part), as is anything that is not numeric."""
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be {what}, got {value!r}") from exc
+    if np.iscomplexobj(raw) or (raw.dtype == object and any(
+            isinstance(v, complex | np.complexfloating) for v in raw.ravel())):
+        raise TypeError(f"{name} must be real, got complex values: {value!r}")
+    try:
+        return np.asarray(raw, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be {what}, got {value!r}") from exc
+
+
 def as_states(y0, name: str = "y0") -> tuple[np.ndarray, bool]:
     """Return ``(states (m, 2) float64 C-contiguous, was_single)`` from shape (2,) or (m, 2)."""
-    try:
-        arr = np.asarray(y0, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be an array of floats of shape (2,) or (m, 2), "
-                        f"got {y0!r}") from exc
+    arr = as_float_array(y0, name, "an array of floats of shape (2,) or (m, 2)")
     single = arr.ndim == 1
     if single:
         arr = arr[None, :]
@@ -35,7 +47,8 @@ def as_states(y0, name: str = "y0") -> tuple[np.ndarray, bool]:
 
 
 def as_count(value, name: str, minimum: int = 1) -> int:
-    """A whole number >= ``minimum`` (bools and non-integral floats are refused)."""
+    """A whole number >= ``minimum`` (bools and non-integral floats are refused) that the
+    compiled kernels can take (at most ``geardyn.limits.MAX_COUNT``)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         if isinstance(value, float) and value.is_integer():
             value = int(value)
@@ -44,7 +57,9 @@ def as_count(value, name: str, minimum: int = 1) -> int:
     value = int(value)
     if value < minimum:
         raise ValueError(f"{name} must be >= {minimum}, got {value}")
-    return value
+    from .limits import check_count
+
+    return check_count(value, name)
 
 
 def as_real(value, name: str) -> float:

@@ -16,6 +16,8 @@ Two building blocks, independent of what is stored:
   recomputed and overwritten on restart.  Opening a store with different settings is refused
   (or, with ``overwrite=True``, starts afresh).
 
+``directory_lock`` holds the exclusive lock of a directory a process writes into.
+
 ``sha256_file``, ``file_record`` and ``check_record`` record the size and SHA-256 of a file, or
 of every file of a directory tree (a zarr store), and check a path against such a record,
 naming the first file that differs (the study runner verifies stored parts with them).
@@ -63,6 +65,31 @@ def _file_mode(path: Path) -> int:
         mask = os.umask(0)
         os.umask(mask)
         return 0o666 & ~mask
+
+
+#: the lock file of a directory a geardyn process writes into (study runs, CLI --out)
+LOCK_NAME = ".geardyn.lock"
+
+
+@contextlib.contextmanager
+def directory_lock(path, message: str | None = None, error=ValueError) -> Iterator[Path]:
+    """Hold an exclusive ``flock`` on ``path/.geardyn.lock`` for the ``with`` block (released by
+    the OS when the process dies).  If another process holds it, raise ``error(message)``
+    (default: a message naming the directory and the lock file)."""
+    import fcntl
+
+    lock = Path(path) / LOCK_NAME
+    fh = open(lock, "a+b")  # noqa: SIM115 - held for the whole block
+    try:
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise error(message or f"another geardyn process is writing into {path} (it holds "
+                                   f"the lock {lock}); wait for it or choose another "
+                                   f"directory") from None
+        yield lock
+    finally:
+        fh.close()
 
 
 @contextlib.contextmanager

@@ -88,8 +88,73 @@ class Cells(click.ParamType):
         return parts
 
 
+class FiniteRange(click.FloatRange):
+    """A float in a range that is also finite (click's FloatRange lets ``nan`` through)."""
+
+    def convert(self, value, param, ctx):
+        v = super().convert(value, param, ctx)
+        if not math.isfinite(v):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return v
+
+
+class Limit(click.ParamType):
+    """A resource limit for ``geardyn.limits``: a size (``2G``) or a count of grid steps."""
+
+    def __init__(self, kind: str):
+        self.kind = kind
+        self.name = "SIZE" if kind == "max_memory" else "STEPS"
+
+    def convert(self, value, param, ctx):
+        from .. import limits
+
+        try:
+            if self.kind == "max_memory":
+                return limits.parse_size(value, "the value")
+            return limits.parse_work(value, "the value")
+        except (TypeError, ValueError) as exc:
+            self.fail(str(exc), param, ctx)
+
+
 NUMBER = Number()
 PAIR = Numbers(2, "y1,y2")
+
+
+def limit_options(f):
+    """Add ``--max-memory`` / ``--max-work`` (``geardyn.limits``) to a command: set for its run
+    and exported to the environment (``GEARDYN_MAX_MEMORY`` / ``GEARDYN_MAX_WORK``) so that
+    worker processes see them too; both are restored afterwards."""
+
+    @functools.wraps(f)
+    def wrapper(*args, **kwargs):
+        import os
+
+        from .. import limits
+
+        mem, work = kwargs.pop("max_memory"), kwargs.pop("max_work")
+        saved = {k: os.environ.get(k) for k in (limits.ENV_MEMORY, limits.ENV_WORK)}
+        try:
+            for env, v in ((limits.ENV_MEMORY, mem), (limits.ENV_WORK, work)):
+                if v is not None:
+                    os.environ[env] = repr(v) if isinstance(v, float) else str(v)
+            with limits.override(max_memory=mem, max_work=work):
+                return f(*args, **kwargs)
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+
+    wrapper = click.option(
+        "--max-work", type=Limit("max_work"), default=None,
+        help="limit on the grid steps integrated (trajectories x periods x steps per period), "
+             "e.g. 1e12 or inf [default 1e11, or GEARDYN_MAX_WORK]")(wrapper)
+    wrapper = click.option(
+        "--max-memory", type=Limit("max_memory"), default=None,
+        help="limit on the memory of one allocation, e.g. 8G or inf [default 2G, or "
+             "GEARDYN_MAX_MEMORY]")(wrapper)
+    return wrapper
 
 
 def model_options(f):
@@ -112,7 +177,7 @@ def model_options(f):
 
     for flag, _fld, helptext in reversed(MODEL_FLAGS):
         wrapper = click.option(f"--{flag}", type=NUMBER, default=None, help=helptext)(wrapper)
-    return wrapper
+    return limit_options(wrapper)
 
 
 def json_option(f):
@@ -120,13 +185,25 @@ def json_option(f):
                         help="print machine-readable JSON on stdout instead of text")(f)
 
 
+class OutDir(click.Path):
+    """An output directory; the empty string is refused (it would silently mean the working
+    directory)."""
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, str) and not value.strip():
+            self.fail("empty path: name a directory (. for the working directory)", param, ctx)
+        return super().convert(value, param, ctx)
+
+
 def out_option(required: bool = False, help_text: str = "directory for the results"):
-    return click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path),
+    return click.option("--out", "out", type=OutDir(file_okay=False, path_type=Path),
                         required=required, default=None, help=help_text)
 
 
-def ensure_out(path: Path | None) -> Path | None:
-    """Create ``path`` and check it is writable (one-line error otherwise)."""
+def ensure_out(path: Path | None, lock: bool = True) -> Path | None:
+    """Create ``path`` and check it is writable (one-line error otherwise).  With ``lock``, hold
+    the directory's exclusive lock (``geardyn.storage.directory_lock``, as study runs do) until
+    the command ends: a second process writing into the same directory fails cleanly."""
     if path is None:
         return None
     path = Path(path)
@@ -142,6 +219,14 @@ def ensure_out(path: Path | None) -> Path | None:
     except OSError as exc:
         raise click.UsageError(f"--out {path}: cannot write there: "
                                f"{exc.strerror or exc}") from None
+    ctx = click.get_current_context(silent=True)
+    if lock and ctx is not None:
+        from ..storage import directory_lock
+
+        ctx.with_resource(directory_lock(
+            path, f"--out {path}: another geardyn process is writing into this directory (it "
+                  f"holds the lock {path / '.geardyn.lock'}); wait for it or choose another "
+                  f"--out"))
     return path
 
 

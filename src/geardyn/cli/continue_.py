@@ -8,6 +8,7 @@ from ..model import PARAMETERS
 from .common import (
     NUMBER,
     PAIR,
+    FiniteRange,
     default_state,
     emit,
     ensure_out,
@@ -37,9 +38,9 @@ PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the
 @click.option("--max-period", type=click.IntRange(1, 64), default=None,
               help="also follow the branches born at period doublings up to this period "
                    "[default: the start period, i.e. no cascade]")
-@click.option("--step", type=click.FloatRange(1e-8, 0.5), default=0.01, show_default=True,
+@click.option("--step", type=FiniteRange(1e-8, 0.5), default=0.01, show_default=True,
               help="first arclength step")
-@click.option("--max-step", type=click.FloatRange(1e-8, 0.5), default=0.05, show_default=True,
+@click.option("--max-step", type=FiniteRange(1e-8, 0.5), default=0.05, show_default=True,
               help="largest arclength step")
 @click.option("--max-points", type=click.IntRange(10, 1_000_000), default=20000,
               show_default=True, help="points per branch at most")

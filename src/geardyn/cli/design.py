@@ -15,6 +15,8 @@ from pathlib import Path
 
 import click
 
+from .common import OutDir, limit_options
+
 BACKLASH_KINDS = ("normal", "transverse", "circumferential")
 
 
@@ -87,7 +89,7 @@ def _range(name, lo, hi):
               help="overlay SN / PD / GR curves (period-1 continuation per backlash value)")
 @click.option("--basins/--no-basins", "do_basins", default=True, show_default=True,
               help="basin-robustness figure")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False), default="design_out",
+@click.option("--out", "out_dir", type=OutDir(file_okay=False), default="design_out",
               show_default=True, help="output directory")
 @click.option("--store/--no-store", default=True, show_default=True,
               help="resumable zarr stores under OUT (rerun to resume an interrupted map)")
@@ -102,6 +104,7 @@ def _range(name, lo, hi):
 @click.option("--json", "as_json", is_flag=True,
               help="print machine-readable JSON on stdout (the danger zones, the map's axes, "
                    "the files written) instead of the text")
+@limit_options
 def design(z1, z2, mn, alpha_n, beta, width, torque, te_um, zeta, bc_um, backlash_um,
            backlash_kind, speed_range, speed_points, backlash_range, backlash_points, ics,
            line_ics, transient, record, speeds,
@@ -139,6 +142,9 @@ def design(z1, z2, mn, alpha_n, beta, width, torque, te_um, zeta, bc_um, backlas
             D.design_axes(pair, op, rpm=[s], backlash_um=[backlash_um])
         settings = {"transient": transient, "record": record,
                     "max_period": min(16, record // 2), "lle_periods": max(record, 300)}
+        for axis, n_ics in ((bl, ics), ([backlash_um], line_ics)):  # resources, up front
+            D.design_map(pair, op, rpm=rpm, backlash_um=axis, ics=n_ics, check_only=True,
+                         **settings)
     except (ValueError, TypeError) as exc:
         _fail(exc)
     out = Path(out_dir)
@@ -146,6 +152,11 @@ def design(z1, z2, mn, alpha_n, beta, width, torque, te_um, zeta, bc_um, backlas
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise _Error(f"--out: cannot create {out}: {exc.strerror}") from exc
+    from ..storage import directory_lock
+
+    click.get_current_context().with_resource(directory_lock(
+        out, f"--out {out}: another geardyn process is writing into this directory (it holds "
+             f"the lock {out / '.geardyn.lock'})", _Error))
 
     def bar(label):
         state = {"t": time.perf_counter()}

@@ -8,6 +8,7 @@ import click
 
 from .common import (
     PAIR,
+    FiniteRange,
     default_state,
     emit,
     ensure_out,
@@ -29,7 +30,7 @@ from .common import (
                    "b + Wm/cos(beta), 0]")
 @click.option("--period", type=click.IntRange(1, 1024), default=1, show_default=True,
               help="period multiplicity n (fixed point of P^n)")
-@click.option("--tol", type=click.FloatRange(1e-15, 1e-3), default=1e-11, show_default=True,
+@click.option("--tol", type=FiniteRange(1e-15, 1e-3), default=1e-11, show_default=True,
               help="Newton tolerance on |P^n(y) - y|")
 @click.option("--max-iter", type=click.IntRange(1, 1000), default=60, show_default=True,
               help="Newton iterations at most")

@@ -20,7 +20,7 @@ import types
 
 import numpy as np
 
-from .. import limits
+from .. import _checks, limits
 from ..model import GearModel
 from ..shooting import PeriodicOrbit
 from . import study as study
@@ -125,11 +125,8 @@ def continuation(model, param: str | None, start, stop, *, period: int | None = 
         if isinstance(start, str | bytes) or start is None:
             raise TypeError(f"start must be a PeriodicOrbit, a state, a BranchPoint or a PD "
                             f"SpecialPoint, got {start!r}")
-        try:
-            arr = np.asarray(start, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise TypeError(f"start must be a PeriodicOrbit, a state, a BranchPoint or a PD "
-                            f"SpecialPoint, got {start!r}") from exc
+        arr = _checks.as_float_array(start, "start", "a PeriodicOrbit, a state, a BranchPoint "
+                                                     "or a PD SpecialPoint")
         if problem is None:
             problem = GearProblem(model, param, 1 if period is None else period)
         if arr.shape != (problem.dim,) or not np.all(np.isfinite(arr)):

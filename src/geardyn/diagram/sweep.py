@@ -122,10 +122,7 @@ def initial_conditions(model: GearModel, grid=(5, 5), box=None, random: int | No
 
 def check_values(values, name: str = "values") -> np.ndarray:
     """A non-empty, finite, strictly increasing 1-D array of floats."""
-    try:
-        arr = np.asarray(values, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a 1-D sequence of real numbers, got {values!r}") from exc
+    arr = _checks.as_float_array(values, name, "a 1-D sequence of real numbers")
     if arr.ndim != 1:
         raise ValueError(f"{name} must be one-dimensional, got shape {arr.shape}")
     if arr.size == 0:

@@ -315,7 +315,7 @@ def design_map(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
                chaos_margin: float = CHAOS_MARGIN, match_tol: float = C.MATCH_TOL,
                cloud_tol: float = C.CLOUD_TOL, store=None, overwrite: bool = False,
                scheduler="local", workers: int = 2, threads_per_worker: int = 1,
-               host: str | None = None, progress=None):
+               host: str | None = None, progress=None, check_only: bool = False):
     """Design map of ``pair`` at the load, error and damping of ``op`` over speed x backlash.
 
     Parameters
@@ -332,6 +332,8 @@ def design_map(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
     scheduler : ``"local"`` (LocalCluster of ``workers`` x ``threads_per_worker``, loopback),
         ``"serial"`` (this process), a scheduler address or a ``distributed.Client``.
     progress : callable ``(rows_done, n_rows, key)``.
+    check_only : validate the settings and check the resources (``geardyn.limits``) only, and
+        return None without computing anything.
 
     Returns an ``xarray.Dataset`` (see the module docstring).
     """
@@ -357,6 +359,8 @@ def design_map(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
     check_resources(s0.model, "Omega", s0.values, n_runs, s0.transient, s0.record,
                     max(s0.record, s0.lle_periods, s0.grid_lle_periods), rows=nb,
                     what=f"the design map of {nb} backlash x {nx} speed points")
+    if check_only:
+        return None
     sink = MemorySink() if store is None else ChunkStore(store, settings.store_settings(),
                                                          overwrite=overwrite)
     for name, dt in RUN_VARS:

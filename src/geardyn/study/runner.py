@@ -46,10 +46,12 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from ..storage import (
+    LOCK_NAME,
     atomic_write_json,
     atomic_write_text,
     canonical,
     check_record,
+    directory_lock,
     file_record,
     settings_hash,
     sha256_file,  # noqa: F401 - re-exported: the tests check recorded hashes with it
@@ -57,7 +59,7 @@ from ..storage import (
 from .spec import PartSpec, Study
 
 RUN_FORMAT = "geardyn-study-run-1"
-LOCK = ".geardyn.lock"
+LOCK = LOCK_NAME
 PART_FORMAT = "geardyn-study-part-1"
 
 
@@ -453,17 +455,9 @@ def run_study(study: Study, out, *, update: bool = False, progress: str = "auto"
 @contextlib.contextmanager
 def _lock(out: Path):
     """An exclusive lock on the run directory (released by the OS when the process dies)."""
-    import fcntl
-
-    fh = open(out / LOCK, "a+b")  # noqa: SIM115 - held for the whole run
-    try:
-        try:
-            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise RunDirError(f"another geardyn process is running a study in {out}") from None
+    with directory_lock(out, f"another geardyn process is running a study in {out} (it holds "
+                             f"the lock {out / LOCK})", RunDirError):
         yield
-    finally:
-        fh.close()
 
 
 def _run_locked(study, out, update, progress, report, stream, t_start) -> RunResult:
