@@ -40,12 +40,26 @@ def test_figure1_legend_names_shading_grid_runs_and_sweeps(chaotic_diagram):
     assert (chaotic_diagram["motion"].values == "chaotic").any()
     fig = plot_diagram(chaotic_diagram)
     texts = _legend_texts(fig)
-    assert any("chaotic" in t for t in texts), texts
     assert any("grid" in t for t in texts), texts
     assert any("up sweep" in t for t in texts) and any("down sweep" in t for t in texts)
-    # the shading entry says which runs count
-    shade = next(t for t in texts if "chaotic" in t)
-    assert "grid" in shade and "sweep" in shade, shade
+    # the shading entry says which runs count (the sweeps, as in the claims)
+    shade = [t for t in texts if "chaotic" in t]
+    assert shade and all(("sweep" in t) or ("grid" in t) for t in shade), shade
+
+
+def test_figure1_shades_grid_only_chaos_apart(chaotic_diagram):
+    """Chaos found only by grid runs is shaded differently and named so: the claims count
+    the sweeps, and the figure must not claim more."""
+    ds = chaotic_diagram.copy(deep=True)
+    mot = ds["motion"].values.copy()
+    kind = ds["kind"].values
+    sweep = (kind == "up") | (kind == "down")
+    mot[:, sweep] = "periodic"
+    mot[:, ~sweep] = "chaotic"
+    ds["motion"] = (ds["motion"].dims, mot)
+    texts = _legend_texts(plot_diagram(ds))
+    assert "chaotic on grid runs only" in texts, texts
+    assert not any("chaotic on a sweep" in t for t in texts), texts
 
 
 def test_figure1_exponent_axis_has_its_unit(chaotic_diagram):

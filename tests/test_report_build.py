@@ -104,3 +104,79 @@ def test_every_claim_is_not_run_without_results():
     rows = C.evaluate({})
     assert len(rows) == len(C.CLAIMS)
     assert {r["verdict"] for r in rows} == {"not run"}
+
+
+# -- a report a researcher can read ---------------------------------------------------------------
+def _figure1_results(hysteresis):
+    return {"b": 0.6, "model": {"phi": math.pi},
+            "diagram": {"values": 12, "step": 0.02, "range": [1.1, 1.3],
+                        "chaos_any": [{"lo": 1.0, "hi": 1.1, "max_lle": 0.05}],
+                        "chaos_sweeps": [{"lo": 1.0, "hi": 1.1, "max_lle": 0.05}],
+                        "hysteresis": hysteresis},
+            "figures": ["figure1_b0.6.png"],
+            "tables": {"census": "c.csv", "hysteresis": "h.csv", "events": "e.csv"},
+            "dataset": "d.zarr"}
+
+
+def test_hysteresis_table_has_no_python_list_reprs(tmp_path):
+    from geardyn.report.build import Doc, _figure1_section
+
+    doc = Doc()
+    _figure1_section(doc, tmp_path, "figure1_b0.6", _figure1_results(
+        [{"lo": 0.62, "hi": 0.688, "n_values": 18, "up_labels": ["1-0-0", "1-1-0"],
+          "down_labels": ["1-1-1"]}]))
+    md = doc.markdown()
+    rows = [line for line in md.splitlines() if line.startswith("| 0.62")]
+    assert len(rows) == 1, md
+    assert "[" not in rows[0] and "'" not in rows[0] and "=" not in rows[0], rows[0]
+    assert "1-0-0, 1-1-0" in rows[0] and "1-1-1" in rows[0]
+    # intervals are not printed like orbit labels (1.0 to 1.1 is not "1-1.1")
+    assert "1-1.1" not in md and "[1, 1.1]" in md
+
+
+def test_report_has_no_quasi_periodic_and_names_unresolved_runs(ref, tmp_path):
+    md = (ref / "report.md").read_text()
+    assert "quasi-periodic" not in md.lower()
+    html = (ref / "report.html").read_text()
+    assert "quasi-periodic" not in html.lower()
+    from geardyn.diagram.classify import MOTIONS, UNRESOLVED_REASON
+
+    assert "unresolved" in MOTIONS and "quasi-periodic" not in MOTIONS
+    assert UNRESOLVED_REASON in md  # the reason is stated
+
+
+def test_captions_state_phi(ref):
+    md = (ref / "report.md").read_text()
+    caps = re.findall(r"!\[([^\]]*)\]\(", md)
+    assert len(caps) >= 8
+    for c in caps:
+        assert "φ = " in c, c
+
+
+def test_intervals_are_not_printed_like_orbit_labels(ref):
+    """A decimal interval is written [lo, hi]; "1.33-1.83" reads like an n-p-q label."""
+    rows = json.loads((ref / "claims.json").read_text())
+    # number-number, but not a complex multiplier (a-bj)
+    pat = re.compile(r"\d\.\d+-\d+(?:\.\d+)?(?![\d.]*j)|\d-\d+\.\d+(?![\d.]*j)")
+    for r in rows:
+        if not r["id"].startswith("F1-"):  # Figure-1 rows are measured by geardyn.diagram
+            assert not pat.search(r["measured"]), (r["id"], r["measured"])
+            assert not pat.search(r["how"]), (r["id"], r["how"])
+    md = (ref / "report.md").read_text()
+    own = [line for line in md.splitlines()
+           if not re.match(r"\| (F1|C|B|P)-", line) and "seed" not in line.lower()]
+    bad = [line for line in own if pat.search(line)]
+    assert bad == [], bad[:5]
+
+
+def test_one_boundary_share_threshold():
+    assert 0.0 < C.BOUNDARY_SHARE < 1.0
+    res = {"manifolds": True, "omegas": [1.2],
+           "saddles": {"1.2": [{"label": "U2-1-0", "boundary_fraction": 0.6},
+                               {"label": "U2-1-1", "boundary_fraction": 0.6},
+                               {"label": "U1-1-0", "boundary_fraction": 0.6}]}}
+    a = next(c for c in C.CLAIMS if c.id == "B-A-06")
+    b = next(c for c in C.CLAIMS if c.id == "B-B-04")
+    va, vb = a.evaluate(res, a), b.evaluate(res, b)
+    assert va.verdict == vb.verdict == "agrees"  # the same share counts for both intervals
+    assert f">= {C.BOUNDARY_SHARE:g}" in va.how and f">= {C.BOUNDARY_SHARE:g}" in vb.how

@@ -5,7 +5,7 @@ Two runs at one parameter value reach the same attractor when
 * both are periodic with the same period and impact counts and every point of one cycle lies
   within ``match_tol (1 + scale)`` (max-norm) of a point of the other cycle (the cycles are then
   the same orbit, possibly in another phase);
-* both are chaotic (or both quasi-periodic) and their recorded point clouds overlap: the median
+* both are chaotic (or both unresolved) and their recorded point clouds overlap: the median
   distance from a point of either cloud to the nearest point of the other is below
   ``cloud_tol`` times the diameter of the union.  (Chaotic attractors are sampled by only
   ``record`` points, so a pointwise criterion cannot be used.)

@@ -5,7 +5,7 @@ values).  Events are read along one sweep in its own direction (``up``: increasi
 decreasing values):
 
 * the sweep is cut into *segments* of constant state (period n, ``chaotic`` or
-  ``quasi-periodic``); quasi-periodic stretches of at most ``max_gap`` values between two
+  ``unresolved``); unresolved stretches of at most ``max_gap`` values between two
   periodic segments (slow convergence next to a bifurcation, where a multiplier is close to the
   unit circle) are attributed to the transition;
 * between consecutive values the Hausdorff distance ``d`` of the Poincare point sets is compared
@@ -106,7 +106,7 @@ def segments(ds, sweep: str = "up", max_gap: int = 3):
     """Maximal stretches of constant state along a sweep (in sweep order).
 
     Returns a list of dicts ``state, labels, first, last, start, end`` (values at the first and
-    last index) with short quasi-periodic gaps between periodic segments removed."""
+    last index) with short unresolved gaps between periodic segments removed."""
     vals, states, labs, _ = sweep_states(ds, sweep)
     segs = []
     i = 0
@@ -118,10 +118,10 @@ def segments(ds, sweep: str = "up", max_gap: int = 3):
         segs.append({"state": states[i], "labels": list(dict.fromkeys(labs[i:j + 1])),
                      "first": i, "last": j, "start": float(vals[i]), "end": float(vals[j])})
         i = j + 1
-    # drop short quasi-periodic gaps between two non-gap segments
+    # drop short unresolved gaps between two non-gap segments
     out = []
     for k, sg in enumerate(segs):
-        short_qp = (sg["state"] == "quasi-periodic" and sg["last"] - sg["first"] + 1 <= max_gap
+        short_qp = (sg["state"] == "unresolved" and sg["last"] - sg["first"] + 1 <= max_gap
                     and 0 < k < len(segs) - 1)
         if not short_qp:
             if out and out[-1]["state"] == sg["state"]:

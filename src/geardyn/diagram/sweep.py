@@ -601,7 +601,8 @@ def _describe(ds, s: DiagramSettings):
         "y2": "Poincare points y2 of the recorded periods",
         "period": "detected period n (0 when not periodic up to max_period)",
         "label": "n-p-q for periodic runs, else the motion type",
-        "motion": "periodic / quasi-periodic / chaotic / divergent",
+        "motion": "periodic / unresolved / chaotic / divergent (unresolved: no period <= "
+                  "max_period and largest exponent <= the chaos margin)",
         "lle": "largest Lyapunov exponent per unit tau (QR of the exact tangent dynamics)",
         "le2": "second Lyapunov exponent per unit tau (lle + le2 = -2 zeta cos beta)",
         "p": "impacts with y1 = b over the n periods of the cycle (aperiodic: recorded window)",

@@ -7,9 +7,10 @@
   sweep in red (left-pointing triangles), so that hysteresis shows as blue/red disagreement;
 * bottom: the largest Lyapunov exponent lambda_1 (per unit of the dimensionless time tau) of
   the up and down sweeps, the grid runs' exponents as grey dots, the zero line;
-* shaded in both panels (legend entry "chaotic"): the parameter values where *some* run -- a
-  grid initial condition or a sweep -- is chaotic (``geardyn.diagram.events.chaos_intervals``
-  with ``"any"``, the same rule the study's claims use).
+* shaded in both panels: the parameter values where a sweep is chaotic (solid shading; these
+  are the chaotic bands the study's claims measure, ``chaos_intervals(ds, "up" / "down")``),
+  and, hatched, those where only grid runs are chaotic (coexisting chaos the sweeps miss); each
+  has its legend entry.
 
 ``save_figure(fig, stem, formats=("png", "pdf", "svg"))`` writes each format atomically.
 Scatter layers are rasterised inside vector outputs (a 1801-value diagram has millions of points;
@@ -28,8 +29,10 @@ GRID_COLOR = "0.45"
 UP_COLOR = "#1f5fbf"
 DOWN_COLOR = "#d62728"
 CHAOS_SHADE = "#f4d9a6"
-#: the legend entry of the shading: which runs count
-CHAOS_LABEL = r"chaotic ($\lambda_1 > 0$ on a grid run or a sweep)"
+GRID_CHAOS_HATCH = "#d9a441"
+#: the legend entries of the shading: which runs count
+CHAOS_LABEL = r"chaotic on a sweep ($\lambda_1 > 0$)"
+GRID_CHAOS_LABEL = "chaotic on grid runs only"
 LE_LABEL = r"largest LE $\lambda_1$ (per unit $\tau$)"
 #: above this many Poincare points the top panel is drawn as pixel images
 RASTER_ABOVE = 300_000
@@ -159,13 +162,21 @@ def plot_diagram(ds, *, title: str | None = None, figsize=(7.0, 5.2), point_size
             bx.scatter(X[ok], L[ok], s=2.0, c=GRID_COLOR, marker=".", lw=0, alpha=0.6,
                        rasterized=True, label="grid ICs", zorder=1)
         bx.axhline(0.0, color="k", lw=0.6, zorder=0)
-        shaded = False
+        shaded = {"sweep": False, "grid": False}
         if shade_chaos:
-            chaotic = np.any(motion == "chaotic", axis=1)
-            for a, b in _chaos_spans(vals, chaotic):
-                shaded = True
+            sweep_runs = [r for k, r, _c, _m in sweeps]
+            on_sweep = (np.any(motion[:, sweep_runs] == "chaotic", axis=1) if sweep_runs
+                        else np.zeros(len(vals), bool))
+            grid_only = np.any(motion == "chaotic", axis=1) & ~on_sweep
+            for a, b in _chaos_spans(vals, on_sweep):
+                shaded["sweep"] = True
                 for axx in (ax, bx):
                     axx.axvspan(a, b, color=CHAOS_SHADE, lw=0, alpha=0.5, zorder=0)
+            for a, b in _chaos_spans(vals, grid_only):
+                shaded["grid"] = True
+                for axx in (ax, bx):
+                    axx.axvspan(a, b, facecolor="none", edgecolor=GRID_CHAOS_HATCH,
+                                hatch="////", lw=0, zorder=0)
         ax.set_ylabel(r"Poincar$\mathrm{\acute{e}}$ section $y_1$")
         bx.set_ylabel(LE_LABEL)
         bx.set_xlabel(_LABELS.get(param, param))
@@ -187,9 +198,12 @@ def plot_diagram(ds, *, title: str | None = None, figsize=(7.0, 5.2), point_size
             scale = 1
         from matplotlib.patches import Patch
 
-        if shaded:
+        if shaded["sweep"]:
             handles = [*handles, Patch(facecolor=CHAOS_SHADE, alpha=0.5, lw=0,
                                        label=CHAOS_LABEL)]
+        if shaded["grid"]:
+            handles = [*handles, Patch(facecolor="none", edgecolor=GRID_CHAOS_HATCH,
+                                       hatch="////", lw=0, label=GRID_CHAOS_LABEL)]
         leg = ax.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.0),
                         ncol=len(handles), markerscale=scale, frameon=False,
                         handletextpad=0.3, borderaxespad=0.2, columnspacing=1.0, fontsize=7)
@@ -219,7 +233,7 @@ def save_figure(fig, stem, formats=("png", "pdf", "svg"), dpi: int = 300) -> lis
 
 def plot_plane(ds, *, figsize=(7.0, 3.2)):
     """A parameter plane (``geardyn.parameter_plane``): left, the dominant attractor type
-    (period 1, 2, 4, 8+ , quasi-periodic, chaotic, divergent; hatched where attractors coexist);
+    (period 1, 2, 4, 8+ , unresolved, chaotic, divergent; hatched where attractors coexist);
     right, the largest exponent over all runs (diverging colour map centred on 0)."""
     from matplotlib.colors import BoundaryNorm, ListedColormap, TwoSlopeNorm
     from matplotlib.figure import Figure
@@ -233,9 +247,9 @@ def plot_plane(ds, *, figsize=(7.0, 3.2)):
     cat[motion == "periodic"] = np.select(
         [per[motion == "periodic"] == 1, per[motion == "periodic"] == 2,
          per[motion == "periodic"] == 4], [0, 1, 2], 3)
-    cat[motion == "quasi-periodic"] = 4
+    cat[motion == "unresolved"] = 4
     cat[motion == "chaotic"] = 5
-    names = ["P-1", "P-2", "P-4", "P-8+ / other", "quasi-periodic", "chaotic", "divergent"]
+    names = ["P-1", "P-2", "P-4", "P-8+ / other", "unresolved", "chaotic", "divergent"]
     colors = ["#dfe8f5", "#8fb3e0", "#3f78c5", "#173f7a", "#9bd3a0", "#e4572e", "#222222"]
     with _style():
         fig = Figure(figsize=figsize)

@@ -17,6 +17,7 @@ import json
 import math
 from pathlib import Path
 
+from ..diagram.classify import UNRESOLVED_REASON
 from ..storage import atomic_write_json, atomic_write_text
 from ..study import claims as C
 
@@ -146,6 +147,26 @@ def _pct(f, se=None) -> str:
     if f is None:
         return "-"
     return f"{100 * f:.1f}%" + (f" +- {100 * se:.2f}" if se is not None else "")
+
+
+def _phi(res) -> str:
+    """``φ = π`` (or 0, π/2, or the value) of a part's model, for captions."""
+    phi = res.get("phi", (res.get("model") or {}).get("phi"))
+    if phi is None:
+        return "φ = ?"
+    r = float(phi) / math.pi
+    for num, den, txt in ((0, 1, "0"), (1, 1, "π"), (-1, 1, "-π"), (1, 2, "π/2"),
+                          (-1, 2, "-π/2")):
+        if abs(r - num / den) < 1e-12:
+            return f"φ = {txt}"
+    return f"φ = {float(phi):.6g}"
+
+
+def _labels(v) -> str:
+    """A list of labels as plain text (``1-0-0, 1-1-0``), a scalar as itself."""
+    if isinstance(v, list | tuple):
+        return ", ".join(str(x) for x in v) or "-"
+    return str(v)
 
 
 def _mults(m) -> str:
@@ -349,17 +370,24 @@ def _figure1_section(doc: Doc, run: Path, pname: str, res):
     doc.h(2, f"Figure 1, b = {b:g}: bifurcation diagram and largest Lyapunov exponent")
     for f in res["figures"]:
         doc.fig(run / "parts" / pname / f, f"parts/{pname}/{f}",
-                f"Figure 1 counterpart, b = {b:g}: Poincare y1 of {d['values']} Omega values "
-                f"(step {d['step']:.4g}); grid initial conditions grey, up sweep blue, down "
-                f"sweep red; chaotic intervals shaded; bottom: largest Lyapunov exponent.")
-    doc.p("Chaotic bands (any run chaotic, windows < 0.005 merged): " + (", ".join(
-        f"{x['lo']:.4g}-{x['hi']:.4g} (max lle {x['max_lle']:.3g})" for x in d["chaos_any"])
-        or "none") + ".")
+                f"Figure 1 counterpart, b = {b:g}, {_phi(res)}: Poincare y1 of {d['values']} "
+                f"Omega values (step {d['step']:.4g}); grid initial conditions grey, up sweep "
+                f"blue, down sweep red; shaded where a sweep is chaotic, hatched where only "
+                f"grid runs are; bottom: largest Lyapunov exponent (per unit tau).")
+    sweeps = d.get("chaos_sweeps", d["chaos_any"])
+    grid = C.grid_only_bands(d)
+    doc.p("Chaotic bands of the sweeps (windows < 0.005 merged; the bands the claims use): "
+          + (", ".join(f"{C.span(x['lo'], x['hi'])} (max lle {x['max_lle']:.3g})"
+                       for x in sweeps) or "none")
+          + "; chaotic on grid runs only: " + (", ".join(grid) or "none") + ".")
     if d["hysteresis"]:
-        doc.table(["hysteresis from", "to", "details"],
-                  [[_f(h.get("lo")), _f(h.get("hi")),
-                    ", ".join(f"{k}={v}" for k, v in h.items() if k not in ("lo", "hi"))]
+        doc.p("Hysteresis: Omega ranges where the up and down sweeps end on different "
+              "attractors, with the labels each sweep shows there.")
+        doc.table(["from Omega", "to Omega", "values", "up sweep", "down sweep"],
+                  [[_f(h.get("lo")), _f(h.get("hi")), _labels(h.get("n_values", "-")),
+                    _labels(h.get("up_labels", [])), _labels(h.get("down_labels", []))]
                    for h in d["hysteresis"]])
+    doc.p(f"Runs labelled 'unresolved': {UNRESOLVED_REASON}.")
     doc.p(f"Tables: parts/{pname}/{res['tables']['census']} (attractor census per Omega), "
           f"{res['tables']['hysteresis']}, {res['tables']['events']}; dataset "
           f"parts/{pname}/{res['dataset']} (xarray/zarr, every setting in its attributes).")
@@ -370,11 +398,12 @@ def _continuation_section(doc: Doc, run: Path, pname: str, res):
     doc.h(2, f"Figure 2, b = {b:g}: continuation of periodic orbits")
     for f in res["figures"]:
         doc.fig(run / "parts" / pname / f, f"parts/{pname}/{f}",
-                f"Figure 2 counterpart, b = {b:g}: max y1 of the periodic orbits against Omega "
-                f"(stable solid, unstable dashed; periods <= {res['max_period']}), special "
-                f"points marked and named, segments labelled n-p-q.")
+                f"Figure 2 counterpart, b = {b:g}, {_phi(res)}: max y1 of the periodic orbits "
+                f"against Omega (stable solid, unstable dashed; periods <= "
+                f"{res['max_period']}), special points marked (SN circle, PD square, GR "
+                f"triangle, GR-SN star) and named, segments labelled n-p-q.")
     doc.table(["branch", "period", "Omega range", "points", "end"],
-              [[br["index"], br["period"], f"{br['lo']:.6f}-{br['hi']:.6f}", br["points"],
+              [[br["index"], br["period"], C.span(br["lo"], br["hi"], 6), br["points"],
                 br["end_reason"]] for br in res["branches"]])
     doc.h(3, f"Bifurcation table, b = {b:g}")
     doc.table(["branch", "name", "kind", "Omega", "labels", "multipliers", "grazing",
@@ -400,8 +429,9 @@ def _basins_section(doc: Doc, run: Path, parts, results):
                 else:
                     what = "basin evolution and basin fractions against Omega"
                 doc.fig(p, f"parts/{pname}/{f}",
-                        f"Interval {res['interval']}, {what}; {res['resolution'][0]} x "
-                        f"{res['resolution'][1]} cells ({res['method']}).")
+                        f"Interval {res['interval']}, b = {res['b']:g}, {_phi(res)}, {what}; "
+                        f"{res['resolution'][0]} x {res['resolution'][1]} cells "
+                        f"({res['method']}).")
         rows = []
         for om in res["omegas"]:
             for a in res["census"].get(f"{om:g}", []):
@@ -420,7 +450,8 @@ def _basins_section(doc: Doc, run: Path, parts, results):
                               ", ".join(s.get("unstable_targets", []))])
         if srows:
             doc.p("Saddles (boundary share: fraction of stable-manifold points separating two "
-                  "basins):")
+                  f"basins; a saddle counts as on the boundary when its share is >= "
+                  f"{C.BOUNDARY_SHARE:g}, the one threshold of the claims B-A-06 and B-B-04):")
             doc.table(["Omega", "saddle", "point", "mu_u", "boundary share",
                        "unstable manifold goes to"], srows)
         mrows = []
@@ -458,21 +489,27 @@ def _phi_section(doc: Doc, run: Path, res):
     doc.p(f"b = {res['b']:g}: the period-1 branch is continued and a diagram with "
           f"{res['resolution']} Omega values computed for both phases.")
     for f in res["figures"]:
-        doc.fig(run / "parts" / "phi_comparison" / f, f"parts/phi_comparison/{f}",
-                {"phi_branches.png": "Period-1 orbits for both phases (stable solid, unstable "
-                                     "dashed) with their special points."}.get(
-                    f, f"Bifurcation diagram ({f.removesuffix('.png')})."))
+        role = {res["alt"]["figure"]: "alt", res["preset"]["figure"]: "preset"}.get(f)
+        if role is None:
+            cap = (f"Period-1 orbits, b = {res['b']:g}, for both phases ({_phi(res['alt'])} "
+                   f"and {_phi(res['preset'])}; stable solid, unstable dashed) with their "
+                   f"special points.")
+        else:
+            cap = (f"Bifurcation diagram, b = {res['b']:g}, {_phi(res[role])} "
+                   f"({'as written' if role == 'alt' else 'the preset'}); shaded where a "
+                   f"sweep is chaotic, hatched where only grid runs are.")
+        doc.fig(run / "parts" / "phi_comparison" / f, f"parts/phi_comparison/{f}", cap)
     rows = []
     for role in ("alt", "preset"):
         r = res[role]
         d = r["diagram"]
         rows.append([f"{r['phi']:.6f}", ", ".join(f"{x:.4f}" for x in r["pd"]) or "none",
                      ", ".join(f"{x:.4f}" for x in r["sn"]) or "none",
-                     ", ".join(f"{x['lo']:.3f}-{x['hi']:.3f}" for x in d["chaos_sweeps"])
-                     or "none",
+                     ", ".join(C.span(x["lo"], x["hi"], 3) for x in d["chaos_sweeps"])
+                     or "none", ", ".join(C.grid_only_bands(d)) or "none",
                      _f(d["first_pd_up"]["mid"]) if d["first_pd_up"] else "-"])
     doc.table(["phi", "PD on the period-1 branch", "folds", "chaotic bands (sweeps)",
-               "first PD on the up sweep"], rows)
+               "chaotic on grid runs only", "first PD on the up sweep"], rows)
 
 
 def _timings_section(doc: Doc, run: Path, manifest, results):

@@ -15,11 +15,16 @@ Verdicts are computed, never written down:
   feature is absent;
 * "present" features agree when found; a bound ("> 1.94") agrees when the measured onset is
   at most ``seed + tol``;
-* interval claims compare both ends; basin trends use the step test of
+* interval claims compare both ends (measured intervals are written ``[lo, hi]``, so that
+  they do not read like n-p-q orbit labels); basin trends use the step test of
   ``geardyn.basins.study.check_trend`` (each step of the fraction must move by more than
   two combined binomial standard errors: agrees / disagrees / partly disagrees / inconclusive);
 * statements about labels (which orbits coexist, which orbit a bifurcation produces) agree
-  when the computed labels contain the seed's.
+  when the computed labels contain the seed's;
+* a saddle lies on a basin boundary when at least ``BOUNDARY_SHARE`` (one half) of its
+  stable-manifold points separate two basins -- one threshold for every interval;
+* chaotic bands of the phase comparison are those of the sweeps (as for Figure 1, and as the
+  figures shade them); bands where only grid runs are chaotic are named beside them.
 """
 
 from __future__ import annotations
@@ -30,6 +35,10 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+
+#: a saddle is on a basin boundary when at least this share of its stable-manifold points
+#: separates two basins (claims B-A-06 and B-B-04)
+BOUNDARY_SHARE = 0.5
 
 VERDICTS = ("agrees", "disagrees", "partly disagrees", "inconclusive", "not found", "not run",
             "beyond the seed", "finding")
@@ -76,6 +85,14 @@ def _fmt(v, digits: int = 4) -> str:
     return f"{v:.{digits}f}".rstrip("0").rstrip(".") if isinstance(v, float) else str(v)
 
 
+def span(lo, hi, digits: int = 4) -> str:
+    """An interval as ``[lo, hi]`` (never ``lo-hi``, which reads like an orbit label); a
+    single value when both ends are equal."""
+    if _fmt(lo, digits) == _fmt(hi, digits):
+        return _fmt(lo, digits)
+    return f"[{_fmt(lo, digits)}, {_fmt(hi, digits)}]"
+
+
 def _digits(step: float) -> int:
     """Decimals worth showing: 4 for diagram data, 6 for located (continuation) values."""
     return 6 if step == 0.0 else 4
@@ -106,7 +123,7 @@ def interval(lo, hi, seed_lo: float, seed_hi: float, seed: str, step: float,
         return Measured("-", "not found", how, None, tol)
     ok = [abs(lo - seed_lo) <= tol + 1e-9, abs(hi - seed_hi) <= tol + 1e-9]
     verdict = "agrees" if all(ok) else ("partly disagrees" if any(ok) else "disagrees")
-    return Measured(f"{_fmt(lo)}-{_fmt(hi)}", verdict, how, None, tol,
+    return Measured(span(lo, hi), verdict, how, None, tol,
                     max(abs(lo - seed_lo), abs(hi - seed_hi)))
 
 
@@ -294,7 +311,7 @@ def _c_cascade(res, c):
         _fmt(r["value"]) for r in sorted(pds, key=lambda r: r["value"])
         if per[r["branch"]] == n) for n in sorted({per[r['branch']] for r in pds}))
     how = (f"the deepest located doubling of the cascade (P{top} -> P{2 * top}, periods <= "
-           f"{res['max_period']} followed); PDs in 1.0-1.5: {seq}")
+           f"{res['max_period']} followed); PDs in [1.0, 1.5]: {seq}")
     return approx(deepest["value"], c.value, c.seed, 0.0, how)
 
 
@@ -307,7 +324,7 @@ def _c_interval(which, end):
                 "(bounded by the folds of the period-2 branch)")
         if iv is None:
             return Measured("-", "not found", f"no range where {rule}")
-        how = f"{rule}: {_fmt(iv[0], 6)}-{_fmt(iv[1], 6)}"
+        how = f"{rule}: {span(iv[0], iv[1], 6)}"
         return approx(iv[0] if end == "lo" else iv[1], c.value, c.seed, 0.0, how)
     return ev
 
@@ -407,7 +424,7 @@ def _b_fractal(res, c):
                                         "exponent; fractal when d > 1 by two standard errors")
 
 
-def _b_saddles(labels, share):
+def _b_saddles(labels, share=BOUNDARY_SHARE):
     def ev(res, c):
         if not res.get("manifolds", True):
             return Measured("-", "not found", "stable manifolds not computed (manifolds = "
@@ -462,7 +479,7 @@ def _basin_claims() -> list[SeedClaim]:
                    "are fractal", "fractal", None, a, _b_fractal),
          SeedClaim("B-A-06", "3.3", "Basins, interval A", "the U1-1-0 saddle lies on the basin "
                    "boundary", "U1-1-0 on the boundary", None, a,
-                   _b_saddles(("U1-1-0",), 0.9)),
+                   _b_saddles(("U1-1-0",))),
          SeedClaim("B-B-01", "3.3", "Basins, interval B", "the P-4 basin expands as Omega "
                    "increases (1.20, 1.22, 1.24)", "expands", None, b,
                    _b_trend("B: period-4 basin grows")),
@@ -475,7 +492,7 @@ def _basin_claims() -> list[SeedClaim]:
                               "attractor labels with cells at each Omega of the interval")),
          SeedClaim("B-B-04", "3.3", "Basins, interval B", "the saddles U2-1-0 and U2-1-1 "
                    "form the basin boundaries", "U2-1-0, U2-1-1 on the boundary", None, b,
-                   _b_saddles(("U2-1-0", "U2-1-1"), 0.5))]
+                   _b_saddles(("U2-1-0", "U2-1-1")))]
     return L
 
 
@@ -499,13 +516,27 @@ def _phi_chaos(role):
         r = res[role]
         d = r["diagram"]
         w = _widest(d["chaos_sweeps"])
-        bands = ", ".join(f"{_fmt(x['lo'])}-{_fmt(x['hi'])}" for x in d["chaos_sweeps"])
+        bands = ", ".join(span(x["lo"], x["hi"]) for x in d["chaos_sweeps"])
+        grid = grid_only_bands(d)
         how = (f"widest chaotic band of the sweeps at phi = {r['phi']:.4g} ({d['values']} "
-               f"values, step {d['step']:.4g}; bands: {bands or 'none'})")
+               f"values, step {d['step']:.4g}; bands of the sweeps: {bands or 'none'}; "
+               f"chaotic on grid runs only: {', '.join(grid) or 'none'})")
         if w is None:
-            return Measured("no chaos", "not found", how)
+            return Measured("no chaos on the sweeps" + (
+                f" (grid runs only: {', '.join(grid)})" if grid else ""), "not found", how)
         return interval(w["lo"], w["hi"], c.value[0], c.value[1], c.seed, d["step"], how)
     return ev
+
+
+def grid_only_bands(d) -> list[str]:
+    """The chaotic bands of a diagram summary (``chaos_any``) that no sweep band overlaps:
+    chaos only grid runs found, as ``[lo, hi]`` strings."""
+    sw = d.get("chaos_sweeps", [])
+    out = []
+    for x in d.get("chaos_any", []):
+        if not any(s["lo"] <= x["hi"] and x["lo"] <= s["hi"] for s in sw):
+            out.append(span(x["lo"], x["hi"]))
+    return out
 
 
 def _phi_finding(res, c):
@@ -531,7 +562,7 @@ def _phi_finding(res, c):
     elif score[best][0] == 0:
         how = "neither convention reproduces the seed's numbers"
     else:
-        how = (f"the seed's PD ~1.11 and chaos 1.32-1.82 correspond to phi = "
+        how = (f"the seed's PD ~1.11 and chaos in [1.32, 1.82] correspond to phi = "
                f"{res[best]['phi']:.4g}, not to phi = {res[other]['phi']:.4g}")
     return Measured(how, "finding", meas)
 
