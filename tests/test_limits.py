@@ -179,3 +179,14 @@ def test_design_map_size_is_refused():
     _refused(lambda: design_map(pair, op, rpm=np.linspace(2000, 19000, 100_000),
                                 backlash_um=np.linspace(4, 12, 100_000), scheduler="serial"),
              "design map", "above the limit max_")
+
+
+def test_study_omega_range_is_checked_when_the_file_is_read():
+    from geardyn.study import load_text
+    from geardyn.study.spec import SpecError
+
+    with pytest.raises(SpecError) as info:
+        load_text("[figure1]\nb = [0.6]\nomega_range = [1e-6, 2.0]\n")
+    msg = str(info.value)
+    assert "[figure1] omega_range" in msg and "Omega = 1e-06" in msg and "max_memory" in msg
+    load_text("[figure1]\nb = [0.6]\nomega_range = [0.2, 2.0]\n")

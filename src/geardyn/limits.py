@@ -234,6 +234,17 @@ def total_steps(model, param: str, values) -> float:
     return float(np.maximum(MIN_STEPS, np.ceil(2.0 * math.pi / v / MAX_STEP)).sum())
 
 
+def check_omega(omega: float, what: str = "") -> int:
+    """Check the propagator tables at frequency ``omega`` (default grid) against
+    ``max_memory``, from Omega alone (no model needed).  Returns the steps per period."""
+    from .stroboscopic import MAX_STEP, MIN_STEPS
+
+    n = max(MIN_STEPS, math.ceil(2.0 * math.pi / float(omega) / MAX_STEP))
+    check_memory(propagator_bytes(n), f"{what}the exact propagators at Omega = {omega:g} "
+                                      f"({format_count(n)} steps per period)")
+    return n
+
+
 def check_model(model, n_steps: int | None = None, what: str = "") -> int:
     """Check that ``model``'s propagators can be built: a finite forcing amplitude and tables
     within ``max_memory``.  Returns the steps per period."""

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from .common import emit, json_option
+from .common import OutDir, emit, json_option, limit_options
 from .study import execute, progress_option
 
 
@@ -18,13 +18,14 @@ from .study import execute, progress_option
               show_default=True,
               help="quick: every part at reduced resolution (<= 5 min on 2 cores); full: the "
                    "seed's resolution (<= 30 min)")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
+@click.option("--out", type=OutDir(file_okay=False, path_type=Path), default=None,
               help="run directory [default: results/<profile>]")
 @click.option("--print-study", is_flag=True,
               help="print the profile's study file (TOML) and exit (with --json: as the "
                    "string field study_toml)")
 @progress_option
 @json_option
+@limit_options
 def reproduce(profile, out, print_study, update, no_report, progress, as_json):
     """Reproduce the seed study: Figure 1 (b = 0.2, 0.6), Figure 2 (continuation at b = 0.6
     and 0.2), the basins in intervals A and B, and the phase-convention comparison, then the

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from .common import emit, json_option
+from .common import OutDir, emit, json_option, limit_options
 
 
 def progress_option(f):
@@ -46,10 +46,11 @@ def execute(study, out: Path, update: bool, no_report: bool, progress: str,
                "  geardyn reproduce --profile quick --print-study > my_study.toml  "
                "# a template")
 @click.argument("file", type=click.Path(path_type=Path))
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
+@click.option("--out", type=OutDir(file_okay=False, path_type=Path), default=None,
               help="run directory [default: results/<study name>]")
 @progress_option
 @json_option
+@limit_options
 def study(file, out, update, no_report, progress, as_json):
     """Run the study file FILE (TOML; see docs/study.md): every part whose settings are not
     already computed in the run directory, then the report.  A run that was interrupted or

@@ -284,6 +284,13 @@ def _convert(v, k: Key):
         lo, hi = (_as_float(x, k) for x in v)
         if not (k.args["lo"] < lo < hi <= k.args["hi"]):
             raise _Bad(f"must be {k.rule}, got {v!r}")
+        if k is _RANGE:  # the lowest Omega has the largest propagator tables
+            from .. import limits
+
+            try:
+                limits.check_omega(lo)
+            except ValueError as exc:
+                raise _Bad(f"= {v!r}: {exc}") from None
         return [lo, hi]
     if kind == "ipair":
         if not isinstance(v, list) or len(v) != 2 or \
