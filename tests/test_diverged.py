@@ -48,3 +48,18 @@ def test_cli_orbit_diverged_is_not_stable(capsys):
     assert data["stable"] is False and data["label"] == "diverged"
     assert data["status"] == "diverged"
     assert data["multipliers"] is None or all(m is None for m in data["multipliers"])
+
+
+def test_cli_simulate_diverged_is_not_called_quasi_periodic(capsys):
+    assert run(["simulate", "--wm", "1e300", "--transient", "2", "--periods", "1",
+                "--section", "4"]) == 1
+    out = capsys.readouterr().out
+    assert "quasi-periodic" not in out and "chaotic" not in out
+    assert "diverged" in out
+
+
+def test_cli_lyapunov_diverged_is_not_classified(capsys):
+    assert run(["lyapunov", "--wm", "1e300", "--periods", "10", "--transient", "0"]) == 1
+    out = capsys.readouterr().out
+    assert "chaotic" not in out
+    assert "diverged" in out

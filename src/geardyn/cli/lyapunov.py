@@ -39,7 +39,11 @@ def lyapunov_cmd(model, y0, periods, transient, out, as_json):
     res = lyapunov(model, list(y), periods=periods, transient=transient,
                    max_periods=max(periods, transient, 1))
     lle = float(res.exponents[0])
-    verdict = "chaotic (lle > 5e-3)" if lle > 5e-3 else "not chaotic"
+    status = {0: "ok", 1: "diverged", 2: "chattering"}.get(res.status, str(res.status))
+    if res.status != 0:  # an unfinished trajectory is not classified
+        verdict = f"unclassified: the trajectory {status}"
+    else:
+        verdict = "chaotic (lle > 5e-3)" if lle > 5e-3 else "not chaotic"
     data = {"model": model_dict(model), "y0": list(y), "exponents": res.exponents.tolist(),
             "lle": lle, "per_period": (res.exponents * res.period).tolist(),
             "sum_rule_error": res.sum_rule_error, "trace": res.trace, "periods": res.periods,
@@ -53,7 +57,6 @@ def lyapunov_cmd(model, y0, periods, transient, out, as_json):
                     history=res.history.tolist())
         atomic_write_json(out / "lyapunov.json", _jsonable(full))
         data["files"] = [str(out / "lyapunov.json")]
-    status = {0: "ok", 1: "diverged", 2: "chattering"}.get(res.status, str(res.status))
     text = "\n".join([
         f"Lyapunov exponents at {model_line(model)}",
         f"  lambda1 = {res.exponents[0]:+.6f}, lambda2 = {res.exponents[1]:+.6f} per unit tau "

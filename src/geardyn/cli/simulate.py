@@ -57,7 +57,8 @@ def simulate(model, y0, transient, periods, samples, section, out, progress, as_
     kinds = {}
     for k in tr.events[:, 3].astype(int):
         kinds[EVENT_NAMES.get(k, str(k))] = kinds.get(EVENT_NAMES.get(k, str(k)), 0) + 1
-    per = _period(pts)
+    failed = tr.status != 0 or st.status != 0  # diverged / chattering: not classified
+    per = None if failed else _period(pts)
     data = {"model": model_dict(model), "y0": list(y), "transient": transient,
             "periods": periods, "samples_per_period": samples, "status": tr.status,
             "y1_range": [float(tr.y[:, 0].min()), float(tr.y[:, 0].max())],
@@ -71,10 +72,15 @@ def simulate(model, y0, transient, periods, samples, section, out, progress, as_
         f"y1 in [{data['y1_range'][0]:.6g}, {data['y1_range'][1]:.6g}]",
         "  events: " + (", ".join(f"{v} {k}" for k, v in kinds.items()) or "none"),
         f"  Poincare section: {len(pts)} points, "
-        + (f"period {per}" if per else "no period <= 64 (quasi-periodic or chaotic)"),
+        + (f"the trajectory {_STATUS.get(max(tr.status, int(st.status)), 'failed')}, not "
+           f"classified" if failed else f"period {per}" if per else
+           "no period <= 64 (quasi-periodic or chaotic)"),
     ] + ([f"  files: {', '.join(data['files'])}"] if out is not None else []))
     emit(as_json, data, text)
     return 0 if tr.status == 0 else 1
+
+
+_STATUS = {1: "diverged", 2: "chattered (too many crossings in one step)"}
 
 
 def _period(pts, tol: float = 1e-6):
