@@ -25,6 +25,7 @@ The estimates are closed-form and cheap (no allocation): ``propagator_bytes`` fo
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import numbers
 import os
@@ -128,12 +129,12 @@ def _from_env(key: str):
     env, default = (ENV_MEMORY, DEFAULT_MAX_MEMORY) if key == "max_memory" else \
         (ENV_WORK, DEFAULT_MAX_WORK)
     raw = os.environ.get(env, "").strip()
-    if not raw:
-        return default
-    try:
-        return parse_size(raw, env) if key == "max_memory" else parse_work(raw, env)
-    except TypeError as exc:  # pragma: no cover - environment values are strings
-        raise ValueError(str(exc)) from None
+    return _parse_env(key, env, raw) if raw else default
+
+
+@functools.lru_cache(maxsize=16)
+def _parse_env(key: str, env: str, raw: str):
+    return parse_size(raw, env) if key == "max_memory" else parse_work(raw, env)
 
 
 #: the process-wide settings (assign to raise or lower a limit; ``None`` restores the default)
@@ -259,16 +260,18 @@ def check_model(model, n_steps: int | None = None, what: str = "") -> int:
 
 
 def check_run(model, states: int, periods: int, *, n_steps: int | None = None,
-              what: str = "the run", record_bytes: float = 0.0) -> int:
-    """Check a run of ``states`` trajectories over ``periods`` periods: the propagators, the
-    work ``states x periods x steps per period`` and ``record_bytes`` of results.  Returns the
-    steps per period."""
+              what: str = "the run", record_bytes: float = 0.0, steps: int | None = None) -> int:
+    """Check a run of ``states`` trajectories over ``periods`` periods: the propagators (unless
+    their ``steps`` per period are given, i.e. they exist already), the work
+    ``states x periods x steps per period`` and ``record_bytes`` of results.  Cheap (a few
+    comparisons) when within the limits.  Returns the steps per period."""
     check_count(periods, "periods")
-    n = check_model(model, n_steps)
-    check_work(float(states) * float(periods) * n,
-               f"{what} ({states} state{'' if states == 1 else 's'} x {periods} periods x "
-               f"{n} steps per period)")
-    if record_bytes:
+    n = check_model(model, n_steps) if steps is None else steps
+    work = float(states) * float(periods) * n
+    if work > settings.max_work:
+        check_work(work, f"{what} ({states} state{'' if states == 1 else 's'} x {periods} "
+                         f"periods x {n} steps per period)")
+    if record_bytes > settings.max_memory:
         check_memory(record_bytes, f"{what} (recorded results)")
     return n
 

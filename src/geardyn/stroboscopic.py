@@ -128,11 +128,10 @@ def strobe(model: GearModel, y0, periods: int = 1, *, monodromy: bool = False,
     if record > periods:
         raise ValueError(f"record must be <= periods ({periods}), got {record}")
     bound = _checks.as_positive(bound, "bound")
+    prop = propagators(model, n_steps)  # checks the size of its tables
     m = len(states)
-    limits.check_run(model, m, periods, n_steps=n_steps,
-                     what="strobe",
+    limits.check_run(model, m, periods, what="strobe", steps=prop.n_steps,
                      record_bytes=m * (16.0 * record + 16.0 + 32.0 + 8.0 * L.N_STATS))
-    prop = propagators(model, n_steps)
     y_end, poin, mono, st = strobe_batch(*prop.args, states, periods, record, bool(monodromy),
                                          bound)
     p = st[:, L.ST_P].astype(np.int64)
@@ -153,8 +152,8 @@ def map_orbit(model: GearModel, y0: np.ndarray, periods: int, *, monodromy: bool
     Returns the raw kernel tuple ``(y_end, jac, stats, log, poincare)``; used by shooting and
     continuation (which need the turning points for grazing distances).
     """
-    limits.check_run(model, 1, periods, n_steps=n_steps, what="the orbit map",
+    prop = propagators(model, n_steps)  # checks the size of its tables
+    limits.check_run(model, 1, periods, what="the orbit map", steps=prop.n_steps,
                      record_bytes=16.0 * periods + 32.0 * log_capacity)
-    prop = propagators(model, n_steps)
     return orbit_map(*prop.args, np.ascontiguousarray(y0, dtype=float), periods,
                      monodromy, bound, log_capacity)
