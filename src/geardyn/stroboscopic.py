@@ -72,7 +72,7 @@ def propagators(model: GearModel, n_steps: int | None = None) -> Propagators:
                                 f"the exact propagators at Omega = {model.Omega:g} ({n} steps "
                                 f"per period, Taylor degree {degree})")
             coef, endmap, h, tail = build_tables(params, n, degree)
-            if not np.isfinite(tail):
+            if not (np.isfinite(tail) and np.isfinite(endmap).all()):
                 raise ValueError(f"cannot build finite propagators for {model}: the Taylor "
                                  f"coefficients overflow (Omega = {model.Omega:g})")
             if tail <= TAIL_TOLERANCE:
