@@ -12,19 +12,28 @@ from . import basins as basins  # callable: geardyn.basins(model, window, resolu
 from . import continuation as continuation  # callable: geardyn.continuation(model, ...)
 from . import diagram as diagram  # bifurcation diagrams, census, planes, Figure 1 (study)
 from . import gears as gears  # physical front end: HelicalPair, OperatingPoint
+from . import models as models  # the model interface and the shipped models
 from .continuation import Branch, ContinuationOptions, SpecialPoint, follow_cascade
 from .diagram import bifurcation_diagram, parameter_plane
 from .floquet import escape_type, flip_test, fold_test, is_stable, multipliers, ns_test
+from .flow import FlowResult, FlowStats
+from .flow import lyapunov_flow as lyapunov_spectrum
 from .lyapunov import LyapunovResult, lyapunov  # the function shadows the submodule name
 from .model import PARAMETERS, GearModel
-from .reference import reference_map
-from .shooting import PeriodicOrbit, characterise, orbit_label, shoot
+from .reference import reference_flow, reference_map
+from .shooting import ModelOrbit, PeriodicOrbit, characterise, orbit_label, shoot
 from .stroboscopic import Propagators, StrobeResult, propagators, strobe
 from .trajectory import Trajectory, simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "models",
+    "FlowResult",
+    "FlowStats",
+    "ModelOrbit",
+    "lyapunov_spectrum",
+    "reference_flow",
     "basins",
     "Branch",
     "ContinuationOptions",

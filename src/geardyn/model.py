@@ -30,6 +30,8 @@ import numpy as np
 
 from ._checks import as_real
 from .kernels.layout import N_PARAMS, P_B, P_CHI, P_COSB, P_OMEGA, P_PHI, P_WE, P_WM, P_ZETA
+from .models.base import PiecewiseLinearModel
+from .models.gear_pair import GEAR_LABEL_EVENTS, gear_pair_field, gear_surfaces
 
 #: validation rules: field -> (predicate, rule text)
 _RULES = {
@@ -48,8 +50,11 @@ PARAMETERS = tuple(_RULES)
 
 
 @dataclass(frozen=True)
-class GearModel:
+class GearModel(PiecewiseLinearModel):
     """Dimensionless helical gear pair with backlash (seed, eq. of section 1.2; Table 1).
+
+    A ``geardyn.models.PiecewiseLinearModel`` (state ``(y1, y2)``, surfaces ``y1 = +-b``);
+    the analyses use a hand-unrolled fast path for it, tested against the generic one.
 
     Parameters
     ----------
@@ -72,6 +77,10 @@ class GearModel:
     Omega: float = 1.2
     phi: float = 0.0
 
+    dimension = 2
+    state_names = ("y1", "y2")
+    label_events = GEAR_LABEL_EVENTS
+
     def __post_init__(self):
         for name, (ok, rule) in _RULES.items():
             v = as_real(getattr(self, name), f"GearModel.{name}")
@@ -91,6 +100,15 @@ class GearModel:
             raise TypeError(f"unknown GearModel field(s) {sorted(unknown)}; "
                             f"fields are {list(PARAMETERS)}")
         return dataclasses.replace(self, **changes)
+
+    # -- the model interface -------------------------------------------------------------------
+    def surfaces(self):
+        return gear_surfaces(self.b)
+
+    def field(self, signs):
+        return gear_pair_field(signs, zeta=self.zeta, Wm=self.Wm, cos_beta=self.cos_beta,
+                               b=self.b, Omega=self.Omega, stiffness=((self.chi, 0.0),),
+                               error=((self.We, self.phi),))
 
     # -- derived quantities -------------------------------------------------------------------
     @property

@@ -106,3 +106,140 @@ def reference_map(model: GearModel, y0, periods: int = 1, *, rtol: float = 1e-12
             region = 1
         events.append((tau, bnd))
     return z[:2], z[2:].reshape(2, 2), events
+
+
+# -- any PiecewiseLinearModel ------------------------------------------------------------------
+def reference_flow(model, y0, periods: int = 1, *, rtol: float = 1e-12, atol: float = 1e-13,
+                   max_step: float | None = None, chatter_time: float = 1e-6):
+    """Map ``y0`` of any ``geardyn.models.PiecewiseLinearModel`` over ``periods`` periods with
+    solve_ivp (DOP853) and the variational equations, segment by segment.
+
+    A segment ends at the first point where a surface function leaves the region's side: the
+    dense output of every solver step is scanned at 16 interior points (so that short
+    excursions inside one step are found) and the crossing refined with ``brentq``.  At a
+    crossing the region's sign flips, or the reset (impact with restitution) is applied; the
+    state-transition matrix is multiplied by the saltation matrix
+    ``S = R + (f+ - R f-) n^T / (n . f-)``.  Impacts whose predicted remaining chatter time
+    ``2 v+ / (|a| (1 - r))`` is below ``chatter_time`` stick on the stop until the free field's
+    normal acceleration turns away from it.  Returns ``(y_end, monodromy, crossings (m, 2),
+    sticking phases)``, crossings per surface in direction -1 (column 0) and +1 (column 1).
+    """
+    desc = model.description
+    d, m = desc.d, desc.n_surfaces
+    t_end = periods * model.period
+    max_step = model.period / 256 if max_step is None else max_step
+    x = np.asarray(y0, dtype=float).copy()
+    phi = np.eye(d)
+    tau = 0.0
+    region = desc.region_of(x)
+    if region < 0:
+        raise ValueError(f"y0 = {x.tolist()} lies in a region the model does not declare")
+    crossings = np.zeros((m, 2), dtype=np.int64)
+    sticking = 0
+    flight = math.inf  # predicted flight time 2 v+ / |a| after an impact pressed into its stop
+
+    def field(r, t, state):
+        a = desc.field_at(r, t)
+        return a[:d, :d] @ state + a[:d, d]
+
+    while tau < t_end:
+        r = region
+        stuck = desc.stick_of[r, 0]
+        base = desc.stick_of[r, 2]
+        sg = desc.signs[base]
+        watched = [i for i in range(m) if i != stuck]
+
+        def rhs(t, z, r=r):
+            a = desc.field_at(r, t)
+            return np.concatenate((a[:d, :d] @ z[:d] + a[:d, d],
+                                   (a[:d, :d] @ z[d:].reshape(d, d)).ravel()))
+
+        def inside(ts, X, sg=sg, stuck=stuck, base=base, watched=watched, r=r):
+            """(len(watched) [+ 1], n) values, positive inside the region."""
+            s = desc.normals[watched] @ X[:d] - desc.offsets[watched][:, None]
+            vals = [np.where(sg[watched][:, None] > 0, s, -s)]
+            if stuck >= 0:
+                side = -1.0 if desc.stick_of[r, 1] == 0 else 1.0
+                jv = desc.reset_velocity[stuck]
+                acc = np.array([field(base, t, X[:d, q])[jv] for q, t in enumerate(ts)])
+                vals.append(-side * acc[None, :])  # pressing (stuck) while positive
+            return np.vstack(vals)
+
+        # after an impact pressed into its stop the next flight is short: resolve it first
+        t_stop = min(t_end, tau + 4.0 * flight)
+        sol = solve_ivp(rhs, (tau, t_stop), np.concatenate((x, phi.ravel())), method="DOP853",
+                        rtol=rtol, atol=atol, max_step=min(max_step, flight / 8),
+                        dense_output=True)
+        if not sol.success:
+            raise RuntimeError(f"solve_ivp failed: {sol.message}")
+        hit = _first_event(sol, inside)
+        if hit is None:
+            x = sol.y[:d, -1].copy()
+            phi = sol.y[d:, -1].reshape(d, d).copy()
+            tau, flight = t_stop, math.inf
+            continue
+        tau, which = hit
+        z = sol.sol(tau)
+        xm = z[:d].copy()
+        phi = z[d:].reshape(d, d).copy()
+        flight = math.inf
+        if which == len(watched):  # release from the stop
+            x, region = xm, base
+            continue
+        i = watched[which]
+        col = 0 if sg[i] < 0 else 1
+        crossings[i, 1 - col] += 1
+        fm = field(r, tau, xm)
+        R = np.eye(d)
+        xp = xm.copy()
+        e = desc.resets[i, col]
+        if e >= 0.0:
+            jv = desc.reset_velocity[i]
+            xp[jv] = -e * xm[jv]
+            R[jv, jv] = -e
+            rn = r
+            if desc.sticking[i, col, base] >= 0:
+                acc = sg[i] * field(r, tau, xp)[jv]
+                vplus = sg[i] * xp[jv]
+                if acc < 0.0 and (e == 0.0 or vplus <= 0.0 or (
+                        e < 1.0 and 2.0 * vplus < chatter_time * (-acc) * (1.0 - e))):
+                    xp[jv] = 0.0
+                    R[jv, jv] = 0.0
+                    rn = int(desc.sticking[i, col, base])
+                    sticking += 1
+                elif acc < 0.0:
+                    flight = 2.0 * vplus / -acc
+        else:
+            flipped = sg.copy()
+            flipped[i] = -flipped[i]
+            rn = int(desc.lookup[int(sum(1 << q for q in range(m) if flipped[q] > 0))])
+            if rn >= 0 and stuck >= 0:
+                rn = int(desc.sticking[stuck, desc.stick_of[r, 1], rn])
+            if rn < 0:
+                raise ValueError(f"reached an undeclared region at tau = {tau}")
+        fp = field(rn, tau, xp)
+        phi = (R + np.outer(fp - R @ fm, desc.normals[i]) / (desc.normals[i] @ fm)) @ phi
+        x, region = xp, rn
+    return x, phi, crossings, sticking
+
+
+def _first_event(sol, inside):
+    """Earliest ``(tau, index)`` at which a row of ``inside(ts, X)`` turns non-positive after
+    being positive, scanning each solver step of ``sol`` at 16 interior points; refined with
+    ``brentq``.  None if no row does."""
+    ts = sol.t
+    for a in range(len(ts) - 1):
+        grid = np.linspace(ts[a], ts[a + 1], 17)
+        vals = inside(grid, sol.sol(grid))
+        out = (vals[:, 1:] <= 0.0) & (vals[:, :-1] > 0.0)
+        if not out.any():
+            continue
+        q = int(np.flatnonzero(out.any(axis=0))[0])
+        best = None
+        for j in np.flatnonzero(out[:, q]):
+            t = brentq(lambda t, j=j: inside(np.array([t]), sol.sol(np.array([t])))[j, 0],
+                       grid[q], grid[q + 1], xtol=1e-15, rtol=1e-15)
+            if best is None or t < best[0]:
+                best = (t, int(j))
+        return best
+    return None

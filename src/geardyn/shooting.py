@@ -14,6 +14,7 @@ import numpy as np
 
 from . import _checks
 from .floquet import is_stable, multipliers
+from .flow import STATUS_TEXT, as_model_states, orbit_flow, require_pwl_model
 from .kernels import layout as L
 from .model import GearModel
 from .stroboscopic import DEFAULT_BOUND, map_orbit
@@ -117,8 +118,12 @@ def shoot(model: GearModel, guess, period: int = 1, *, tol: float = 1e-11,
     Damped Newton on ``P^n(y) - y = 0`` with Jacobian ``M - I``.  Converged when
     ``|G|_inf <= tol (1 + |y|_inf)``.  The returned orbit always carries the status
     (``converged``, ``iterations``, ``residual``, ``message``); when not converged, its other
-    fields describe the last iterate.
+    fields describe the last iterate.  Any ``geardyn.models.PiecewiseLinearModel`` other than
+    ``GearModel`` is shot on the generic flow and gives a ``ModelOrbit``.
     """
+    if not isinstance(model, GearModel):
+        return shoot_model(model, guess, period, tol=tol, max_iter=max_iter, bound=bound,
+                           n_steps=n_steps)
     _checks.require_model(model)
     y, single = _checks.as_states(guess, "guess")
     if not single:
@@ -137,6 +142,20 @@ def shoot(model: GearModel, guess, period: int = 1, *, tol: float = 1e-11,
     if status != L.STATUS_OK:
         return characterise(model, y, period, converged=False, iterations=0,
                             residual=float("inf"), message=_status_text(status), n_steps=n_steps)
+    y, norm, converged, message, it = newton_fixed_point(residual_of, y, g, jac, tol, max_iter)
+    return characterise(model, y, period, converged=converged, iterations=it, residual=norm,
+                        message=message, n_steps=n_steps)
+
+
+def newton_fixed_point(residual_of, y, g, jac, tol, max_iter):
+    """Damped Newton on ``G(y) = P^n(y) - y`` with Jacobian ``M - I`` (any dimension).
+
+    ``residual_of(y) -> (G, M, status)`` (status 0 when the map completed); ``g``, ``jac`` are
+    its values at the start ``y``.  Steps are halved until ``|G|_inf`` decreases.  Returns
+    ``(y, |G|_inf, converged, message, iterations)``; converged when
+    ``|G|_inf <= tol (1 + |y|_inf)``.
+    """
+    d = len(y)
     norm = float(np.max(np.abs(g)))
     message = f"no convergence in {max_iter} iterations"
     converged = False
@@ -145,8 +164,8 @@ def shoot(model: GearModel, guess, period: int = 1, *, tol: float = 1e-11,
         if norm <= tol * (1.0 + float(np.max(np.abs(y)))):
             converged, message, it = True, "converged", it - 1
             break
-        a = jac - np.eye(2)
-        if abs(np.linalg.det(a)) < 1e-14 * max(1.0, np.abs(a).max() ** 2):
+        a = jac - np.eye(d)
+        if abs(np.linalg.det(a)) < 1e-14 * max(1.0, np.abs(a).max() ** d):
             message = "singular Jacobian M - I (multiplier at +1)"
             break
         dy = np.linalg.solve(a, -g)
@@ -154,7 +173,7 @@ def shoot(model: GearModel, guess, period: int = 1, *, tol: float = 1e-11,
         while True:
             y_try = y + lam * dy
             g_try, jac_try, status = residual_of(y_try)
-            n_try = float(np.max(np.abs(g_try))) if status == L.STATUS_OK else float("inf")
+            n_try = float(np.max(np.abs(g_try))) if status == 0 else float("inf")
             if n_try < (1.0 - 0.25 * lam) * norm or (n_try < norm and lam < 1.0 / 64):
                 break
             lam *= 0.5
@@ -170,8 +189,7 @@ def shoot(model: GearModel, guess, period: int = 1, *, tol: float = 1e-11,
     else:
         if norm <= tol * (1.0 + float(np.max(np.abs(y)))):
             converged, message = True, "converged"
-    return characterise(model, y, period, converged=converged, iterations=it, residual=norm,
-                        message=message, n_steps=n_steps)
+    return y, norm, converged, message, it
 
 
 def _status_text(status: int) -> str:
@@ -180,3 +198,95 @@ def _status_text(status: int) -> str:
     if status == L.STATUS_EVENT_OVERFLOW:
         return "chattering: too many crossings in one step"
     return f"kernel status {status}"
+
+
+# -- any PiecewiseLinearModel ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class ModelOrbit:
+    """A fixed point of ``P^n`` of any model and what characterises it.
+
+    label : ``"n-c1-c2-..."`` with the counts of the model's ``label_events`` over the n
+        periods, prefixed with "U" when unstable; "diverged" etc. when the map failed.
+    crossings (m, 2) : crossings of every surface in direction -1 / +1 (impacts included).
+    grazing (m,) : ``n_i . x - c_i`` at the turning point nearest to each surface (continuous
+        through grazing, zero at grazing; 1e300 when the surface function has none).
+    s_min, s_max (m,) : extrema of the surface functions; sticking, chatter_cut : sticking
+        phases entered and chatter sequences cut over the n periods.
+    """
+
+    model: object
+    y0: np.ndarray
+    period: int
+    monodromy: np.ndarray
+    multipliers: np.ndarray
+    stable: bool
+    label: str
+    crossings: np.ndarray
+    grazing: np.ndarray
+    s_min: np.ndarray
+    s_max: np.ndarray
+    sticking: int
+    chatter_cut: int
+    converged: bool
+    iterations: int
+    residual: float
+    message: str
+    status: int = 0
+
+
+def model_label(model, period: int, stats, stable: bool) -> str:
+    """``"n-c1-c2-..."`` (``U`` prefix when unstable) from the model's label events."""
+    counts = stats.label_counts(model.description.label_events)
+    return ("" if stable else "U") + "-".join(str(int(c)) for c in (period, *counts))
+
+
+def characterise_model(model, y0, period: int, *, converged=True, iterations=0, residual=0.0,
+                       message="", n_steps=None) -> ModelOrbit:
+    """Multipliers, label, crossings and grazing data of the (assumed periodic) orbit from y0."""
+    y0 = np.asarray(y0, dtype=float)
+    _, jac, stats, _, _ = orbit_flow(model, y0, period, monodromy=True, log_capacity=0,
+                                     n_steps=n_steps)
+    status = int(stats.status)
+    ok = status == 0
+    mults = multipliers(jac) if ok else np.full(len(y0), complex(np.nan, np.nan))
+    stable = bool(ok and is_stable(mults))
+    if not ok:
+        text = STATUS_TEXT.get(status, f"kernel status {status}")
+        message = f"{message}; {text}" if message and text not in message else (message or text)
+    return ModelOrbit(model=model, y0=y0.copy(), period=period,
+                      monodromy=jac if ok else np.full_like(jac, np.nan), multipliers=mults,
+                      stable=stable,
+                      label=model_label(model, period, stats, stable) if ok else "failed",
+                      crossings=stats.crossings, grazing=stats.grazing, s_min=stats.s_min,
+                      s_max=stats.s_max, sticking=int(stats.sticking),
+                      chatter_cut=int(stats.chatter_cut), converged=converged and ok,
+                      iterations=iterations, residual=residual if ok else float("inf"),
+                      message=message, status=status)
+
+
+def shoot_model(model, guess, period: int = 1, *, tol: float = 1e-11, max_iter: int = 60,
+                bound: float = DEFAULT_BOUND, n_steps: int | None = None) -> ModelOrbit:
+    """``shoot`` for any ``PiecewiseLinearModel``: damped Newton on ``P^n(y) - y`` with the exact
+    monodromy (saltation matrices of crossings and impacts included)."""
+    require_pwl_model(model)
+    y, single = as_model_states(model, guess, "guess")
+    if not single:
+        raise ValueError(f"guess must be one state of shape ({model.dimension},), got shape "
+                         f"{np.shape(guess)}")
+    y = y[0]
+    period = _checks.as_count(period, "period", 1)
+    tol = _checks.as_positive(tol, "tol")
+    max_iter = _checks.as_count(max_iter, "max_iter", 1)
+
+    def residual_of(state):
+        x, jac, stats, _, _ = orbit_flow(model, state, period, monodromy=True, bound=bound,
+                                         log_capacity=0, n_steps=n_steps)
+        return x - state, jac, int(stats.status)
+
+    g, jac, status = residual_of(y)
+    if status != 0:
+        return characterise_model(model, y, period, converged=False, residual=float("inf"),
+                                  message=STATUS_TEXT.get(status, ""), n_steps=n_steps)
+    y, norm, converged, message, it = newton_fixed_point(residual_of, y, g, jac, tol, max_iter)
+    return characterise_model(model, y, period, converged=converged, iterations=it,
+                              residual=norm, message=message, n_steps=n_steps)

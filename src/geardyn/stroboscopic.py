@@ -13,6 +13,7 @@ from functools import lru_cache
 import numpy as np
 
 from . import _checks, limits
+from .flow import strobe_flow
 from .kernels import layout as L
 from .kernels.periodmap import orbit_map, strobe_batch
 from .kernels.tables import build_tables
@@ -120,7 +121,12 @@ def strobe(model: GearModel, y0, periods: int = 1, *, monodromy: bool = False,
     With ``monodromy=True`` the product of the state-transition matrices (the Jacobian of
     ``P^periods``) is returned as well.  ``record`` keeps the states after each of the last
     ``record`` periods.  Trajectories leaving ``|y1|, |y2| <= bound`` are flagged divergent.
+    Any ``geardyn.models.PiecewiseLinearModel`` other than ``GearModel`` runs on the generic
+    flow (``geardyn.flow.strobe_flow``) and gives a ``FlowResult``.
     """
+    if not isinstance(model, GearModel):
+        return strobe_flow(model, y0, periods, monodromy=monodromy, record=record, bound=bound,
+                           n_steps=n_steps)
     _checks.require_model(model)
     states, single = _checks.as_states(y0)
     periods = _checks.as_count(periods, "periods", 1)

@@ -13,11 +13,11 @@ import hashlib
 from pathlib import Path
 
 
-def _drop_stale_numba_cache(here: Path = Path(__file__).parent) -> None:
+def _drop_stale_numba_cache(here: Path = Path(__file__).parent, extra=()) -> None:
     """Delete numba's cached kernels under ``here/__pycache__`` unless the stored digest of the
-    sources in ``here`` matches."""
+    sources in ``here`` (and in the folders ``extra`` whose functions they inline) matches."""
     digest = hashlib.sha256()
-    for src in sorted(here.glob("*.py")):
+    for src in [f for folder in (here, *extra) for f in sorted(folder.glob("*.py"))]:
         digest.update(src.name.encode())
         digest.update(src.read_bytes())
     cache = here / "__pycache__"

@@ -1,0 +1,215 @@
+"""The exact flow of any ``PiecewiseLinearModel``: propagator tables, the stroboscopic map,
+dense trajectories and the Lyapunov spectrum, on the generic kernels ``geardyn.kernels.pwl``.
+
+``flow_tables(model)`` builds (and caches) the kernel tuple from the model's description;
+``strobe_flow``, ``orbit_flow``, ``sample_flow`` and ``lyapunov_flow`` are the front ends the
+public analyses (``geardyn.strobe``, ``shoot``, ``simulate``, ``lyapunov``) call for every model
+that has no hand-written fast path.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from . import _checks
+from .kernels.pwl import flow as K
+from .kernels.pwl.tables import build_rates, build_tables
+from .models.base import Description, PiecewiseLinearModel
+
+#: largest grid step (in tau), fewest steps per period, Taylor degrees tried, tail tolerance
+MAX_STEP = 0.25
+MIN_STEPS = 16
+TAYLOR_DEGREES = (12, 14, 16, 18, 20, 24, 28)
+TAIL_TOLERANCE = 1e-16
+DEFAULT_BOUND = 1e6
+
+STATUS_TEXT = {
+    K.STATUS_OK: "ok",
+    K.STATUS_DIVERGENT: "trajectory diverged",
+    K.STATUS_EVENT_OVERFLOW: "too many events in one step",
+    K.STATUS_FORBIDDEN: "reached a region the model does not declare",
+}
+
+
+def require_pwl_model(model) -> PiecewiseLinearModel:
+    if not isinstance(model, PiecewiseLinearModel):
+        raise TypeError("model must be a geardyn.models.PiecewiseLinearModel (or GearModel), got "
+                        f"{type(model).__name__}")
+    return model
+
+
+@dataclass(frozen=True, eq=False)
+class FlowTables:
+    """The kernel tuple ``P`` of a model on ``n_steps`` steps per period (see
+    ``geardyn.kernels.pwl.flow``) and the description it was built from."""
+
+    model: PiecewiseLinearModel
+    description: Description
+    P: tuple
+    n_steps: int
+    degree: int
+    tail: float
+
+
+def default_steps(model) -> int:
+    return max(MIN_STEPS, math.ceil(model.period / MAX_STEP))
+
+
+@lru_cache(maxsize=64)
+def flow_tables(model: PiecewiseLinearModel, n_steps: int | None = None) -> FlowTables:
+    """Build (and cache) the exact step propagators of every region of ``model``; the lowest
+    Taylor degree whose tail is below ``TAIL_TOLERANCE`` is used, else the step count doubles."""
+    require_pwl_model(model)
+    desc = model.description
+    n = default_steps(model) if n_steps is None else _checks.as_count(n_steps, "n_steps", 2)
+    harm = np.ascontiguousarray(desc.harmonics)
+    while True:
+        for degree in TAYLOR_DEGREES:
+            coef, endmap, h, tail = build_tables(harm, desc.Omega, n, degree)
+            if tail <= TAIL_TOLERANCE:
+                break
+        else:
+            if n > 1_000_000:
+                raise ValueError(f"cannot build accurate propagators for {model}: Taylor tail "
+                                 f"{tail:.2e} on {n} steps per period")
+            n *= 2
+            continue
+        break
+    rates = build_rates(harm, desc.normals, desc.Omega, n)
+    signs_all = np.ascontiguousarray(desc.signs[desc.stick_of[:, 2]])
+    P = (coef, endmap, rates, desc.normals, desc.offsets, desc.lookup, signs_all, harm,
+         desc.resets, desc.reset_velocity, desc.sticking, desc.stick_of,
+         np.array([h, desc.Omega]))
+    return FlowTables(model, desc, P, n, degree, float(tail))
+
+
+# -- statistics -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class FlowStats:
+    """Per-trajectory statistics over the mapped periods (leading batch axis for batches).
+
+    crossings (..., m, 2): crossings of surface i in direction -1 (column 0) and +1 (column 1),
+        impacts included; s_min, s_max (..., m): extrema of ``n_i . x - c_i`` (step ends and
+        exact turning points); grazing (..., m): ``n_i . x - c_i`` at the turning point of that
+        surface function nearest to the surface (1e300 if none); sticking (...): sticking phases
+        entered; chatter_cut (...): chatter sequences cut; status (...): 0 ok, 1 divergent,
+        2 event overflow, 3 undeclared region.
+    """
+
+    crossings: np.ndarray
+    s_min: np.ndarray
+    s_max: np.ndarray
+    grazing: np.ndarray
+    sticking: np.ndarray
+    chatter_cut: np.ndarray
+    status: np.ndarray
+
+    @classmethod
+    def from_kernel(cls, st: np.ndarray, m: int) -> FlowStats:
+        st = np.asarray(st)
+        lead = st.shape[:-1]
+        return cls(crossings=st[..., : 2 * m].reshape(*lead, m, 2).astype(np.int64),
+                   s_min=st[..., 2 * m: 3 * m], s_max=st[..., 3 * m: 4 * m],
+                   grazing=st[..., 4 * m: 5 * m],
+                   sticking=st[..., 5 * m].astype(np.int64),
+                   chatter_cut=st[..., 5 * m + 1].astype(np.int64),
+                   status=st[..., 5 * m + 3].astype(np.int64))
+
+    def label_counts(self, events) -> tuple:
+        """The counts of the ``(surface, direction)`` label events (batch: arrays)."""
+        return tuple(self.crossings[..., i, 1 if direction > 0 else 0] for i, direction in events)
+
+
+@dataclass(frozen=True)
+class FlowResult:
+    """Result of ``strobe_flow``: end states ``y``, Poincaré points ``poincare`` (last
+    ``record`` periods), ``monodromy`` (or None) and ``stats`` (:class:`FlowStats`)."""
+
+    y: np.ndarray
+    poincare: np.ndarray
+    monodromy: np.ndarray | None
+    stats: FlowStats
+
+    @property
+    def status(self):
+        return self.stats.status
+
+
+def as_model_states(model, y0, name="y0"):
+    """States of shape (d,) or (n, d) for ``model`` (float64, finite, C-contiguous)."""
+    d = model.dimension
+    if np.iscomplexobj(np.asarray(y0)):
+        raise TypeError(f"{name} must be real, got complex values")
+    try:
+        arr = np.asarray(y0, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be an array of floats of shape ({d},) or (n, {d}), got "
+                        f"{y0!r}") from exc
+    single = arr.ndim == 1
+    if single:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != d or arr.shape[0] < 1:
+        raise ValueError(f"{name} must have shape ({d},) or (n, {d}) for the {d}-state "
+                         f"{type(model).__name__}, got shape {np.shape(y0)}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite")
+    return np.ascontiguousarray(arr), single
+
+
+def strobe_flow(model, y0, periods: int = 1, *, monodromy: bool = False, record: int = 0,
+                bound: float = DEFAULT_BOUND, n_steps: int | None = None) -> FlowResult:
+    """The stroboscopic map ``P^periods`` of any model, exactly, for one state or a batch."""
+    require_pwl_model(model)
+    states, single = as_model_states(model, y0)
+    periods = _checks.as_count(periods, "periods", 1)
+    record = _checks.as_count(record, "record", 0)
+    if record > periods:
+        raise ValueError(f"record must be <= periods ({periods}), got {record}")
+    bound = _checks.as_positive(bound, "bound")
+    tab = flow_tables(model, n_steps)
+    y, poin, mono, st = K.strobe_batch(tab.P, states, periods, record, bool(monodromy), bound)
+    stats = FlowStats.from_kernel(st[0] if single else st, tab.description.n_surfaces)
+    if single:
+        return FlowResult(y[0], poin[0], mono[0] if monodromy else None, stats)
+    return FlowResult(y, poin, mono if monodromy else None, stats)
+
+
+def orbit_flow(model, y0, periods: int, *, monodromy: bool = True, bound: float = DEFAULT_BOUND,
+               log_capacity: int = 4096, n_steps: int | None = None):
+    """One trajectory over ``periods`` periods with its event log:
+    ``(y_end, jac, FlowStats, log, poincare)``; log rows ``(tau, kind, surface, rate, x...)``
+    with the ``EV_*`` kinds of ``geardyn.kernels.pwl.flow``."""
+    tab = flow_tables(model, n_steps)
+    x, jac, st, log, poin, _ = K.orbit_map(tab.P, np.ascontiguousarray(y0, dtype=float),
+                                           int(periods), bool(monodromy), float(bound),
+                                           int(log_capacity))
+    return x, jac, FlowStats.from_kernel(st, tab.description.n_surfaces), log, poin
+
+
+def sample_flow(model, y0, periods: int, *, bound: float = DEFAULT_BOUND,
+                log_capacity: int = 4096, n_steps: int | None = None):
+    """Exact states at every grid point: ``(tau, states, n_done, FlowStats, log)``."""
+    tab = flow_tables(model, n_steps)
+    states, n_done, st, log = K.sample_trajectory(tab.P, np.ascontiguousarray(y0, dtype=float),
+                                                  int(periods), float(bound), int(log_capacity))
+    tau = np.arange(states.shape[0]) * tab.P[12][0]
+    return tau, states, int(n_done), FlowStats.from_kernel(st, tab.description.n_surfaces), log
+
+
+def lyapunov_flow(model, y0, periods: int = 2000, transient: int = 500, *,
+                  bound: float = DEFAULT_BOUND, n_steps: int | None = None):
+    """All d Lyapunov exponents (per unit tau) of the trajectory from ``y0``:
+    ``(exponents sorted decreasing, status)``."""
+    require_pwl_model(model)
+    states, single = as_model_states(model, y0)
+    if not single:
+        raise ValueError(f"y0 must be one state of shape ({model.dimension},)")
+    periods = _checks.as_count(periods, "periods", 1)
+    transient = _checks.as_count(transient, "transient", 0)
+    tab = flow_tables(model, n_steps)
+    ex, status = K.lyapunov_spectrum(tab.P, states[0], transient, periods, float(bound))
+    return np.sort(ex)[::-1], int(status)

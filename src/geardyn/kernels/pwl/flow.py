@@ -1,0 +1,854 @@
+"""The exact flow of a forced piecewise-linear model: steps, events, periods, batches.
+
+Kernel tuple ``P`` (built by ``geardyn.flow.kernel_tuple``)::
+
+    P = (coef, endmap, rates, normals, offsets, lookup, signs, harm, resets, rvel,
+         stick_map, stick_of, hw)
+
+``coef``/``endmap`` are the step propagators of every region (``tables.build_tables``), ``rates``
+the surface rates at the grid points, ``normals`` (m, d) / ``offsets`` (m,) the surfaces
+``n_i . x = c_i``; ``lookup`` maps a sign code to a region, ``signs`` (R, m) the regions' sign
+vectors (sticking regions carry their base region's); ``harm`` the fields' harmonics;
+``resets`` (m, 2) the restitution on reaching surface i from side -1 (column 0) or +1 (column 1),
+-1 where none; ``rvel`` (m,) the velocity coordinate ``n_i . x'``; ``stick_map`` (m, 2, R_free)
+the sticking region entered from a base region (-1: no sticking); ``stick_of`` (R, 3) for each
+region (surface, column, base region) of its stop, surface -1 for a free region; ``hw`` = (h,
+Omega).
+
+A step that stays in its region, keeps the sign of every surface rate ``n_i . x'`` and whose
+cubic Hermite interpolant of ``n_i . x`` hides no pair of turning points is one exact affine
+map.  Any other step is resolved exactly (``resolve_step``): on the virtual-state polynomial
+``x(theta) = Phi_r(theta) w + c_r(theta)`` the turning points of every surface function
+``s_i = n_i . x - c_i`` and its crossings are roots found by safeguarded Newton; the earliest
+event is applied and the step goes on.  At a crossing the state-transition matrix jumps by the
+saltation matrix
+
+    S = R + (f+ - R f-) n_i^T / (n_i . f-),
+
+with ``R`` the reset's matrix (identity without reset, ``I - (1 + r) e_v e_v^T`` for an impact
+with restitution ``r``).  Complete chatter is cut when the predicted remaining chatter time
+``2 v+ / (|a| (1 - r))`` (post-impact normal velocity ``v+``, normal acceleration ``a``
+pressing into the stop) is below ``CHATTER_TIME``: the state then sticks on the stop (a
+constrained region whose stop position and normal velocity stay fixed) until the normal
+acceleration of the free field, ``a(tau)``, turns away from the stop; that release time is a
+root of ``a`` located by bracketing on 8 sub-intervals per step and the Illinois method.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+MAX_EVENTS_PER_STEP = 4096
+CHATTER_TIME = 1e-6
+#: after a turning point of a surface function the next one is sought from this theta later
+TURNING_GAP = 1e-7
+NO_TURNING_POINT = 1e300
+
+STATUS_OK = 0
+STATUS_DIVERGENT = 1
+STATUS_EVENT_OVERFLOW = 2
+STATUS_FORBIDDEN = 3
+
+EV_TURNING = 0
+EV_CROSSING = 1
+EV_IMPACT = 2
+EV_STICK = 3
+EV_RELEASE = 4
+EV_CHATTER_CUT = 5
+
+
+# -- statistics layout (m surfaces) -------------------------------------------------------------
+@njit(cache=True)
+def n_stats(m):
+    """Length of the statistics vector: crossings (2m: surface i, direction -/+), s_min (m),
+    s_max (m), grazing distance (m), sticking phases, chatter cuts, log count, status."""
+    return 5 * m + 4
+
+
+@njit(cache=True)
+def st_cross(i, direction):
+    return 2 * i + (1 if direction > 0 else 0)
+
+
+@njit(cache=True)
+def st_smin(m, i):
+    return 2 * m + i
+
+
+@njit(cache=True)
+def st_smax(m, i):
+    return 3 * m + i
+
+
+@njit(cache=True)
+def st_graze(m, i):
+    return 4 * m + i
+
+
+@njit(cache=True)
+def st_stick(m):
+    return 5 * m
+
+
+@njit(cache=True)
+def st_chatter(m):
+    return 5 * m + 1
+
+
+@njit(cache=True)
+def st_nlog(m):
+    return 5 * m + 2
+
+
+@njit(cache=True)
+def st_status(m):
+    return 5 * m + 3
+
+
+# -- small dense helpers --------------------------------------------------------------------------
+@njit(cache=True)
+def surface_value(normals, offsets, i, x):
+    acc = -offsets[i]
+    for p in range(x.shape[0]):
+        acc += normals[i, p] * x[p]
+    return acc
+
+
+@njit(cache=True)
+def region_of(P, x):
+    """Region of state ``x`` (a state on a surface belongs to its -1 side); -1 if undeclared."""
+    normals = P[3]
+    code = 0
+    for i in range(normals.shape[0]):
+        if surface_value(normals, P[4], i, x) > 0.0:
+            code += 1 << i
+    return P[5][code]
+
+
+@njit(cache=True)
+def field_value(harm, r, omega, tau, x, out):
+    """``out = A_r(tau) x + g_r(tau)``."""
+    K = harm.shape[1]
+    d = x.shape[0]
+    for i in range(d):
+        out[i] = 0.0
+    for q in range(K):
+        c = math.cos(q * omega * tau)
+        s = math.sin(q * omega * tau)
+        for i in range(d):
+            acc = c * harm[r, q, 0, i, d] + s * harm[r, q, 1, i, d]
+            for j in range(d):
+                acc += (c * harm[r, q, 0, i, j] + s * harm[r, q, 1, i, j]) * x[j]
+            out[i] += acc
+
+
+@njit(cache=True)
+def affine_at(coef, k, r, th, out):
+    """``out`` (d, d + 1) = ``[Phi_r(th) | c_r(th)]`` of step ``k``."""
+    nc = coef.shape[2]
+    d = coef.shape[3]
+    D = d + 1
+    for i in range(d):
+        for j in range(D):
+            acc = 0.0
+            for n in range(nc - 1, -1, -1):
+                acc = acc * th + coef[k, r, n, i, j]
+            out[i, j] = acc
+
+
+@njit(cache=True)
+def apply_affine(a, w, out):
+    d = w.shape[0]
+    for i in range(d):
+        acc = a[i, d]
+        for j in range(d):
+            acc += a[i, j] * w[j]
+        out[i] = acc
+
+
+@njit(cache=True)
+def solve_in_place(a, b):
+    """Solve ``a X = b`` (a: d x d, b: d x c) by Gaussian elimination with partial pivoting;
+    ``b`` is overwritten with X, ``a`` destroyed."""
+    d = a.shape[0]
+    c = b.shape[1]
+    for col in range(d):
+        piv = col
+        for i in range(col + 1, d):
+            if abs(a[i, col]) > abs(a[piv, col]):
+                piv = i
+        if piv != col:
+            for j in range(d):
+                a[col, j], a[piv, j] = a[piv, j], a[col, j]
+            for j in range(c):
+                b[col, j], b[piv, j] = b[piv, j], b[col, j]
+        inv = 1.0 / a[col, col]
+        for i in range(col + 1, d):
+            f = a[i, col] * inv
+            if f != 0.0:
+                for j in range(col, d):
+                    a[i, j] -= f * a[col, j]
+                for j in range(c):
+                    b[i, j] -= f * b[col, j]
+    for i in range(d - 1, -1, -1):
+        for j in range(c):
+            acc = b[i, j]
+            for p in range(i + 1, d):
+                acc -= a[i, p] * b[p, j]
+            b[i, j] = acc / a[i, i]
+
+
+@njit(cache=True)
+def hermite_vertex(ya, da, yb, db, dt):
+    """Fraction in (0, 1) of the interval where the cubic Hermite interpolant (values ``ya``,
+    ``yb``, derivatives ``da``, ``db`` per unit time, interval length ``dt``) has its derivative
+    extremum, when that extremum has the opposite sign of ``da`` although ``db`` has the sign of
+    ``da`` (two hidden turning points); -1 otherwise."""
+    m0 = dt * da
+    m1 = dt * db
+    qa = 6.0 * ya + 3.0 * m0 - 6.0 * yb + 3.0 * m1
+    qb = -6.0 * ya - 4.0 * m0 + 6.0 * yb - 2.0 * m1
+    if qa == 0.0:
+        return -1.0
+    tv = -qb / (2.0 * qa)
+    if tv <= 0.0 or tv >= 1.0:
+        return -1.0
+    dv = m0 - qb * qb / (4.0 * qa)
+    if (dv < 0.0) != (m0 < 0.0):
+        return tv
+    return -1.0
+
+
+# -- polynomials of the surface functions ---------------------------------------------------------
+@njit(cache=True)
+def surface_coefs(coef, k, r, w, normals, offsets, sc):
+    """``sc[i, n]``: theta^n coefficient of ``s_i(theta) = n_i . x(theta) - c_i``."""
+    nc = coef.shape[2]
+    d = w.shape[0]
+    m = normals.shape[0]
+    for i in range(m):
+        for n in range(nc):
+            acc = 0.0
+            for p in range(d):
+                np_ = normals[i, p]
+                if np_ != 0.0:
+                    row = coef[k, r, n, p, d]
+                    for j in range(d):
+                        row += coef[k, r, n, p, j] * w[j]
+                    acc += np_ * row
+            sc[i, n] = acc
+        sc[i, 0] -= offsets[i]
+
+
+@njit(cache=True)
+def peval(sc, i, q, t):
+    """Value and derivative at ``t`` of the q-th theta-derivative (q = 0 or 1) of ``s_i``."""
+    nc = sc.shape[1]
+    v = 0.0
+    dv = 0.0
+    for j in range(nc - 1 - q, -1, -1):
+        b = sc[i, j + q] * (j + 1 if q == 1 else 1)
+        dv = dv * t + v
+        v = v * t + b
+    return v, dv
+
+
+@njit(cache=True)
+def proot(sc, i, q, ta, tb, fa, fb):
+    """Root in [ta, tb] of the q-th derivative of ``s_i`` given bracketing values ``fa``, ``fb``
+    of opposite signs: Newton from the secant estimate, safeguarded by bisection."""
+    if fb == 0.0:
+        return tb
+    lo = ta
+    hi = tb
+    flo = fa
+    t = ta + (tb - ta) * fa / (fa - fb)
+    for _ in range(80):
+        f, df = peval(sc, i, q, t)
+        if f == 0.0:
+            return t
+        if (f < 0.0) == (flo < 0.0):
+            lo = t
+            flo = f
+        else:
+            hi = t
+        tn = t - f / df if df != 0.0 else 0.5 * (lo + hi)
+        if not (lo < tn < hi):
+            tn = 0.5 * (lo + hi)
+        if abs(tn - t) <= 1e-15 or hi - lo <= 1e-15:
+            return tn
+        t = tn
+    return t
+
+
+@njit(cache=True)
+def flipped_code(signs, r, i):
+    """Sign code of region ``r`` with the sign of surface ``i`` flipped."""
+    code = 0
+    for q in range(signs.shape[1]):
+        sq = signs[r, q] if q != i else -signs[r, q]
+        if sq > 0:
+            code += 1 << q
+    return code
+
+
+@njit(cache=True)
+def outside(sign, s):
+    """True if the surface value ``s`` lies beyond the side ``sign`` of the current region."""
+    return s <= 0.0 if sign > 0 else s > 0.0
+
+
+# -- release of a sticking phase ------------------------------------------------------------------
+@njit(cache=True)
+def release_function(P, k, r, w, tau0, t, xs, fs):
+    """``sigma a(tau)``: the free field's normal acceleration at the stuck state, signed so that
+    it is positive when it pulls away from the stop (release)."""
+    coef = P[0]
+    stick_of = P[11]
+    i = stick_of[r, 0]
+    sign = -1.0 if stick_of[r, 1] == 0 else 1.0
+    nc = coef.shape[2]
+    d = w.shape[0]
+    for a in range(d):
+        acc = 0.0
+        for n in range(nc - 1, -1, -1):
+            row = coef[k, r, n, a, d]
+            for j in range(d):
+                row += coef[k, r, n, a, j] * w[j]
+            acc = acc * t + row
+        xs[a] = acc
+    field_value(P[7], stick_of[r, 2], P[12][1], tau0 + t * P[12][0], xs, fs)
+    return sign * fs[P[9][i]]
+
+
+@njit(cache=True)
+def release_time(P, k, r, w, tau0, ta, tb, xs, fs):
+    """First time in (ta, tb] where the release function turns positive, or -1."""
+    ga = release_function(P, k, r, w, tau0, ta, xs, fs)
+    n_sub = 8
+    for j in range(1, n_sub + 1):
+        t = ta + (tb - ta) * j / n_sub
+        g = release_function(P, k, r, w, tau0, t, xs, fs)
+        if g > 0.0:
+            if ga > 0.0:
+                return ta
+            # Illinois method on [t_prev, t]
+            lo = ta + (tb - ta) * (j - 1) / n_sub
+            hi = t
+            flo = ga
+            fhi = g
+            side = 0
+            for _ in range(100):
+                tm = (lo * fhi - hi * flo) / (fhi - flo)
+                if not (lo <= tm <= hi):
+                    tm = 0.5 * (lo + hi)
+                fm = release_function(P, k, r, w, tau0, tm, xs, fs)
+                if fm > 0.0:
+                    hi = tm
+                    fhi = fm
+                    if side == 1:
+                        flo *= 0.5
+                    side = 1
+                else:
+                    lo = tm
+                    flo = fm
+                    if side == -1:
+                        fhi *= 0.5
+                    side = -1
+                if hi - lo <= 1e-15:
+                    break
+            return hi
+        ga = g
+    return -1.0
+
+
+@njit(cache=True)
+def log_event(st, log, m, tau, kind, surface, rate, x):
+    n = int(st[st_nlog(m)])
+    if n < log.shape[0]:
+        log[n, 0] = tau
+        log[n, 1] = kind
+        log[n, 2] = surface
+        log[n, 3] = rate
+        for a in range(x.shape[0]):
+            log[n, 4 + a] = x[a]
+    st[st_nlog(m)] = n + 1
+
+
+# -- one step with events -------------------------------------------------------------------------
+@njit(cache=True)
+def resolve_step(P, k, x, r, jac, want_stm, st, log, tau0):
+    """Advance ``x`` (in place) exactly over grid step ``k`` from region ``r`` through every
+    turning point, crossing, impact, sticking and release (see the module docstring); ``jac`` is
+    left-multiplied by the step's state-transition matrix when ``want_stm``.  Returns the region
+    at the step end, or -1 (event overflow) / -3 (an undeclared region was reached)."""
+    coef = P[0]
+    endmap = P[1]
+    normals = P[3]
+    offsets = P[4]
+    lookup = P[5]
+    signs = P[6]
+    harm = P[7]
+    resets = P[8]
+    rvel = P[9]
+    stick_map = P[10]
+    stick_of = P[11]
+    h = P[12][0]
+    omega = P[12][1]
+    d = x.shape[0]
+    m = normals.shape[0]
+    nc = coef.shape[2]
+    w = x.copy()
+    jw = jac.copy()
+    sc = np.empty((m, nc))
+    phi = np.empty((d, d + 1))
+    phin = np.empty((d, d + 1))
+    xm = np.empty(d)
+    xp = np.empty(d)
+    fm = np.empty(d)
+    fp = np.empty(d)
+    salt = np.empty((d, d))
+    tmp = np.empty((d, d))
+    rhs = np.empty((d, 1))
+    last_tp = np.full(m, -1.0)
+    cross_t = np.empty(m)
+    surface_coefs(coef, k, r, w, normals, offsets, sc)
+    tc = 0.0
+    nev = 0
+    while True:
+        nev += 1
+        if nev > MAX_EVENTS_PER_STEP:
+            return -1
+        best_t = 2.0
+        best_kind = -1
+        best_i = -1
+        stuck_on = stick_of[r, 0]
+        cross_t[:] = 2.0
+        for i in range(m):
+            if i == stuck_on:
+                continue
+            sg = signs[r, i]
+            fa, da = peval(sc, i, 0, tc)
+            fb, db = peval(sc, i, 0, 1.0)
+            if outside(sg, fa):
+                fa = 1e-300 if sg > 0 else -1e-300
+            # just after this surface's own turning point, look for the next one from slightly
+            # later (the rate there has its new sign)
+            ta = tc
+            if tc - last_tp[i] <= 1e-12:
+                ta = tc + TURNING_GAP * (1.0 - tc)
+                da = peval(sc, i, 1, ta)[0]
+            t_tp = -1.0
+            if (da > 0.0 and db < 0.0) or (da < 0.0 and db > 0.0):
+                t_tp = proot(sc, i, 1, ta, 1.0, da, db)
+            elif da != 0.0:
+                ya = peval(sc, i, 0, ta)[0]
+                tv = hermite_vertex(ya, da, fb, db, 1.0 - ta)
+                if tv > 0.0:
+                    tv = ta + (1.0 - ta) * tv
+                    dv = peval(sc, i, 1, tv)[0]
+                    if (dv < 0.0) != (da < 0.0):
+                        t_tp = proot(sc, i, 1, ta, tv, da, dv)
+            if t_tp >= 0.0:
+                ftp = peval(sc, i, 0, t_tp)[0]
+                if outside(sg, ftp):
+                    tcr = proot(sc, i, 0, tc, t_tp, fa, ftp)
+                    cross_t[i] = tcr
+                    if tcr < best_t:
+                        best_t = tcr
+                        best_kind = EV_CROSSING
+                        best_i = i
+                elif t_tp < best_t:
+                    best_t = t_tp
+                    best_kind = EV_TURNING
+                    best_i = i
+            elif outside(sg, fb):
+                tcr = proot(sc, i, 0, tc, 1.0, fa, fb)
+                cross_t[i] = tcr
+                if tcr < best_t:
+                    best_t = tcr
+                    best_kind = EV_CROSSING
+                    best_i = i
+        if stuck_on >= 0:
+            t_rel = release_time(P, k, r, w, tau0, tc, min(best_t, 1.0), xm, fm)
+            if t_rel >= 0.0 and t_rel <= best_t:
+                best_t = t_rel
+                best_kind = EV_RELEASE
+                best_i = stuck_on
+        if best_kind < 0:
+            break
+        t = best_t
+        tau = tau0 + t * h
+        if best_kind == EV_TURNING:
+            f = peval(sc, best_i, 0, t)[0]
+            if abs(f) < abs(st[st_graze(m, best_i)]):
+                st[st_graze(m, best_i)] = f
+            if f < st[st_smin(m, best_i)]:
+                st[st_smin(m, best_i)] = f
+            if f > st[st_smax(m, best_i)]:
+                st[st_smax(m, best_i)] = f
+            affine_at(coef, k, r, t, phi)
+            apply_affine(phi, w, xm)
+            log_event(st, log, m, tau, EV_TURNING, best_i, 0.0, xm)
+            last_tp[best_i] = t
+            tc = t
+            continue
+        # a crossing, impact or release: the state at t and the new region
+        affine_at(coef, k, r, t, phi)
+        apply_affine(phi, w, xm)
+        for a in range(d):
+            xp[a] = xm[a]
+        for a in range(d):
+            for b in range(d):
+                salt[a, b] = 1.0 if a == b else 0.0
+        i = best_i
+        base = stick_of[r, 2] if stuck_on >= 0 else r
+        if best_kind == EV_RELEASE:
+            rn = base
+            log_event(st, log, m, tau, EV_RELEASE, i, 0.0, xm)
+        else:
+            sg = signs[r, i]
+            col = 0 if sg < 0 else 1
+            field_value(harm, r, omega, tau, xm, fm)
+            st[st_cross(i, -sg)] += 1.0
+            e = resets[i, col]
+            if e >= 0.0:
+                jv = rvel[i]
+                xp[jv] = -e * xm[jv]
+                salt[jv, jv] = -e
+                rn = r
+                log_event(st, log, m, tau, EV_IMPACT, i, xm[jv], xm)
+                if stick_map[i, col, base] >= 0:
+                    field_value(harm, r, omega, tau, xp, fp)
+                    acc = sg * fp[jv]
+                    vplus = sg * xp[jv]
+                    if acc < 0.0 and (e == 0.0 or vplus <= 0.0 or (
+                            e < 1.0 and 2.0 * vplus < CHATTER_TIME * (-acc) * (1.0 - e))):
+                        if vplus > 0.0:
+                            st[st_chatter(m)] += 1.0
+                            log_event(st, log, m, tau, EV_CHATTER_CUT, i, xp[jv], xp)
+                        xp[jv] = 0.0
+                        salt[jv, jv] = 0.0
+                        rn = stick_map[i, col, base]
+                        st[st_stick(m)] += 1.0
+                        log_event(st, log, m, tau, EV_STICK, i, 0.0, xp)
+            else:
+                rn = lookup[flipped_code(signs, r, i)]
+                if rn < 0:
+                    # simultaneous crossings (coincident surfaces, e.g. b = 0): take first the
+                    # one that leads into a declared region
+                    for j in range(m):
+                        if j != i and abs(cross_t[j] - t) <= 1e-12 and resets[j, 0] < 0.0 \
+                                and resets[j, 1] < 0.0 and lookup[flipped_code(signs, r, j)] >= 0:
+                            i = j
+                            sg = signs[r, i]
+                            st[st_cross(best_i, -signs[r, best_i])] -= 1.0
+                            st[st_cross(i, -sg)] += 1.0
+                            rn = lookup[flipped_code(signs, r, i)]
+                            break
+                if rn >= 0 and stuck_on >= 0:
+                    rn = stick_map[stuck_on, stick_of[r, 1], rn]
+                if rn < 0:
+                    for a in range(d):
+                        x[a] = xm[a]
+                    return -3
+                log_event(st, log, m, tau, EV_CROSSING, i, peval(sc, i, 0, t)[1] / h, xm)
+            if want_stm:
+                # S = R + (f+ - R f-) n^T / (n . f-)
+                field_value(harm, rn, omega, tau, xp, fp)
+                rate = 0.0
+                for a in range(d):
+                    rate += normals[i, a] * fm[a]
+                if rate != 0.0:  # exactly tangent (rate 0): the saltation is unbounded
+                    for a in range(d):
+                        rf = salt[a, a] * fm[a]
+                        for b in range(d):
+                            salt[a, b] += (fp[a] - rf) * normals[i, b] / rate
+        affine_at(coef, k, rn, t, phin)
+        if want_stm:
+            # jw' = Phi_rn(t)^-1 S Phi_r(t) jw
+            for a in range(d):
+                for b in range(d):
+                    acc = 0.0
+                    for c in range(d):
+                        acc += phi[a, c] * jw[c, b]
+                    tmp[a, b] = acc
+            for a in range(d):
+                for b in range(d):
+                    acc = 0.0
+                    for c in range(d):
+                        acc += salt[a, c] * tmp[c, b]
+                    jw[a, b] = acc
+            lu = phin[:, :d].copy()
+            solve_in_place(lu, jw)
+        for a in range(d):
+            rhs[a, 0] = xp[a] - phin[a, d]
+        lu = phin[:, :d].copy()
+        solve_in_place(lu, rhs)
+        for a in range(d):
+            w[a] = rhs[a, 0]
+        r = rn
+        tc = t
+        surface_coefs(coef, k, r, w, normals, offsets, sc)
+    # end of the step
+    for a in range(d):
+        acc = endmap[k, r, a, d]
+        for b in range(d):
+            acc += endmap[k, r, a, b] * w[b]
+        x[a] = acc
+    if want_stm:
+        for a in range(d):
+            for b in range(d):
+                acc = 0.0
+                for c in range(d):
+                    acc += endmap[k, r, a, c] * jw[c, b]
+                jac[a, b] = acc
+    for i in range(m):
+        s = surface_value(normals, offsets, i, x)
+        if s < st[st_smin(m, i)]:
+            st[st_smin(m, i)] = s
+        if s > st[st_smax(m, i)]:
+            st[st_smax(m, i)] = s
+    return r
+
+
+# -- one period -----------------------------------------------------------------------------------
+@njit(cache=True)
+def reset_stats(P, st, x):
+    """Start a statistics window at state ``x``."""
+    normals = P[3]
+    m = normals.shape[0]
+    st[:] = 0.0
+    for i in range(m):
+        s = surface_value(normals, P[4], i, x)
+        st[st_smin(m, i)] = s
+        st[st_smax(m, i)] = s
+        st[st_graze(m, i)] = NO_TURNING_POINT
+
+
+@njit(cache=True)
+def run_period(P, x, r, jac, want_stm, st, log, tau0, bound, trace):
+    """Advance ``x`` (in place) over one period from region ``r``; returns the end region or -1
+    with the status in the statistics (divergence beyond ``bound``, event overflow, an
+    undeclared region).  When ``trace`` has n_steps rows the state after each step goes there."""
+    endmap = P[1]
+    rates = P[2]
+    normals = P[3]
+    offsets = P[4]
+    signs = P[6]
+    stick_of = P[11]
+    h = P[12][0]
+    n_steps = endmap.shape[0]
+    d = x.shape[0]
+    m = normals.shape[0]
+    tracing = trace.shape[0] == n_steps
+    xn = np.empty(d)
+    s0 = np.empty(m)
+    v0 = np.empty(m)
+    s1 = np.empty(m)
+    v1 = np.empty(m)
+    jt = np.empty((d, d))
+    for i in range(m):
+        s0[i] = surface_value(normals, offsets, i, x)
+        acc = rates[0, r, i, d]
+        for j in range(d):
+            acc += rates[0, r, i, j] * x[j]
+        v0[i] = acc
+    for k in range(n_steps):
+        ok = stick_of[r, 0] < 0
+        if ok:
+            for a in range(d):
+                acc = endmap[k, r, a, d]
+                for b in range(d):
+                    acc += endmap[k, r, a, b] * x[b]
+                xn[a] = acc
+            for i in range(m):
+                sn = surface_value(normals, offsets, i, xn)
+                vn = rates[k + 1, r, i, d]
+                for j in range(d):
+                    vn += rates[k + 1, r, i, j] * xn[j]
+                if (outside(signs[r, i], sn) or (v0[i] > 0.0) != (vn > 0.0)
+                        or hermite_vertex(s0[i], v0[i], sn, vn, h) > 0.0):
+                    ok = False
+                    break
+                s1[i] = sn
+                v1[i] = vn
+        if ok:
+            if want_stm:
+                for a in range(d):
+                    for b in range(d):
+                        acc = 0.0
+                        for c in range(d):
+                            acc += endmap[k, r, a, c] * jac[c, b]
+                        jt[a, b] = acc
+                for a in range(d):
+                    for b in range(d):
+                        jac[a, b] = jt[a, b]
+            for a in range(d):
+                x[a] = xn[a]
+            for i in range(m):
+                s0[i] = s1[i]
+                v0[i] = v1[i]
+                if s1[i] < st[st_smin(m, i)]:
+                    st[st_smin(m, i)] = s1[i]
+                elif s1[i] > st[st_smax(m, i)]:
+                    st[st_smax(m, i)] = s1[i]
+        else:
+            r = resolve_step(P, k, x, r, jac, want_stm, st, log, tau0 + k * h)
+            if r < 0:
+                st[st_status(m)] = STATUS_EVENT_OVERFLOW if r == -1 else STATUS_FORBIDDEN
+                return -1
+            for i in range(m):
+                s0[i] = surface_value(normals, offsets, i, x)
+                acc = rates[k + 1, r, i, d]
+                for j in range(d):
+                    acc += rates[k + 1, r, i, j] * x[j]
+                v0[i] = acc
+        if tracing:
+            for a in range(d):
+                trace[k, a] = x[a]
+        for a in range(d):
+            if not abs(x[a]) <= bound:
+                st[st_status(m)] = STATUS_DIVERGENT
+                return -1
+    return r
+
+
+@njit(cache=True)
+def start_region(P, x, st):
+    r = region_of(P, x)
+    if r < 0:
+        st[st_status(P[3].shape[0])] = STATUS_FORBIDDEN
+    return r
+
+
+@njit(cache=True)
+def orbit_map(P, y0, n_periods, want_stm, bound, log_capacity):
+    """Map one state ``n_periods`` periods: ``(x_end, jac, st, log, poincare, region)``."""
+    d = y0.shape[0]
+    m = P[3].shape[0]
+    x = y0.copy()
+    jac = np.eye(d)
+    st = np.empty(n_stats(m))
+    reset_stats(P, st, x)
+    log = np.zeros((max(log_capacity, 1), 4 + d))
+    poincare = np.full((n_periods, d), np.nan)
+    period = P[12][0] * P[1].shape[0]
+    r = start_region(P, x, st)
+    for j in range(n_periods):
+        if r < 0:
+            break
+        r = run_period(P, x, r, jac, want_stm, st, log, j * period, bound, np.empty((0, d)))
+        if r < 0:
+            break
+        for a in range(d):
+            poincare[j, a] = x[a]
+    return x, jac, st, log[: min(int(st[st_nlog(m)]), log_capacity)], poincare, r
+
+
+@njit(parallel=True, cache=True)
+def strobe_batch(P, y0, n_periods, n_record, want_stm, bound):
+    """Map every row of ``y0`` (n, d) ``n_periods`` periods in parallel: ``(y_end, poincare
+    (n, n_record, d), monodromy (n, d, d), stats (n, n_stats))``; diverged or stopped
+    trajectories keep their last state, unreached Poincaré points are NaN."""
+    n = y0.shape[0]
+    d = y0.shape[1]
+    m = P[3].shape[0]
+    ns = n_stats(m)
+    y_end = np.empty((n, d))
+    poincare = np.full((n, n_record, d), np.nan)
+    mono = np.zeros((n, d, d))
+    stats = np.empty((n, ns))
+    first = n_periods - n_record
+    for t in prange(n):
+        x = y0[t].copy()
+        jac = np.eye(d)
+        st = np.empty(ns)
+        reset_stats(P, st, x)
+        log = np.empty((0, 4 + d))
+        r = start_region(P, x, st)
+        for j in range(n_periods):
+            if r < 0:
+                break
+            r = run_period(P, x, r, jac, want_stm, st, log, 0.0, bound, np.empty((0, d)))
+            if r < 0:
+                break
+            if j >= first:
+                for a in range(d):
+                    poincare[t, j - first, a] = x[a]
+        for a in range(d):
+            y_end[t, a] = x[a]
+            for b in range(d):
+                mono[t, a, b] = jac[a, b]
+        for a in range(ns):
+            stats[t, a] = st[a]
+    return y_end, poincare, mono, stats
+
+
+@njit(cache=True)
+def sample_trajectory(P, y0, n_periods, bound, log_capacity):
+    """States at every grid point (n_periods * n_steps + 1, d), rows after ``n_done`` NaN."""
+    d = y0.shape[0]
+    m = P[3].shape[0]
+    n_steps = P[1].shape[0]
+    states = np.full((n_periods * n_steps + 1, d), np.nan)
+    x = y0.copy()
+    jac = np.eye(d)
+    st = np.empty(n_stats(m))
+    reset_stats(P, st, x)
+    log = np.zeros((max(log_capacity, 1), 4 + d))
+    for a in range(d):
+        states[0, a] = x[a]
+    period = P[12][0] * n_steps
+    r = start_region(P, x, st)
+    n_done = 0
+    for j in range(n_periods):
+        if r < 0:
+            break
+        trace = states[1 + j * n_steps: 1 + (j + 1) * n_steps]
+        r = run_period(P, x, r, jac, False, st, log, j * period, bound, trace)
+        if r < 0:
+            for i in range(n_steps):
+                if np.isnan(trace[i, 0]):
+                    break
+                n_done += 1
+            break
+        n_done += n_steps
+    return states, n_done, st, log[: min(int(st[st_nlog(m)]), log_capacity)]
+
+
+@njit(cache=True)
+def lyapunov_spectrum(P, y0, transient, periods, bound):
+    """All d Lyapunov exponents (per unit tau) by QR of the exact per-period tangent maps after
+    ``transient`` periods: ``(exponents, status)``."""
+    d = y0.shape[0]
+    m = P[3].shape[0]
+    x = y0.copy()
+    st = np.empty(n_stats(m))
+    reset_stats(P, st, x)
+    log = np.empty((0, 4 + d))
+    period = P[12][0] * P[1].shape[0]
+    jac = np.eye(d)
+    r = start_region(P, x, st)
+    for _ in range(transient):
+        if r < 0:
+            break
+        r = run_period(P, x, r, jac, False, st, log, 0.0, bound, np.empty((0, d)))
+    sums = np.zeros(d)
+    q = np.eye(d)
+    for _ in range(periods):
+        if r < 0:
+            break
+        jac = q.copy()
+        r = run_period(P, x, r, jac, True, st, log, 0.0, bound, np.empty((0, d)))
+        if r < 0:
+            break
+        q, rr = np.linalg.qr(jac)
+        for a in range(d):
+            v = abs(rr[a, a])
+            sums[a] += math.log(v) if v > 0.0 else -math.inf
+            if rr[a, a] < 0.0:
+                for b in range(d):
+                    q[b, a] = -q[b, a]
+    return sums / (periods * period), st[st_status(m)]

@@ -1,0 +1,358 @@
+"""The model interface: forced piecewise-linear systems with switching surfaces and impact laws.
+
+The extension contract
+----------------------
+A model is a frozen dataclass deriving from :class:`PiecewiseLinearModel`.  Its dataclass fields
+are its named scalar parameters (one of them ``Omega``, the forcing frequency; the period is
+``T = 2 pi / Omega`` and the stroboscopic section is ``tau = 0 mod T``).  It declares:
+
+``dimension`` (class attribute)
+    the state dimension d; ``state_names`` (class attribute) names the d coordinates.
+``rules`` (class attribute, optional)
+    ``{field: (predicate, "rule text")}``: checked at construction and by ``replace``.
+``surfaces(self) -> list[Surface]``
+    the switching surfaces ``n_i^T x = c_i``.  A region is a sign vector ``s`` in
+    ``{-1, +1}^m`` (``+1``: ``n_i^T x > c_i``; a state exactly on a surface belongs to the
+    ``-1`` side).
+``field(self, signs) -> LinearField | None``
+    in the region ``signs`` the linear time-periodic field ``x' = A(tau) x + g(tau)``, ``A`` and
+    ``g`` trigonometric polynomials in ``Omega tau``; ``None`` for a region the model never
+    reaches (reaching it is reported as a status, never integrated).
+``resets(self) -> list[Reset]`` (optional)
+    impact laws: on reaching surface i from the side ``side`` the normal velocity is reversed
+    and multiplied by the restitution coefficient; accumulating impacts (complete chatter) end
+    in sticking on the stop while the applied force presses into it.
+``label_events`` (class attribute, optional)
+    the ``(surface, direction)`` crossings counted in the orbit label ``n-c1-c2-...``
+    (direction +1: ``n^T x`` increases); default: every reset and every crossing into a
+    region of higher sign.
+
+Nothing else is needed: tables, kernels, shooting, Lyapunov exponents and the reference solver
+are built from this description (:meth:`PiecewiseLinearModel.description`).  A new model is one
+small file; see ``docs/models.md`` for a model written from scratch.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from typing import ClassVar
+
+import numpy as np
+
+from .._checks import as_real
+
+
+@dataclass(frozen=True)
+class Surface:
+    """A switching surface ``normal . x = offset``."""
+
+    normal: tuple
+    offset: float
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class Reset:
+    """Impact law on ``surface`` reached from the side ``side`` (+1 or -1 of ``n.x - c``).
+
+    The normal velocity (the state coordinate ``n.x'`` equals) is reversed and multiplied by
+    ``restitution`` (0 <= r <= 1): ``x+ = R x-`` with ``R = I - (1 + r) e_v e_v^T``.  When
+    ``sticking`` is true, impacts accumulating towards a finite time (complete chatter, or
+    ``r = 0``) end in sticking on the stop while the applied force presses into it.
+    """
+
+    surface: int
+    side: int
+    restitution: float
+    sticking: bool = True
+
+
+class LinearField:
+    """``x' = A(tau) x + g(tau)``, ``A = sum_k Ac_k cos(k Omega tau) + As_k sin(k Omega tau)``.
+
+    ``A`` and ``g`` are lists indexed by the harmonic k: entry 0 is the constant term (an array),
+    entry k >= 1 is ``(cos_coefficient, sin_coefficient)`` or a single array (cosine only);
+    ``None`` entries are zero.  Shapes (d, d) for ``A`` and (d,) for ``g``.
+    """
+
+    def __init__(self, A, g=None):
+        self.A = list(A)
+        self.g = [] if g is None else list(g)
+
+    def harmonics(self, d: int, where: str) -> np.ndarray:
+        """Augmented coefficients, shape (K + 1, 2, d + 1, d + 1): ``[k, 0]`` cosine, ``[k, 1]``
+        sine, last column the inhomogeneous term, last row zero."""
+        K = max(len(self.A), len(self.g), 1) - 1
+        out = np.zeros((K + 1, 2, d + 1, d + 1))
+        for part, terms, shape in (("A", self.A, (d, d)), ("g", self.g, (d,))):
+            for k, term in enumerate(terms):
+                if term is None:
+                    continue
+                pair = term if (k > 0 and isinstance(term, tuple)) else (term, None)
+                if k > 0 and isinstance(term, tuple) and len(term) != 2:
+                    raise ValueError(f"{where}: {part}[{k}] must be (cos, sin), got {len(term)} "
+                                     "entries")
+                for j, c in enumerate(pair):
+                    if c is None:
+                        continue
+                    arr = np.asarray(c, dtype=float)
+                    if arr.shape != shape:
+                        raise ValueError(f"{where}: {part}[{k}] must have shape {shape}, got "
+                                         f"{arr.shape}")
+                    if not np.all(np.isfinite(arr)):
+                        raise ValueError(f"{where}: {part}[{k}] must be finite, got {arr.tolist()}")
+                    if part == "A":
+                        out[k, j, :d, :d] = arr
+                    else:
+                        out[k, j, :d, d] = arr
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class Description:
+    """A model's plain-array description, the input of every compiled kernel.
+
+    normals (m, d), offsets (m,): surfaces; signs (R, m): the reachable regions;
+    lookup (2^m,): region index of a sign code (``sum_i [s_i > 0] 2^i``), -1 if unreachable;
+    harmonics (R_all, K + 1, 2, d + 1, d + 1): augmented fields of the free regions followed by
+    one constrained (sticking) region per reset that allows sticking;
+    resets (m, 2): restitution of the reset on (surface, side index 0: from -1, 1: from +1),
+    -1 where none; reset_velocity (m,): the coordinate equal to ``n_i . x'``;
+    sticking (m, 2, R): the sticking region entered on that stop from each free region (-1:
+    none); stick_of (R_all, 3): (surface, side index, base region) of each region's stop,
+    surface -1 for a free region; label_events: the ``(surface, direction)`` label counts.
+    """
+
+    d: int
+    Omega: float
+    normals: np.ndarray
+    offsets: np.ndarray
+    signs: np.ndarray
+    lookup: np.ndarray
+    harmonics: np.ndarray
+    resets: np.ndarray
+    reset_velocity: np.ndarray
+    sticking: np.ndarray
+    stick_of: np.ndarray
+    label_events: tuple
+
+    @property
+    def n_surfaces(self) -> int:
+        return self.normals.shape[0]
+
+    @property
+    def n_regions(self) -> int:
+        return self.signs.shape[0]
+
+    def region_of(self, x) -> int:
+        """Region index of state ``x`` (-1 where the model declares none)."""
+        s = self.normals @ np.asarray(x, dtype=float) - self.offsets
+        code = int(sum(1 << i for i in range(len(s)) if s[i] > 0.0))
+        return int(self.lookup[code])
+
+    def field_at(self, region: int, tau: float) -> np.ndarray:
+        """The augmented matrix ``[[A, g], [0, 0]]`` of ``region`` at time ``tau``."""
+        h = self.harmonics[region]
+        k = np.arange(h.shape[0])[:, None, None]
+        return (h[:, 0] * np.cos(k * self.Omega * tau)
+                + h[:, 1] * np.sin(k * self.Omega * tau)).sum(axis=0)
+
+    def mean_trace(self, region: int) -> float:
+        """The time average of ``tr A`` in ``region`` (the constant harmonic's trace)."""
+        return float(np.trace(self.harmonics[region, 0, 0, : self.d, : self.d]))
+
+
+class PiecewiseLinearModel:
+    """Base class of every geardyn model (see the module docstring for the contract)."""
+
+    dimension: ClassVar[int] = 0
+    state_names: ClassVar[tuple] = ()
+    rules: ClassVar[dict] = {}
+    label_events: ClassVar[tuple | None] = None
+
+    # -- the contract ---------------------------------------------------------------------------
+    def surfaces(self) -> list[Surface]:
+        raise NotImplementedError
+
+    def field(self, signs: tuple) -> LinearField | None:
+        raise NotImplementedError
+
+    def resets(self) -> list[Reset]:
+        return []
+
+    # -- parameters -----------------------------------------------------------------------------
+    def __post_init__(self):
+        name = type(self).__name__
+        if not dataclasses.is_dataclass(self):
+            raise TypeError(f"{name} must be a frozen dataclass")
+        if "Omega" not in self.parameters:
+            raise TypeError(f"{name} must have a parameter 'Omega' (the forcing frequency)")
+        for f in self.parameters:
+            v = as_real(getattr(self, f), f"{name}.{f}")
+            object.__setattr__(self, f, v)
+        if not self.Omega > 0.0:
+            raise ValueError(f"{name}.Omega = {self.Omega!r} violates the rule Omega > 0")
+        for f, (ok, rule) in self.rules.items():
+            v = getattr(self, f)
+            if not ok(v):
+                raise ValueError(f"{name}.{f} = {v!r} violates the rule {rule}")
+        if self.dimension < 1 or len(self.state_names) != self.dimension:
+            raise TypeError(f"{name}: dimension must be >= 1 with one state name per coordinate, "
+                            f"got dimension {self.dimension} and names {self.state_names}")
+        _ = self.description  # validates the surfaces, fields and resets at construction
+
+    @property
+    def parameters(self) -> tuple:
+        """The model's named scalar parameters, in order: its fields annotated ``float``
+        (other fields, e.g. tuples of harmonics, are structure the model validates itself)."""
+        return tuple(f.name for f in dataclasses.fields(self) if f.type in (float, "float"))
+
+    def replace(self, **changes):
+        """A copy with some parameters changed (validated); unknown names raise ``TypeError``."""
+        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
+        if unknown:
+            raise TypeError(f"unknown {type(self).__name__} parameter(s) {sorted(unknown)}; "
+                            f"parameters are {list(self.parameters)}")
+        return dataclasses.replace(self, **changes)
+
+    @property
+    def period(self) -> float:
+        return 2.0 * math.pi / self.Omega
+
+    # -- the compiled description ---------------------------------------------------------------
+    @cached_property
+    def description(self) -> Description:
+        return describe(self)
+
+
+def _sign_code(signs) -> int:
+    return int(sum(1 << i for i, s in enumerate(signs) if s > 0))
+
+
+def describe(model: PiecewiseLinearModel) -> Description:
+    """Validate ``model``'s surfaces, fields and resets and return its :class:`Description`."""
+    name = type(model).__name__
+    d = model.dimension
+    surfaces = list(model.surfaces())
+    m = len(surfaces)
+    if m > 12:
+        raise ValueError(f"{name}: at most 12 switching surfaces are supported, got {m}")
+    normals = np.zeros((m, d))
+    offsets = np.zeros(m)
+    for i, s in enumerate(surfaces):
+        if not isinstance(s, Surface):
+            raise TypeError(f"{name}.surfaces()[{i}] must be a geardyn.models.Surface, got "
+                            f"{type(s).__name__}")
+        n = np.asarray(s.normal, dtype=float)
+        if n.shape != (d,):
+            raise ValueError(f"{name}: surface {i} ({s.name!r}) normal must have {d} entries "
+                             f"(the state dimension), got shape {n.shape}")
+        if not (np.all(np.isfinite(n)) and np.any(n != 0.0)):
+            raise ValueError(f"{name}: surface {i} ({s.name!r}) normal must be finite and "
+                             f"nonzero, got {n.tolist()}")
+        normals[i] = n
+        offsets[i] = as_real(s.offset, f"{name}: surface {i} offset")
+    signs, fields = [], []
+    for sv in itertools.product((-1, 1), repeat=m):
+        f = model.field(tuple(sv))
+        if f is None:
+            continue
+        if not isinstance(f, LinearField):
+            raise TypeError(f"{name}.field({sv}) must return a LinearField or None, got "
+                            f"{type(f).__name__}")
+        signs.append(sv)
+        fields.append(f.harmonics(d, f"{name}.field({sv})"))
+    if not fields:
+        raise ValueError(f"{name}: field() returns None for every region; at least one region "
+                         "must be reachable")
+    lookup = np.full(1 << m, -1, dtype=np.int64)
+    for r, sv in enumerate(signs):
+        lookup[_sign_code(sv)] = r
+    resets = np.full((m, 2), -1.0)
+    reset_velocity = np.full(m, -1, dtype=np.int64)
+    stick_fields = []
+    for j, rs in enumerate(model.resets()):
+        if not isinstance(rs, Reset):
+            raise TypeError(f"{name}.resets()[{j}] must be a geardyn.models.Reset, got "
+                            f"{type(rs).__name__}")
+        if not (isinstance(rs.surface, int) and 0 <= rs.surface < m):
+            raise ValueError(f"{name}: reset {j} names surface {rs.surface!r}; surfaces are "
+                             f"0..{m - 1}")
+        if rs.side not in (-1, 1):
+            raise ValueError(f"{name}: reset {j} side must be -1 or +1, got {rs.side!r}")
+        e = as_real(rs.restitution, f"{name}: reset {j} restitution")
+        if not 0.0 <= e <= 1.0:
+            raise ValueError(f"{name}: reset {j} restitution = {e!r} violates 0 <= r <= 1 "
+                             "(r < 0 or r > 1 does not map the surface into the allowed side)")
+        i = rs.surface
+        col = 0 if rs.side < 0 else 1
+        if resets[i, col] >= 0.0:
+            raise ValueError(f"{name}: two resets on surface {i} from side {rs.side}")
+        # the surface must be a position coordinate and its rate n.x' one state coordinate (a
+        # velocity) in every region
+        pos = np.flatnonzero(normals[i])
+        if len(pos) != 1 or normals[i, pos[0]] != 1.0:
+            raise ValueError(f"{name}: reset {j} on surface {i}: an impact surface must be "
+                             f"x[k] = c for one coordinate k (unit normal), got normal "
+                             f"{normals[i].tolist()}")
+        v = _velocity_index(fields, normals[i], d)
+        if v < 0:
+            raise ValueError(f"{name}: reset {j} on surface {i}: the surface rate n.x' must equal "
+                             "one state coordinate (a velocity) with no time dependence in every "
+                             "region, so that the impact law can reverse it")
+        resets[i, col] = e
+        reset_velocity[i] = v
+        if rs.sticking:
+            # constrained field: the stop's position and normal velocity stay fixed
+            base_regions = [r for r, sv in enumerate(signs) if sv[i] == rs.side]
+            if not base_regions:
+                raise ValueError(f"{name}: reset {j} on surface {i} from side {rs.side}: no "
+                                 "region on that side")
+            for r in base_regions:
+                hc = fields[r].copy()
+                hc[:, :, pos[0], :] = 0.0
+                hc[:, :, v, :] = 0.0
+                stick_fields.append((i, col, r, hc))
+    # sticking regions follow the free ones: index R + position in stick_fields
+    R = len(fields)
+    K = max(f.shape[0] for f in fields)
+    allf = fields + [sf[3] for sf in stick_fields]
+    harm = np.zeros((len(allf), K, 2, d + 1, d + 1))
+    for r, f in enumerate(allf):
+        harm[r, : f.shape[0]] = f
+    stick_map = np.full((m, 2, R), -1, dtype=np.int64)
+    stick_of = np.full((len(allf), 3), -1, dtype=np.int64)
+    stick_of[:R, 2] = np.arange(R)
+    for q, (i, col, r, _) in enumerate(stick_fields):
+        stick_map[i, col, r] = R + q
+        stick_of[R + q] = (i, col, r)
+    if model.label_events is None:
+        label = tuple((i, -1 if resets[i, 1] >= 0 else 1) if resets[i].max() >= 0 else (i, 1)
+                      for i in range(m))
+    else:
+        label = tuple(model.label_events)
+    return Description(d=d, Omega=float(model.Omega), normals=normals, offsets=offsets,
+                       signs=np.array(signs, dtype=np.int64).reshape(R, m), lookup=lookup,
+                       harmonics=harm, resets=resets, reset_velocity=reset_velocity,
+                       sticking=stick_map, stick_of=stick_of, label_events=label)
+
+
+def _velocity_index(fields, normal, d) -> int:
+    """The coordinate j with ``n.A(tau) = e_j^T`` and ``n.g = 0`` in every region, or -1."""
+    j_found = -1
+    for h in fields:
+        row = np.einsum("i,kcij->kcj", normal, h[:, :, :d, :])  # (K+1, 2, d+1)
+        if np.any(row[1:] != 0.0) or np.any(row[0, 1] != 0.0) or row[0, 0, d] != 0.0:
+            return -1
+        r0 = row[0, 0, :d]
+        nz = np.flatnonzero(r0)
+        if len(nz) != 1 or r0[nz[0]] != 1.0:
+            return -1
+        if j_found >= 0 and nz[0] != j_found:
+            return -1
+        j_found = int(nz[0])
+    return j_found

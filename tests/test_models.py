@@ -1,0 +1,268 @@
+"""The model interface: every shipped model on the generic flow against the solve_ivp reference,
+the seed gear pair's generic path against its hand-unrolled fast path, Liouville with resets,
+finite differences of the monodromy, the Lyapunov sum rule, impact laws with sticking, and bad
+model descriptions."""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+import geardyn
+from geardyn.flow import orbit_flow, strobe_flow
+from geardyn.kernels.pwl import flow as K
+from geardyn.models import (
+    ImpactPair,
+    LinearField,
+    MultiHarmonicGear,
+    OneSidedStop,
+    PiecewiseLinearModel,
+    Reset,
+    Surface,
+    TwoClearance,
+    impact_pair,
+    one_sided_stop,
+)
+from geardyn.reference import reference_flow
+
+MODELS = {
+    "gear_seed": (geardyn.GearModel.seed_study(Omega=0.61), [0.3, -0.9]),
+    "multi_harmonic_gear": (MultiHarmonicGear(stiffness=((0.1, 0.3), (0.05, 1.0)),
+                                              error=((0.15, math.pi), (0.05, 0.2)),
+                                              contact_damping=True), [0.8, 0.1]),
+    "one_sided_stop": (one_sided_stop(0.1, 1.0, 20.0, 0.63, 1.0, 1.0), [0.2, 0.5]),
+    "impact_pair": (impact_pair(0.05, 0.0, [(1, 1.0, 0.0), (2, 0.0, 0.3)], -0.3, 0.3, 0.6, 0.8),
+                    [0.1, 0.2]),
+    "two_clearance": (TwoClearance(), [0.3, 0.1, -0.2, 0.4]),
+}
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_generic_flow_matches_reference(name):
+    model, y0 = MODELS[name]
+    x, phi, crossings, sticking = reference_flow(model, y0, 2)
+    res = strobe_flow(model, y0, 2, monodromy=True)
+    assert res.status == 0
+    np.testing.assert_array_equal(res.stats.crossings, crossings)
+    assert res.stats.crossings.sum() > 0  # every case switches
+    assert np.abs(res.y - x).max() <= 1e-9
+    assert np.abs(res.monodromy - phi).max() <= 1e-6 * max(1.0, np.abs(phi).max())
+
+
+@pytest.mark.parametrize("omega", [0.61, 1.2, 1.5])
+def test_seed_generic_path_equals_fast_path(omega):
+    model = geardyn.GearModel.seed_study(Omega=omega)
+    y0 = np.random.default_rng(1).uniform([-1.5, -1.5], [2.5, 1.5], size=(4000, 2))
+    fast = geardyn.strobe(model, y0, periods=1, monodromy=True)
+    gen = strobe_flow(model, y0, 1, monodromy=True)
+    assert np.abs(fast.y - gen.y).max() <= 1e-13
+    assert np.abs(fast.monodromy - gen.monodromy).max() <= 1e-11
+    np.testing.assert_array_equal(fast.p, gen.stats.crossings[:, 0, 1])
+    np.testing.assert_array_equal(fast.q, gen.stats.crossings[:, 1, 0])
+    np.testing.assert_allclose(fast.y1_max, gen.stats.s_max[:, 0] + model.b, atol=1e-12)
+
+
+def test_seed_orbit_labels_through_the_interface():
+    model = geardyn.GearModel.seed_study(Omega=0.61)
+    for guess, label in [((0.8, 0.0), "1-0-0"), ((1.0, -0.5), "1-1-0"), ((0.3, -0.9), "1-1-1")]:
+        fast = geardyn.shoot(model, guess)
+        gen = geardyn.shooting.shoot_model(model, guess)
+        assert fast.label == gen.label == label
+        assert np.abs(fast.y0 - gen.y0).max() <= 1e-10
+        np.testing.assert_allclose(np.sort_complex(fast.multipliers),
+                                   np.sort_complex(gen.multipliers), atol=1e-9)
+
+
+def _impacts(model, stats):
+    return sum(int(stats.crossings[i, 1 if s < 0 else 0])
+               for i in range(model.description.n_surfaces)
+               for s in (-1, 1) if model.description.resets[i, 0 if s < 0 else 1] >= 0)
+
+
+RATTLE = ImpactPair(force=0.0, harmonics=((1, 1.0, 0.0),), restitution=0.8, lower=-1.0,
+                    upper=1.0, Omega=1.0)
+
+
+@pytest.mark.parametrize("name", ["rattle", "one_sided_stop", "two_clearance", "gear_seed"])
+def test_liouville_on_shot_orbits(name):
+    """det M = exp(int tr A dtau) * prod det S; tr A is constant in these models and an impact
+    with restitution r contributes det S = r^2."""
+    model, guess = (RATTLE, [0.5, 0.5]) if name == "rattle" else MODELS[name]
+    orbit = geardyn.shooting.shoot_model(model, guess, 1)
+    assert orbit.converged, orbit.message
+    tr = model.description.mean_trace(0)
+    n_imp = _impacts(model, orbit)
+    r = model.restitution if isinstance(model, ImpactPair) else 1.0
+    expected = math.exp(tr * model.period) * r ** (2 * n_imp)
+    assert abs(np.linalg.det(orbit.monodromy) - expected) <= 1e-10 * max(1.0, expected)
+    assert abs(np.prod(orbit.multipliers).real - expected) <= 1e-9
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_monodromy_against_central_differences(name):
+    model, y0 = MODELS[name]
+    y0 = np.asarray(y0, dtype=float)
+    res = strobe_flow(model, y0, 1, monodromy=True)
+    eps = 1e-6
+    fd = np.empty_like(res.monodromy)
+    for j in range(len(y0)):
+        e = np.zeros(len(y0))
+        e[j] = eps
+        fd[:, j] = (strobe_flow(model, y0 + e, 1).y - strobe_flow(model, y0 - e, 1).y) / (2 * eps)
+    assert np.abs(fd - res.monodromy).max() <= 1e-5 * max(1.0, np.abs(fd).max())
+
+
+def test_impact_pair_orbit_multipliers_with_saltation():
+    model = RATTLE
+    orbit = geardyn.shoot(model, [0.5, 0.5], 1)
+    assert orbit.converged and orbit.stable
+    assert orbit.label == "1-1-2"
+    eps = 1e-6
+    fd = np.empty((2, 2))
+    for j in range(2):
+        e = np.zeros(2)
+        e[j] = eps
+        fd[:, j] = (strobe_flow(model, orbit.y0 + e, 1).y
+                    - strobe_flow(model, orbit.y0 - e, 1).y) / (2 * eps)
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(fd)),
+                               np.sort_complex(orbit.multipliers), atol=1e-5)
+    # without the saltation matrix the monodromy would be the free flight's: det exp(-c T)
+    assert abs(np.linalg.det(orbit.monodromy) - math.exp(-0.05 * 2 * math.pi) * 0.8 ** 6) < 1e-10
+
+
+def test_chatter_ends_in_sticking_and_release_is_exact():
+    """Pressed by force -0.5 + 0.7 cos(tau) onto the lower stop, the mass chatters, sticks, and
+    is released exactly where the applied force turns away: cos(tau) = 5/7."""
+    model = ImpactPair(force=-0.5, harmonics=((1, 0.7, 0.0),), restitution=0.5, lower=-0.5,
+                       upper=0.5, Omega=1.0)
+    x, _, stats, log, _ = orbit_flow(model, [0.1, 0.2], 3, log_capacity=100_000)
+    assert stats.status == 0
+    assert stats.sticking == 2 and stats.chatter_cut == 2
+    releases = log[log[:, 1] == K.EV_RELEASE][:, 0]
+    expected = [4 * math.pi - math.acos(5 / 7), 6 * math.pi - math.acos(5 / 7)]
+    np.testing.assert_allclose(releases, expected, atol=1e-12)
+    xr, _, crossings, sticking = reference_flow(model, [0.1, 0.2], 3)
+    assert sticking == 2
+    np.testing.assert_array_equal(crossings, stats.crossings)
+    assert np.abs(xr - x).max() <= 1e-9
+
+
+def test_sticking_orbit_is_found_and_labelled():
+    model = ImpactPair(force=-0.5, harmonics=((1, 0.7, 0.0),), restitution=0.5, lower=-0.5,
+                       upper=0.5, Omega=1.0)
+    x = geardyn.strobe(model, [0.1, 0.2], 20).y
+    orbit = geardyn.shoot(model, x, 1)
+    assert orbit.converged, orbit.message
+    assert orbit.sticking == 1 and orbit.stable
+    assert orbit.label.startswith("1-") and orbit.crossings[0, 0] > 3
+    # the stuck phase forgets the state: M has rank < 2 (a multiplier 0)
+    assert abs(np.linalg.det(orbit.monodromy)) < 1e-12
+
+
+def test_lyapunov_sum_rule_for_four_states():
+    model = TwoClearance(Omega=1.3)
+    ex, status = geardyn.lyapunov_spectrum(model, [0.3, 0.1, -0.2, 0.4], periods=300,
+                                           transient=50)
+    assert status == 0 and ex.shape == (4,)
+    assert abs(ex.sum() - (-2 * model.zeta1 - 2 * model.zeta2)) <= 1e-10
+    assert np.all(np.diff(ex) <= 0)
+
+
+def test_lyapunov_sum_rule_with_impacts():
+    """Resets add 2 ln r per impact to ln|det M|, so sum(lambda) = -c + 2 ln(r) impacts/time."""
+    model = RATTLE
+    orbit = geardyn.shoot(model, [0.5, 0.5], 1)
+    ex, status = geardyn.lyapunov_spectrum(model, orbit.y0, periods=200, transient=0)
+    assert status == 0
+    expected = -model.damping + 2 * math.log(model.restitution) * 3 / model.period
+    assert abs(ex.sum() - expected) <= 1e-10
+
+
+def test_b_zero_gear_is_linear_on_the_generic_path():
+    model = geardyn.GearModel.seed_study(b=0.0, Omega=0.61)
+    res = strobe_flow(model, [0.0, 0.0], 1)
+    assert res.status == 0 and np.abs(res.y).max() > 1e-3
+    np.testing.assert_allclose(res.y, geardyn.strobe(model, [0.0, 0.0], 1).y, atol=1e-12)
+
+
+def test_four_state_many_states_against_reference():
+    model = TwoClearance()
+    rng = np.random.default_rng(3)
+    for y0 in rng.uniform(-1, 1, size=(4, 4)):
+        x, phi, crossings, _ = reference_flow(model, y0, 1)
+        res = strobe_flow(model, y0, 1, monodromy=True)
+        np.testing.assert_array_equal(res.stats.crossings, crossings)
+        assert np.abs(res.y - x).max() <= 1e-9
+
+
+# -- a user-defined model, as in docs/models.md --------------------------------------------------
+def test_user_model_from_the_docs_runs():
+    text = open(__file__.replace("tests/test_models.py", "docs/models.md")).read()
+    code = text.split("```python\n")[1].split("```")[0]
+    namespace = {}
+    exec(compile(code, "docs/models.md", "exec"), namespace)
+    orbit = namespace["orbit"]
+    assert orbit.converged and orbit.label == "1-1-1"  # n, then one count per surface
+    model = namespace["model"]
+    assert abs(np.prod(orbit.multipliers).real - math.exp(-model.damping * model.period)) < 1e-10
+
+
+# -- bad descriptions -----------------------------------------------------------------------------
+def _model(surfaces, field, resets=(), d=2):
+    @dataclass(frozen=True)
+    class Bad(PiecewiseLinearModel):
+        Omega: float = 1.0
+        dimension = d
+        state_names = tuple(f"x{i}" for i in range(d))
+
+        def surfaces(self):
+            return surfaces
+
+        def field(self, signs):
+            return field(signs)
+
+        def resets(self):
+            return list(resets)
+
+    return Bad
+
+
+def _free(signs):
+    return LinearField(A=[np.array([[0.0, 1.0], [-1.0, -0.1]])], g=[np.zeros(2)])
+
+
+@pytest.mark.parametrize("surfaces, field, resets, match", [
+    ([Surface((1.0, 0.0, 0.0), 0.0)], _free, (), "normal must have 2 entries"),
+    ([Surface((0.0, 0.0), 0.0)], _free, (), "finite and nonzero"),
+    ([Surface((1.0, 0.0), 0.0)],
+     lambda s: LinearField(A=[np.ones((3, 3))]), (), r"A\[0\] must have shape \(2, 2\)"),
+    ([Surface((1.0, 0.0), 0.0)],
+     lambda s: LinearField(A=[np.array([[0.0, np.nan], [0.0, 0.0]])]), (), "must be finite"),
+    ([Surface((1.0, 0.0), 0.0)], _free, (Reset(0, 1, 1.5),), "does not map the surface"),
+    ([Surface((1.0, 0.0), 0.0)], _free, (Reset(0, 1, -0.2),), "does not map the surface"),
+    ([Surface((1.0, 0.0), 0.0)], _free, (Reset(3, 1, 0.5),), "names surface 3"),
+    ([Surface((1.0, 1.0), 0.0)], _free, (Reset(0, 1, 0.5),), "unit normal"),
+    ([Surface((1.0, 0.0), 0.0)], lambda s: None, (), "at least one region"),
+])
+def test_bad_model_description_is_refused_at_construction(surfaces, field, resets, match):
+    with pytest.raises(ValueError, match=match):
+        _model(surfaces, field, resets)()
+
+
+def test_bad_parameters_are_refused():
+    with pytest.raises(TypeError, match="unknown ImpactPair parameter"):
+        ImpactPair().replace(gap=1.0)
+    with pytest.raises(ValueError, match="restitution"):
+        ImpactPair(restitution=1.2)
+    with pytest.raises(ValueError, match="Omega"):
+        OneSidedStop(Omega=0.0)
+    with pytest.raises(ValueError, match="must be finite"):
+        OneSidedStop(gap=float("nan"))
+    with pytest.raises(ValueError, match="sum of"):
+        MultiHarmonicGear(stiffness=((0.7, 0.0), (0.5, 0.0)))
+    with pytest.raises(ValueError, match=r"shape \(4,\) or \(n, 4\)"):
+        geardyn.strobe(TwoClearance(), [0.0, 0.0])
+    with pytest.raises(TypeError, match="complex"):
+        geardyn.strobe(OneSidedStop(), np.array([0.1 + 1j, 0.0]))
+    assert ImpactPair().replace(restitution=0.5).restitution == 0.5
