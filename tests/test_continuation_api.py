@@ -85,7 +85,8 @@ def test_other_bad_options(model, orbit):
 
 
 def test_bad_model_and_start(model, orbit):
-    with pytest.raises(TypeError, match="GearModel or a MapProblem"):
+    with pytest.raises(TypeError, match=r"PiecewiseLinearModel \(GearModel or any other "
+                                        r"model\) or a MapProblem"):
         continuation("model", "Omega", orbit, 0.7)
     with pytest.raises(TypeError, match="start must be"):
         continuation(model, "Omega", "orbit", 0.7)

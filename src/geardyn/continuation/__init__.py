@@ -1,7 +1,7 @@
 """Continuation of periodic orbits through SN, PD, NS, grazing and grazing-saddle-node points.
 
 ``geardyn.continuation(model, param, start, stop, ...)`` (this module is callable) follows the
-n-periodic orbits of a ``GearModel`` (or any ``MapProblem``) in one parameter and returns a
+n-periodic orbits of any model (or any ``MapProblem``) in one parameter and returns a
 ``Branch``; ``follow_cascade(branch)`` follows the branches born at its period doublings.
 
 Modules: ``problem`` (the maps), ``options`` (``ContinuationOptions``), ``points`` (corrected
@@ -21,13 +21,21 @@ import types
 import numpy as np
 
 from .. import _checks, limits
-from ..model import GearModel
-from ..shooting import PeriodicOrbit
+from ..models.base import PiecewiseLinearModel
+from ..shooting import ModelOrbit, PeriodicOrbit, shoot
 from . import study as study
 from .algorithm import continue_problem
 from .branch import Branch, BranchPoint, SpecialPoint
 from .options import ContinuationOptions
-from .problem import FixedPoint, GearProblem, LinearForcedProblem, MapEvaluation, MapProblem
+from .problem import (
+    FixedPoint,
+    GearProblem,
+    LinearForcedProblem,
+    MapEvaluation,
+    MapProblem,
+    ModelProblem,
+    problem_for,
+)
 from .switching import CascadeResult, follow_cascade, switch_at_pd
 from .table import bifurcation_table, format_table, save_table
 
@@ -38,6 +46,8 @@ __all__ = [
     "ContinuationOptions",
     "FixedPoint",
     "GearProblem",
+    "ModelProblem",
+    "problem_for",
     "LinearForcedProblem",
     "MapEvaluation",
     "MapProblem",
@@ -58,8 +68,9 @@ def continuation(model, param: str | None, start, stop, *, period: int | None = 
 
     Parameters
     ----------
-    model : a ``GearModel`` (its field ``param`` is continued) or a ``MapProblem`` (then
-        ``param`` may be None or must equal ``problem.param``).
+    model : a ``GearModel`` or any ``geardyn.models.PiecewiseLinearModel`` (its parameter
+        ``param`` is continued; grazing is located per switching surface) or a ``MapProblem``
+        (then ``param`` may be None or must equal ``problem.param``).
     param : the parameter name ("Omega", "b", "Wm", "We", "zeta", "chi", "phi", "beta_deg").
     start : a converged ``PeriodicOrbit`` (its model sets the start value); a state guess (shot
         at ``model``); a ``BranchPoint`` (``branch.point(i)``, restart); or a PD
@@ -78,15 +89,15 @@ def continuation(model, param: str | None, start, stop, *, period: int | None = 
                              f"{problem.param!r}")
         if period is not None and int(period) != problem.period:
             problem = problem.with_period(int(period))
-    elif isinstance(model, GearModel):
+    elif isinstance(model, PiecewiseLinearModel):
         problem = None
     else:
-        raise TypeError(f"model must be a geardyn.GearModel or a MapProblem, got "
-                        f"{type(model).__name__}")
+        raise TypeError(f"model must be a geardyn.models.PiecewiseLinearModel (GearModel or any "
+                        f"other model) or a MapProblem, got {type(model).__name__}")
 
     if isinstance(start, SpecialPoint):
         if problem is None:
-            problem = GearProblem(model, param, start.period)
+            problem = problem_for(model, param, start.period)
         if start.param != problem.param:
             raise ValueError(f"the special point belongs to a branch in {start.param!r}, "
                              f"not {problem.param!r}")
@@ -99,7 +110,7 @@ def continuation(model, param: str | None, start, stop, *, period: int | None = 
                                 options=options, **overrides)
         start = BranchPoint(start.value, start.y0, start.period,
                             np.full(problem.dim + 1, np.nan), start.param, problem)
-    if isinstance(start, PeriodicOrbit):
+    if isinstance(start, PeriodicOrbit | ModelOrbit):
         if not start.converged:
             raise ValueError(f"the start orbit is not converged ({start.message!r}, residual "
                              f"{start.residual:.3g}); shoot it again or pass a guess")
@@ -112,12 +123,12 @@ def continuation(model, param: str | None, start, stop, *, period: int | None = 
             if diff:
                 raise ValueError(f"the start orbit's model differs from model in {diff}; only "
                                  f"the continued parameter {param!r} may differ")
-            problem = GearProblem(start.model, param, start.period)
+            problem = problem_for(start.model, param, start.period)
         start = BranchPoint(float(getattr(start.model, problem.param)), start.y0, start.period,
                             np.full(problem.dim + 1, np.nan), problem.param, problem)
     elif isinstance(start, BranchPoint):
         if problem is None:
-            problem = GearProblem(model, param, start.period)
+            problem = problem_for(model, param, start.period)
         if start.param != problem.param:
             raise ValueError(f"the branch point belongs to a branch in {start.param!r}, "
                              f"not {problem.param!r}")
@@ -128,7 +139,7 @@ def continuation(model, param: str | None, start, stop, *, period: int | None = 
         arr = _checks.as_float_array(start, "start", "a PeriodicOrbit, a state, a BranchPoint "
                                                      "or a PD SpecialPoint")
         if problem is None:
-            problem = GearProblem(model, param, 1 if period is None else period)
+            problem = problem_for(model, param, 1 if period is None else period)
         if arr.shape != (problem.dim,) or not np.all(np.isfinite(arr)):
             raise ValueError(f"a start state must be {problem.dim} finite numbers, got "
                              f"{start!r}")
@@ -150,9 +161,7 @@ def _check_resources(problem, value, stop) -> None:
 
 def _shoot_start(problem: MapProblem, guess: np.ndarray) -> BranchPoint:
     """Converge a guess at the problem's parameter (damped shooting for the gear model)."""
-    if isinstance(problem, GearProblem):
-        from ..shooting import shoot
-
+    if isinstance(problem, GearProblem | ModelProblem):
         orb = shoot(problem.model, guess, period=problem.period)
         if not orb.converged:
             raise ValueError(f"the start guess {guess.tolist()} did not converge to a "

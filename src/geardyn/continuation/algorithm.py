@@ -140,7 +140,8 @@ def run(problem: MapProblem, corr: Corrector, start: ContPoint, tangent: np.ndar
         if new is not None:
             tn = corr.tangent(new, orient=t)
             angle = math.acos(min(1.0, abs(float(t @ tn))))
-            dsig = abs(new.ev.p - cur.ev.p) + abs(new.ev.q - cur.ev.q)
+            dsig = sum(abs(a - b) for a, b in zip(new.ev.signature, cur.ev.signature,
+                                                  strict=False))
             n_gr = len(grazing_crossings(cur, new, problem.boundaries_at(new.mu)))
             if angle > opts.max_angle:
                 reason = f"tangent turned by {angle:.3g} rad"

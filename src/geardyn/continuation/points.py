@@ -41,7 +41,7 @@ class ContPoint:
 
     @property
     def signature(self) -> tuple[int, int]:
-        return self.ev.p, self.ev.q
+        return self.ev.signature
 
     @property
     def min_grazing(self) -> float:

@@ -5,6 +5,8 @@ characterises an orbit (impact counts, grazing distances, amplitude measures, la
 nothing about predictors, correctors or step control.
 
 * ``GearProblem``: the stroboscopic map of a ``geardyn.GearModel`` in one of its fields.
+* ``ModelProblem``: the same for any ``geardyn.models.PiecewiseLinearModel`` (generic flow),
+  with grazing detected per switching surface.
 * ``LinearForcedProblem``: ``x' = A x + (cos t, 0)``, ``A = [[a, -w], [w, a]]``, period 2 pi, in
   closed form (``scipy.linalg.expm``); its stroboscopic map has a Neimark-Sacker point exactly at
   ``a = 0`` (multipliers ``exp(2 pi (a +- i w))``).
@@ -12,6 +14,9 @@ nothing about predictors, correctors or step control.
 
 from __future__ import annotations
 
+import dataclasses
+import importlib
+import json
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
@@ -21,9 +26,11 @@ import scipy.linalg
 
 from .. import _checks
 from ..floquet import is_stable, multipliers
+from ..flow import STATUS_TEXT, orbit_flow, require_pwl_model
 from ..kernels import layout as L
+from ..kernels.pwl import flow as K
 from ..model import PARAMETERS, GearModel
-from ..shooting import PeriodicOrbit, characterise, orbit_label
+from ..shooting import PeriodicOrbit, characterise, characterise_model, orbit_label
 from ..stroboscopic import DEFAULT_BOUND, map_orbit
 
 _EMPTY_TP = np.empty((0, 2))
@@ -49,6 +56,14 @@ class MapEvaluation:
     y1_max: float = math.nan
     poincare: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
     turning: np.ndarray = field(default_factory=lambda: _EMPTY_TP)
+    counts: tuple = ()
+    graze: np.ndarray | None = None  # (k, surfaces) grazing distances, where a problem sets them
+
+    @property
+    def signature(self) -> tuple:
+        """The impact signature compared between continuation steps: the model's label counts
+        (``counts``), or ``(p, q)`` for the gear pair."""
+        return self.counts if self.counts else (self.p, self.q)
 
 
 @dataclass(frozen=True)
@@ -333,9 +348,150 @@ class LinearForcedProblem(MapProblem):
                 "a": self.a, "omega": self.omega}
 
 
+# ------------------------------------------------------------------------------------------------
+class ModelProblem(MapProblem):
+    """Fixed points of ``P^n`` of any ``PiecewiseLinearModel`` in its parameter ``param``.
+
+    Grazing is detected per switching surface: ``turning`` holds the distinct turning points of
+    the surface functions ``s_i = n_i . x - c_i`` (phase, ``n_0 . x``) and ``grazing_distances``
+    gives ``s_j`` at each turning point of ``s_j`` (``inf`` where the point is not one of
+    ``s_j``'s, so it never signals a grazing of that surface).  The label and the impact
+    signature are the model's label counts.
+    """
+
+    def __init__(self, model, param: str, period: int = 1, *, n_steps: int | None = None,
+                 bound: float = DEFAULT_BOUND):
+        require_pwl_model(model)
+        if not isinstance(param, str):
+            raise TypeError(f"param must be the name of a parameter of {type(model).__name__} "
+                            f"(str), got {param!r}")
+        if param not in model.parameters:
+            raise ValueError(f"unknown parameter name {param!r}; the parameters of "
+                             f"{type(model).__name__} are {list(model.parameters)}")
+        self.model = model
+        self.param = param
+        self.period = _checks.as_count(period, "period", 1)
+        self.dim = model.dimension
+        self.n_steps = n_steps
+        self.bound = bound
+        self._cache = (None, None)
+
+    def __repr__(self):
+        return f"ModelProblem({self.model!r}, param={self.param!r}, period={self.period})"
+
+    @property
+    def value(self) -> float:
+        return float(getattr(self.model, self.param))
+
+    @property
+    def boundaries(self) -> tuple:  # type: ignore[override]
+        return tuple(self.model.description.offsets)
+
+    def boundaries_at(self, mu: float) -> tuple:
+        return tuple(self.model_at(mu).description.offsets)
+
+    def model_at(self, mu: float):
+        if self._cache[0] == mu:
+            return self._cache[1]
+        m = self.model.replace(**{self.param: float(mu)})
+        self._cache = (mu, m)
+        return m
+
+    def check_value(self, mu: float) -> str | None:
+        try:
+            self.model.replace(**{self.param: float(mu)})
+        except (ValueError, TypeError) as exc:
+            return str(exc)
+        return None
+
+    def evaluate(self, y, mu, *, jacobian=True, details=True) -> MapEvaluation:
+        model = self.model_at(mu)
+        desc = model.description
+        cap = 512 if details else 0
+        y = np.ascontiguousarray(y, dtype=float)
+        while True:
+            y_end, jac, stats, log, poin = orbit_flow(model, y, self.period, monodromy=jacobian,
+                                                      bound=self.bound, log_capacity=cap,
+                                                      n_steps=self.n_steps)
+            if not details or log.shape[0] < cap or cap >= 1 << 16:
+                break
+            cap *= 8
+        if int(stats.status) != 0:
+            return MapEvaluation(y_end, jac, False, STATUS_TEXT.get(int(stats.status), "failed"))
+        counts = tuple(int(c) for c in stats.label_counts(desc.label_events))
+        counts = counts if counts else (0,)
+        if not details:
+            return MapEvaluation(y_end, jac, counts=counts)
+        span = self.period * model.period
+        tp = log[log[:, 1] == K.EV_TURNING]
+        times, rows, graze = [], [], []
+        for t, i, x in zip(tp[:, 0], tp[:, 2].astype(int), tp[:, 4:], strict=True):
+            if times and abs(t - times[-1]) <= 1e-12 * span:  # the same point, another surface
+                graze[-1][i] = desc.normals[i] @ x - desc.offsets[i]
+                continue
+            times.append(t)
+            rows.append((t / span) % 1.0)
+            g = np.full(desc.n_surfaces, np.inf)
+            g[i] = desc.normals[i] @ x - desc.offsets[i]
+            graze.append(g)
+        x_tp = tp[:, 4:]
+        first = desc.normals[0] @ x_tp.T if len(tp) else np.empty(0)
+        keep = [int(np.flatnonzero(tp[:, 0] == t)[0]) for t in times]
+        turning = np.column_stack((rows, first[keep])) if times else _EMPTY_TP
+        poincare = np.vstack((y[None, :], poin[:-1])) if self.period > 1 else y[None, :].copy()
+        ev = MapEvaluation(y_end, jac, True, "", counts[0], counts[1] if len(counts) > 1 else 0,
+                           float(stats.s_min[0] + desc.offsets[0]),
+                           float(stats.s_max[0] + desc.offsets[0]), poincare, turning, counts)
+        ev.graze = np.array(graze) if graze else np.empty((0, desc.n_surfaces))
+        return ev
+
+    def grazing_distances(self, ev: MapEvaluation, mu: float | None = None) -> np.ndarray:
+        if ev.graze is None:
+            return np.empty((ev.turning.shape[0], len(self.boundaries)))
+        return ev.graze
+
+    def label(self, ev: MapEvaluation, stable: bool) -> str:
+        return ("" if stable else "U") + "-".join(str(c) for c in (self.period, *ev.counts))
+
+    def with_period(self, period: int) -> ModelProblem:
+        return ModelProblem(self.model, self.param, period, n_steps=self.n_steps,
+                            bound=self.bound)
+
+    def at(self, mu: float) -> ModelProblem:
+        return ModelProblem(self.model_at(mu), self.param, self.period, n_steps=self.n_steps,
+                            bound=self.bound)
+
+    def orbit(self, y, mu):
+        g = self.evaluate(y, mu, jacobian=False, details=False)
+        res = float(np.max(np.abs(g.y_end - y))) if g.ok else math.inf
+        return characterise_model(self.model_at(mu), np.asarray(y, dtype=float), self.period,
+                                  residual=res, message="continuation point",
+                                  n_steps=self.n_steps)
+
+    def attrs(self) -> dict:
+        cls = type(self.model)
+        fields = {f.name: getattr(self.model, f.name) for f in dataclasses.fields(self.model)}
+        return {"problem": "ModelProblem", "param": self.param, "period": self.period,
+                "model_class": f"{cls.__module__}:{cls.__qualname__}",
+                "model_fields": json.dumps(fields)}
+
+
+def problem_for(model, param: str, period: int = 1) -> MapProblem:
+    """The continuation problem of ``model`` in ``param``: the gear pair's fast ``GearProblem``
+    for ``GearModel``, the generic ``ModelProblem`` for any other model."""
+    if isinstance(model, GearModel):
+        return GearProblem(model, param, period)
+    return ModelProblem(model, param, period)
+
+
 def problem_from_attrs(attrs: dict) -> MapProblem:
     """Rebuild a problem from ``MapProblem.attrs()`` (used when loading a saved branch)."""
     kind = attrs.get("problem")
+    if kind == "ModelProblem":
+        module, _, name = str(attrs["model_class"]).partition(":")
+        cls = getattr(importlib.import_module(module), name)
+        fields = json.loads(str(attrs["model_fields"]))
+        return ModelProblem(cls(**fields), str(attrs["param"]), int(attrs["period"]))
     if kind == "GearProblem":
         model = GearModel(**{n: float(attrs[f"model_{n}"]) for n in PARAMETERS})
         return GearProblem(model, str(attrs["param"]), int(attrs["period"]))

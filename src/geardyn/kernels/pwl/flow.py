@@ -283,6 +283,19 @@ def proot(sc, i, q, ta, tb, fa, fb):
 
 
 @njit(cache=True)
+def parallel(normals, i, j):
+    """True if surfaces i and j have parallel normals (their functions turn together)."""
+    dot = 0.0
+    ni = 0.0
+    nj = 0.0
+    for p in range(normals.shape[1]):
+        dot += normals[i, p] * normals[j, p]
+        ni += normals[i, p] * normals[i, p]
+        nj += normals[j, p] * normals[j, p]
+    return dot * dot >= (1.0 - 1e-14) * ni * nj
+
+
+@njit(cache=True)
 def flipped_code(signs, r, i):
     """Sign code of region ``r`` with the sign of surface ``i`` flipped."""
     code = 0
@@ -481,17 +494,21 @@ def resolve_step(P, k, x, r, jac, want_stm, st, log, tau0):
         t = best_t
         tau = tau0 + t * h
         if best_kind == EV_TURNING:
-            f = peval(sc, best_i, 0, t)[0]
-            if abs(f) < abs(st[st_graze(m, best_i)]):
-                st[st_graze(m, best_i)] = f
-            if f < st[st_smin(m, best_i)]:
-                st[st_smin(m, best_i)] = f
-            if f > st[st_smax(m, best_i)]:
-                st[st_smax(m, best_i)] = f
             affine_at(coef, k, r, t, phi)
             apply_affine(phi, w, xm)
-            log_event(st, log, m, tau, EV_TURNING, best_i, 0.0, xm)
-            last_tp[best_i] = t
+            # the turning point is one of every surface parallel to this one (e.g. y1 = +-b)
+            for j in range(m):
+                if j != best_i and (j == stuck_on or not parallel(normals, best_i, j)):
+                    continue
+                f = peval(sc, j, 0, t)[0]
+                if abs(f) < abs(st[st_graze(m, j)]):
+                    st[st_graze(m, j)] = f
+                if f < st[st_smin(m, j)]:
+                    st[st_smin(m, j)] = f
+                if f > st[st_smax(m, j)]:
+                    st[st_smax(m, j)] = f
+                log_event(st, log, m, tau, EV_TURNING, j, 0.0, xm)
+                last_tp[j] = t
             tc = t
             continue
         # a crossing, impact or release: the state at t and the new region
