@@ -125,6 +125,19 @@ class GearModel(PiecewiseLinearModel):
         """Trace of the Jacobian of the vector field, the same in every region: -2 zeta cos b."""
         return -2.0 * self.zeta * self.cos_beta
 
+    @property
+    def static_equilibrium(self) -> tuple[float, float]:
+        """The static deflection under the mean load: the rest point of the pair without
+        excitation (``We = 0``, ``chi = 0``), ``(b + Wm / cos(beta), 0)`` in contact, or
+        ``(-b + Wm / cos(beta), 0)`` on the back flank for a negative load ``Wm < 0``.  The start
+        state of sweeps, continuation and simulations."""
+        w = self.Wm / self.cos_beta
+        return (self.b + w if w >= 0.0 else -self.b + w, 0.0)
+
+    def mesh_stiffness(self, tau):
+        """The mesh stiffness ``kappa(tau) = 1 + chi cos(Omega tau)`` (vectorised over tau)."""
+        return 1.0 + self.chi * np.cos(self.Omega * np.asarray(tau, dtype=float))
+
     def liouville_det(self, n: int = 1) -> float:
         """Liouville's formula: ``det M = exp(-2 zeta cos(beta) n T)`` for any n periods."""
         return math.exp(self.trace * n * self.period)
@@ -152,7 +165,7 @@ class GearModel(PiecewiseLinearModel):
         """The vector field ``(y1', y2')`` at time ``tau`` (vectorised over trailing axes)."""
         y1, y2 = y[0], y[1]
         cb = self.cos_beta
-        kappa = 1.0 + self.chi * np.cos(self.Omega * tau)
+        kappa = self.mesh_stiffness(tau)
         acc = (self.Wm + self.We * self.Omega**2 * np.cos(self.Omega * tau + self.phi)
                - 2.0 * self.zeta * cb * y2 - kappa * cb * self.force(y1))
         return np.array([y2, acc])

@@ -34,7 +34,7 @@ def _segment_rhs(model: GearModel, region: int):
     a22 = -2.0 * model.zeta * cb
 
     def rhs(tau, z):
-        kappa = 1.0 + model.chi * math.cos(om * tau)
+        kappa = model.mesh_stiffness(tau)
         a21 = -s * kappa * cb
         acc = (model.Wm + model.We * om * om * math.cos(om * tau + model.phi)
                + a22 * z[1] + a21 * (z[0] - e))

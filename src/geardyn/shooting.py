@@ -71,7 +71,15 @@ class PeriodicOrbit:
 
 
 def orbit_label(period: int, p: int, q: int, stable: bool) -> str:
-    return f"{'' if stable else 'U'}{period}-{p}-{q}"
+    """The gear pair's label ``"n-p-q"``: period n, p entries into contact and q into back
+    contact over the n periods, prefix ``U`` when unstable (``counts_label`` of ``(p, q)``)."""
+    return counts_label(period, (p, q), stable)
+
+
+def counts_label(period: int, counts, stable: bool) -> str:
+    """``"n-c1-c2-..."`` from the period and a model's label counts, ``U`` prefix when unstable
+    (the one label rule: ``orbit_label``, ``model_label``, the diagrams' run labels)."""
+    return ("" if stable else "U") + "-".join(str(int(c)) for c in (period, *counts))
 
 
 #: the label of a trajectory that did not complete its periods, by kernel status
@@ -236,8 +244,7 @@ class ModelOrbit:
 
 def model_label(model, period: int, stats, stable: bool) -> str:
     """``"n-c1-c2-..."`` (``U`` prefix when unstable) from the model's label events."""
-    counts = stats.label_counts(model.description.label_events)
-    return ("" if stable else "U") + "-".join(str(int(c)) for c in (period, *counts))
+    return counts_label(period, stats.label_counts(model.description.label_events), stable)
 
 
 def characterise_model(model, y0, period: int, *, converged=True, iterations=0, residual=0.0,

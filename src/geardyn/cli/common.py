@@ -231,8 +231,8 @@ def ensure_out(path: Path | None, lock: bool = True) -> Path | None:
 
 
 def default_state(model):
-    """The static equilibrium in contact, the usual start state."""
-    return (model.b + model.Wm / model.cos_beta, 0.0)
+    """The static equilibrium (``GearModel.static_equilibrium``), the usual start state."""
+    return model.static_equilibrium
 
 
 def model_dict(model) -> dict:

@@ -83,16 +83,12 @@ def simulate(model, y0, transient, periods, samples, section, out, progress, as_
 _STATUS = {1: "diverged", 2: "chattered (too many crossings in one step)"}
 
 
-def _period(pts, tol: float = 1e-6):
-    import numpy as np
+def _period(pts):
+    """The period of the section points (``geardyn.diagram.classify.detect_period``, its default
+    tolerance, n <= 64), None when none is found."""
+    from ..diagram.classify import detect_period
 
-    if len(pts) < 4:
-        return None
-    for n in range(1, min(64, len(pts) // 2) + 1):
-        d = np.max(np.abs(pts[n:] - pts[:-n]))
-        if d <= tol * (1 + np.max(np.abs(pts))):
-            return n
-    return None
+    return detect_period(pts, 64) or None
 
 
 def _write(model, tr, pts, out) -> list[str]:

@@ -36,8 +36,8 @@ class StudyResult:
 
 
 def period_one_start(model: GearModel) -> list[float]:
-    """A start guess for the period-1 orbit at low frequency: static deflection in contact."""
-    return [model.b + model.Wm / model.cos_beta, 0.0]
+    """A start guess for the period-1 orbit at low frequency: ``model.static_equilibrium``."""
+    return list(model.static_equilibrium)
 
 
 def run_continuation_study(model: GearModel | None = None, out_dir=".", *,

@@ -1,8 +1,12 @@
 """Classification of runs: periodic (period n), unresolved, chaotic, divergent.
 
-The kernel (``geardyn.kernels.sweep``) detects the period on the recorded Poincare points: the
-smallest ``n <= max_period`` with ``max_j |x_{j+n} - x_j|_inf <= period_tol (1 + scale)``.  This
-module turns (period, largest exponent, status) into a motion type:
+The period of recorded Poincare points is the smallest ``n <= max_period`` with
+``max_j |x_{j+n} - x_j|_inf <= period_tol (1 + max_j |x_j|_inf)`` (``PERIOD_TOL = 1e-6`` unless
+a caller passes its own), or its smallest divisor whose residual clearly decays over the record
+(a slowly converging cycle next to a period doubling).  One implementation, the compiled
+``geardyn.kernels.sweep.detect_period``: the diagram kernel calls it on every run, Python callers
+(``simulate`` on the command line, ``geardyn.gears.response``) through ``detect_period`` here.
+This module also turns (period, largest exponent, status) into a motion type:
 
 * ``divergent``: the run left ``|y| <= bound`` or chattered (status != 0);
 * ``periodic``: a period ``1 <= n <= max_period`` was detected;
@@ -19,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _checks
 from ..kernels.layout import STATUS_OK
 
 PERIODIC, UNRESOLVED, CHAOTIC, DIVERGENT = 0, 1, 2, 3
@@ -32,6 +37,32 @@ UNRESOLVED_REASON = ("no period <= max_period detected and largest exponent <= t
 
 #: default margin on the largest exponent (per unit tau) for "chaotic"
 CHAOS_MARGIN = 5e-3
+#: default relative tolerance of period detection (``detect_period``, the diagrams' period_tol)
+PERIOD_TOL = 1e-6
+#: fewest recorded points in which ``detect_period`` looks for a period
+MIN_PERIOD_RECORD = 4
+
+
+def detect_period(points, max_period: int = 64, tol: float = PERIOD_TOL) -> int:
+    """The period of the recorded section points ``points`` (m, 2), 0 when none is found.
+
+    The smallest ``n <= max_period`` with ``max_j |x_{j+n} - x_j|_inf <= tol (1 + max|x|)``
+    (or its smallest divisor whose residual decays over the record, see the module docstring),
+    looked for only where the record holds two whole cycles (``2 n <= m``) and at least
+    ``MIN_PERIOD_RECORD`` points; 0 as well when a point is not finite.  The compiled
+    ``geardyn.kernels.sweep.detect_period`` computes it (the rule of the diagrams).
+    """
+    from ..kernels.sweep import detect_period as _detect
+
+    max_period = _checks.as_count(max_period, "max_period", 1)
+    tol = _checks.as_positive(tol, "tol")
+    pts = np.ascontiguousarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f"points must be recorded states of shape (m, 2), got shape "
+                         f"{np.shape(points)}")
+    if pts.shape[0] < MIN_PERIOD_RECORD:
+        return 0
+    return int(_detect(pts, min(max_period, pts.shape[0] // 2), tol))
 
 
 def motion_codes(period, lle, status, chaos_margin: float = CHAOS_MARGIN) -> np.ndarray:
@@ -54,7 +85,10 @@ def motion_names(codes) -> np.ndarray:
 
 
 def run_labels(period, p, q, codes) -> np.ndarray:
-    """``"n-p-q"`` for periodic runs, the motion name otherwise (object array of str)."""
+    """``"n-p-q"`` (``geardyn.shooting.orbit_label``) for periodic runs, the motion name
+    otherwise (object array of str)."""
+    from ..shooting import orbit_label
+
     period = np.asarray(period)
     p = np.asarray(p)
     q = np.asarray(q)
@@ -63,7 +97,7 @@ def run_labels(period, p, q, codes) -> np.ndarray:
     flat_out = out.reshape(-1)
     for i, (n, pp, qq, c) in enumerate(zip(period.reshape(-1), p.reshape(-1), q.reshape(-1),
                                            codes.reshape(-1), strict=True)):
-        flat_out[i] = f"{int(n)}-{int(pp)}-{int(qq)}" if c == PERIODIC else MOTIONS[int(c)]
+        flat_out[i] = orbit_label(n, pp, qq, True) if c == PERIODIC else MOTIONS[int(c)]
     return out
 
 

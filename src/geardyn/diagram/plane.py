@@ -66,6 +66,29 @@ class _PrefixedSink:
         self.sink.mark_done(f"{self.prefix}/{key}", meta)
 
 
+def dominant_runs(attractor, kind) -> tuple[np.ndarray, np.ndarray]:
+    """The dominant attractor of every value of a 1-D diagram: the one reached by most runs of
+    the pool (the grid runs, or the sweeps when there are none; ties go to the lowest
+    attractor index).  ``attractor`` (values, runs) holds attractor indices (< 0: none),
+    ``kind`` (runs) ``"grid"`` / ``"up"`` / ``"down"``.  Returns ``(run, fraction)``: the first
+    run on the dominant attractor (-1 when no pool run reached one) and the share of the pool
+    that reached it (NaN when none)."""
+    att = np.asarray(attractor)
+    kind = np.asarray(kind)
+    grid = np.flatnonzero(kind == "grid")
+    pool = grid if grid.size else np.flatnonzero(kind != "grid")
+    run = np.full(att.shape[0], -1, dtype=np.int64)
+    frac = np.full(att.shape[0], np.nan)
+    for i in range(att.shape[0]):
+        pa = att[i, pool]
+        pa = pa[pa >= 0]
+        if pa.size:
+            vals, counts = np.unique(pa, return_counts=True)
+            run[i] = int(np.flatnonzero(att[i] == vals[int(np.argmax(counts))])[0])
+            frac[i] = counts.max() / pool.size
+    return run, frac
+
+
 def summarize_row(ds):
     """Per-value design-map quantities of one 1-D diagram (dict of arrays over the values)."""
     kind = ds["kind"].values
@@ -85,6 +108,7 @@ def summarize_row(ds):
     out.update({k: np.full(n, "", dtype=object) for k in ("dominant_label", "dominant_motion",
                                                            "label_up", "label_down")})
     out["hysteresis"] = np.zeros(n, dtype=bool)
+    dom, out["dominant_fraction"] = dominant_runs(att, kind)
     for i in range(n):
         a = att[i]
         ok = a >= 0
@@ -93,17 +117,11 @@ def summarize_row(ds):
             out["max_lle"][i] = np.nanmax(np.where(ok, lle[i], np.nan))
         periodic = ok & (per[i] > 0)
         out["max_period"][i] = int(per[i][periodic].max()) if periodic.any() else 0
-        pool = grid if grid.size else np.concatenate((up, down))
-        pa = a[pool]
-        pa = pa[pa >= 0]
-        if pa.size:
-            vals, counts = np.unique(pa, return_counts=True)
-            dom = vals[int(np.argmax(counts))]
-            r = int(np.flatnonzero(a == dom)[0])
+        r = dom[i]
+        if r >= 0:
             out["dominant_label"][i] = lab[i, r]
             out["dominant_motion"][i] = mot[i, r]
             out["dominant_period"][i] = per[i, r]
-            out["dominant_fraction"][i] = counts.max() / pool.size
         else:
             out["dominant_label"][i] = out["dominant_motion"][i] = "divergent"
         if grid.size:

@@ -226,7 +226,7 @@ def make_settings(model, param, values, *, ics=None, grid=(5, 5), box=None, rand
         starts = []
         for s in sweeps:
             m = model.replace(**{param: float(vals[0] if s == "up" else vals[-1])})
-            starts.append((m.b + m.Wm / m.cos_beta, 0.0))
+            starts.append(m.static_equilibrium)
     else:
         st, single = _checks.as_states(sweep_start, "sweep_start")
         if single:

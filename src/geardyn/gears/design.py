@@ -73,7 +73,7 @@ import numpy as np
 from .. import _checks
 from ..diagram import census as C
 from ..diagram.classify import CHAOS_MARGIN, CHAOTIC, DIVERGENT, PERIODIC, QUASI_PERIODIC
-from ..diagram.plane import summarize_row
+from ..diagram.plane import dominant_runs, summarize_row
 from ..diagram.sweep import (
     MemorySink,
     assemble,
@@ -270,15 +270,8 @@ def compute_row(rs, chaos_margin: float = CHAOS_MARGIN, match_tol: float = C.MAT
     motion = motion_codes(period, ds["lle"].values, ds["status"].values, chaos_margin)
     resp = response_class(period, p, q, motion)
     n = period.shape[0]
-    grid = np.flatnonzero(kind == "grid")
-    pool = grid if grid.size else np.flatnonzero(kind != "grid")
-    dom = np.full(n, -1, dtype=np.int32)
-    for i in range(n):  # the dominant attractor as in summarize_row: most grid ICs
-        pa = att[i, pool]
-        pa = pa[pa >= 0]
-        if pa.size:
-            vals, counts = np.unique(pa, return_counts=True)
-            dom[i] = int(np.flatnonzero(att[i] == vals[int(np.argmax(counts))])[0])
+    dom, dom_frac = dominant_runs(att, kind)  # the attractor summarize_row reports
+    dom = dom.astype(np.int32)
     dresp = np.where(dom >= 0, resp[np.arange(n), np.maximum(dom, 0)], DIVERGED)
     ok = motion != DIVERGENT
     out = {
@@ -287,7 +280,7 @@ def compute_row(rs, chaos_margin: float = CHAOS_MARGIN, match_tol: float = C.MAT
         "attractor": att.astype(np.int32), "response_run": resp,
         "y1_min": ds["y1_min"].values.astype(float), "y1_max": ds["y1_max"].values.astype(float),
         "response": dresp.astype(np.int8), "worst_response": resp.max(axis=1).astype(np.int8),
-        "dominant_run": dom, "dominant_fraction": sm["dominant_fraction"].astype(float),
+        "dominant_run": dom, "dominant_fraction": dom_frac,
         "n_attractors": sm["n_attractors"].astype(np.int32),
         "hysteresis": sm["hysteresis"].astype(np.int8), "max_lle": sm["max_lle"].astype(float),
         "chaotic_fraction": sm["chaotic_fraction"].astype(float),
@@ -707,7 +700,7 @@ def basin_robustness(pair: HelicalPair, op: OperatingPoint, *, rpm=None, desired
     for i, r in enumerate(rpms):
         m = sc.model(float(r), op.backlash_um, op.te_amplitude_um, op.zeta,
                      backlash_kind=op.backlash_kind, chi=chi)
-        ystat = m.b + m.Wm / m.cos_beta
+        ystat = m.static_equilibrium[0]
         win = window if window is not None else ((-m.b - 1.0, ystat + 1.5), (-2.0, 2.0))
         res = _basins(m, window=win, resolution=resolution, method=method, saddles=False,
                       manifolds=False, check_boundary=False)

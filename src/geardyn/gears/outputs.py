@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _checks
+from ..diagram.classify import detect_period
 from ..kernels import layout as L
 from ..model import GearModel
 from ..stroboscopic import DEFAULT_BOUND
@@ -45,13 +46,14 @@ __all__ = ["Response", "SpeedSweep", "Trajectory", "response", "run_up_down", "s
 
 DEFAULT_STEPS = 256
 MAX_DETECTED_PERIOD = 8
+#: relative tolerance of the period of a response (``geardyn.diagram.classify.detect_period``)
+PERIOD_TOL = 1e-7
 
 
 def static_state(model: GearModel) -> np.ndarray:
-    """Static equilibrium (no excitation): ``y1 = b + Wm / cos`` (``-b + Wm / cos`` for a
-    negative load), ``y2 = 0``."""
-    w = model.Wm / model.cos_beta
-    return np.array([model.b + w if w >= 0 else -model.b + w, 0.0])
+    """``GearModel.static_equilibrium`` as an array: ``y1 = b + Wm / cos`` (``-b + Wm / cos``
+    for a negative load), ``y2 = 0``."""
+    return np.array(model.static_equilibrium)
 
 
 def simulate(model: GearModel, y0=None, *, transient: int = 200, periods: int = 32,
@@ -84,18 +86,6 @@ def _region_times(traj: Trajectory) -> tuple[float, float, float]:
         r = after[k]
     times[r] += total - t_prev
     return float(times[0] / total), float(times[1] / total), float(times[2] / total)
-
-
-def _detect_period(points: np.ndarray, tol: float) -> int:
-    """Smallest n <= MAX_DETECTED_PERIOD with P^n(x) = x over the record (0: none found)."""
-    m = points.shape[0]
-    for n in range(1, MAX_DETECTED_PERIOD + 1):
-        if m - n < max(2 * n, 4):
-            break
-        d = np.max(np.abs(points[n:] - points[:-n]))
-        if d <= tol:
-            return n
-    return 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -194,7 +184,7 @@ def response(traj: Trajectory, scaling: Scaling | None = None) -> Response:
                         scaling=scaling, **blank)
     y1 = traj.y[:, 0]
     y2 = traj.y[:, 1]
-    kappa = 1.0 + m.chi * np.cos(m.Omega * traj.tau)
+    kappa = m.mesh_stiffness(traj.tau)
     fel = kappa * m.force(y1)
     ftot = fel + 2.0 * m.zeta * y2
     # the last sample repeats the first phase: use the half-open window for averages
@@ -207,8 +197,7 @@ def response(traj: Trajectory, scaling: Scaling | None = None) -> Response:
     v_in = np.abs(ev[kinds == L.EV_ENTER_CONTACT, 2]) if ev.size else np.empty(0)
     v_back = np.abs(ev[kinds == L.EV_ENTER_BACK, 2]) if ev.size else np.empty(0)
     f_back, f_free, f_contact = _region_times(traj)
-    scale = max(1.0, float(np.max(np.abs(traj.poincare))))
-    period = _detect_period(traj.poincare, 1e-7 * scale)
+    period = detect_period(traj.poincare, MAX_DETECTED_PERIOD, PERIOD_TOL)
     kv = float(ftot.max() / static) if static > 0 else nan
     kv_el = float(fel.max() / static) if static > 0 else nan
     return Response(

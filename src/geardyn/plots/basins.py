@@ -22,6 +22,8 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import to_rgb  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
+from . import save_figure as _save_figure  # noqa: E402
+
 FIXED_COLOURS = {
     "1-0-0": "#1f5fd6",
     "1-1-1": "#36d1e0",
@@ -108,17 +110,9 @@ def plot_basins(result, ax=None, *, manifolds: bool = True, saddles: bool = True
 
 
 def save_figure(fig, path, formats=("png", "svg")) -> list[Path]:
-    """Save ``fig`` as ``path`` with each suffix in ``formats``; returns the paths."""
-    path = Path(path)
-    if path.suffix.lstrip(".") in ("png", "svg", "pdf"):
-        path = path.with_suffix("")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    out = []
-    for fmt in formats:
-        p = path.parent / f"{path.name}.{fmt}"  # names may contain dots (Omega_0.61)
-        fig.savefig(p, dpi=150)
-        out.append(p)
-    return out
+    """``geardyn.plots.save_figure`` (atomic) with the basin figures' settings: 150 dpi, the
+    figure's own bounding box."""
+    return _save_figure(fig, path, formats, dpi=150, bbox_inches=None)
 
 
 def basin_figure(result, path=None, formats=("png", "svg"), **kw):

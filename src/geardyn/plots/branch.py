@@ -7,6 +7,8 @@ label annotated with its n-p-q label.  Labels are placed without overlaps (``pla
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -231,7 +233,14 @@ def plot_branches(branches, path=None, *, measure: str = "y1_max", title: str | 
     labels = ax._geardyn_labels
     del ax._geardyn_labels
     place_labels(ax, sorted(labels, key=lambda lab: lab["kind"] != "point"))
-    if path is not None:
-        fig.savefig(path, dpi=150, bbox_inches="tight")
+    if path is not None:  # one file, its format from the suffix, written atomically
+        from ..storage import atomic_path
+
+        path = Path(path)
+        fmt = path.suffix.lstrip(".")
+        if not fmt:  # as matplotlib does: no suffix, a png with the suffix added
+            fmt, path = "png", path.with_name(f"{path.name}.png")
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format=fmt, dpi=150, bbox_inches="tight")
         plt.close(fig)
     return fig

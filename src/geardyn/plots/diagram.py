@@ -19,11 +19,9 @@ axes, labels and lines stay vector).
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
-from ..storage import atomic_path
+from . import save_figure  # noqa: F401  (re-exported: plots.diagram.save_figure)
 
 GRID_COLOR = "0.45"
 UP_COLOR = "#1f5fbf"
@@ -217,18 +215,6 @@ def plot_diagram(ds, *, title: str | None = None, figsize=(7.0, 5.2), point_size
             bx.set_ylim(lo - pad, hi + pad)
         fig.align_ylabels((ax, bx))
     return fig
-
-
-def save_figure(fig, stem, formats=("png", "pdf", "svg"), dpi: int = 300) -> list[Path]:
-    """Save ``fig`` as ``stem.<fmt>`` for every format, each atomically; returns the paths."""
-    stem = Path(stem)
-    out = []
-    for fmt in formats:
-        path = stem.parent / f"{stem.name}.{fmt}"  # stems may contain dots (b0.2)
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight")
-        out.append(path)
-    return out
 
 
 def plot_plane(ds, *, figsize=(7.0, 3.2)):
