@@ -175,9 +175,14 @@ def model_options(f):
             raise click.UsageError(f"invalid model: {exc}") from None
         return f(*args, **kwargs)
 
+    return limit_options(gear_flag_options(wrapper))
+
+
+def gear_flag_options(f):
+    """The gear-pair flags (``MODEL_FLAGS``) as click options of ``f``."""
     for flag, _fld, helptext in reversed(MODEL_FLAGS):
-        wrapper = click.option(f"--{flag}", type=NUMBER, default=None, help=helptext)(wrapper)
-    return limit_options(wrapper)
+        f = click.option(f"--{flag}", type=NUMBER, default=None, help=helptext)(f)
+    return f
 
 
 def json_option(f):
@@ -296,3 +301,88 @@ def fmt_mults(mults) -> str:
         out.append(f"{z.real:+.6f}" if abs(z.imag) < 1e-12 else
                    f"{z.real:+.6f}{z.imag:+.6f}j (|{abs(z):.6f}|)")
     return ", ".join(out)
+
+
+# -- any model: --model NAME --set k=v ----------------------------------------------------------
+def parse_settings(items) -> dict:
+    """``("gap=0.63,stop_stiffness=20", "harmonics=[[1, 1.0, 0.0]]")`` -> a dict; values are
+    numbers (pi expressions allowed) or JSON lists/booleans; commas inside brackets belong to
+    the value."""
+    import json
+
+    out = {}
+    for item in items:
+        parts, depth, cur = [], 0, ""
+        for ch in item:
+            depth += ch in "[("
+            depth -= ch in "])"
+            if ch == "," and depth == 0:
+                parts.append(cur)
+                cur = ""
+            else:
+                cur += ch
+        parts.append(cur)
+        for part in filter(None, (p.strip() for p in parts)):
+            key, eq, raw = part.partition("=")
+            if not eq or not key.strip():
+                raise click.UsageError(f"--set expects name=value, got {part!r}")
+            raw = raw.strip()
+            try:
+                value = NUMBER.convert(raw, None, None)
+            except click.BadParameter:
+                try:
+                    value = json.loads(raw.replace("(", "[").replace(")", "]"))
+                except ValueError:
+                    raise click.UsageError(f"--set {key.strip()}: {raw!r} is neither a number "
+                                           "nor a JSON list/boolean") from None
+            out[key.strip()] = value
+    return out
+
+
+def build_any_model(name, gear_flags: dict, settings: dict):
+    """The model of ``--model name`` (default: the gear pair, seed-study preset) from the gear
+    flags given (``Omega`` applies to every model) and the ``--set`` settings."""
+    from ..model import GearModel
+    from ..models import model_class
+
+    try:
+        cls = GearModel if name in (None, "gear_pair") else model_class(name)
+    except (ValueError, TypeError) as exc:
+        raise click.UsageError(str(exc)) from None
+    if cls is GearModel:
+        changes = {"b": 0.6, "Omega": 1.2, **gear_flags, **settings}
+    else:
+        other = [flag for flag, fld, _ in MODEL_FLAGS if fld in gear_flags and fld != "Omega"]
+        if other:
+            raise click.UsageError(f"--{other[0]} is a gear-pair flag; set the parameters of "
+                                   f"--model {name} with --set NAME=VALUE")
+        changes = {**gear_flags, **settings}
+    try:
+        return cls.seed_study(**changes) if cls is GearModel else cls(**changes)
+    except (ValueError, TypeError) as exc:
+        raise click.UsageError(f"invalid model: {exc}") from None
+
+
+def any_model_options(f):
+    """The gear flags plus ``--model NAME`` (a shipped model or ``package.module:Class``) and
+    ``--set name=value,...`` for its parameters; the command receives ``model`` (any
+    ``PiecewiseLinearModel``)."""
+
+    @functools.wraps(f)
+    def wrapper(*args, **kwargs):
+        name = kwargs.pop("model_name")
+        settings = parse_settings(kwargs.pop("settings"))
+        gear = {fld: kwargs.pop(flag) for flag, fld, _ in MODEL_FLAGS}
+        kwargs["model"] = build_any_model(name, {k: v for k, v in gear.items() if v is not None},
+                                          settings)
+        return f(*args, **kwargs)
+
+    wrapper = gear_flag_options(wrapper)
+    wrapper = click.option("--set", "settings", multiple=True, metavar="NAME=VALUE,...",
+                           help="parameters of the model (repeatable), e.g. "
+                                "gap=0.63,stop_stiffness=20")(wrapper)
+    wrapper = click.option("--model", "model_name", default=None, metavar="NAME",
+                           help="gear_pair (default), multi_harmonic_gear, one_sided_stop, "
+                                "impact_pair, two_clearance, or a user's "
+                                "'package.module:ClassName'")(wrapper)
+    return limit_options(wrapper)

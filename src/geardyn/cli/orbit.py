@@ -7,8 +7,9 @@ import math
 import click
 
 from .common import (
-    PAIR,
     FiniteRange,
+    Numbers,
+    any_model_options,
     default_state,
     emit,
     ensure_out,
@@ -16,18 +17,19 @@ from .common import (
     json_option,
     model_dict,
     model_line,
-    model_options,
     out_option,
 )
 
 
 @click.command("orbit", epilog="\b\nExamples:\n"
                "  geardyn orbit --b 0.6 --omega 0.61 --phi pi --guess 0.8,0 --period 1\n"
-               "  geardyn orbit --omega 1.2 --period 2 --guess 1.3,-0.3 --json")
-@model_options
-@click.option("--guess", type=PAIR, default=None,
-              help="start state y1,y2 on the section tau = 0 [default: static equilibrium "
-                   "b + Wm/cos(beta), 0]")
+               "  geardyn orbit --omega 1.2 --period 2 --guess 1.3,-0.3 --json\n"
+               "  geardyn orbit --model impact_pair --set restitution=0.8,force=0 "
+               "--omega 1 --guess 0.5,0.5")
+@any_model_options
+@click.option("--guess", default=None, metavar="X1,X2,...",
+              help="start state on the section tau = 0 [default: the gear pair's static "
+                   "equilibrium b + Wm/cos(beta), 0; the origin for other models]")
 @click.option("--period", type=click.IntRange(1, 1024), default=1, show_default=True,
               help="period multiplicity n (fixed point of P^n)")
 @click.option("--tol", type=FiniteRange(1e-15, 1e-3), default=1e-11, show_default=True,
@@ -42,11 +44,14 @@ def orbit(model, guess, period, tol, max_iter, out, as_json):
 
     Exit code 0 when Newton converged, 1 when it did not (the last iterate is printed).
     """
+    from ..model import GearModel
     from ..shooting import shoot
 
     out = ensure_out(out)
-    y0 = default_state(model) if guess is None else guess
+    y0 = _guess(model, guess)
     orb = shoot(model, list(y0), period=period, tol=tol, max_iter=max_iter)
+    if not isinstance(model, GearModel):
+        return _model_orbit(model, y0, orb, out, as_json)
     failed = orb.status != 0  # diverged / chattering: no orbit, no multipliers, no stability
     mults = None if failed else [complex(z) for z in orb.multipliers]
     data = {"model": model_dict(model), "guess": list(y0), "period": orb.period,
@@ -81,6 +86,62 @@ def orbit(model, guess, period, tol, max_iter, out, as_json):
         f"(+b), {orb.grazing_minus:+.3e} (-b)",
     ]) + ([f"  files: {', '.join(data['files'])}"] if out is not None else []))
     emit(as_json, data, text)
+    return 0 if orb.converged else 1
+
+
+def _guess(model, guess):
+    """The ``--guess`` state (d numbers) or the default start state."""
+    from ..model import GearModel
+
+    if guess is None:
+        return tuple(default_state(model)) if isinstance(model, GearModel) else \
+            (0.0,) * model.dimension
+    try:
+        return Numbers(model.dimension, ",".join(model.state_names)).convert(guess, None, None)
+    except click.BadParameter as exc:
+        raise click.UsageError(f"Invalid value for '--guess': {exc.message}") from None
+
+
+def _model_orbit(model, y0, orb, out, as_json) -> int:
+    """Print (and with ``--out`` write) the orbit of a model other than the gear pair."""
+    import dataclasses
+
+    failed = orb.status != 0
+    mults = None if failed else [complex(z) for z in orb.multipliers]
+    names = [s.name or f"surface {i}" for i, s in enumerate(model.surfaces())]
+    data = {"model": type(model).__name__, "parameters": dataclasses.asdict(model),
+            "guess": list(y0), "period": orb.period, "label": orb.label,
+            "status": "ok" if not failed else orb.label, "y0": orb.y0.tolist(),
+            "stable": bool(orb.stable), "multipliers": mults,
+            "max_abs_multiplier": None if failed else max(abs(z) for z in mults),
+            "surfaces": names, "crossings": orb.crossings.tolist(),
+            "grazing": orb.grazing.tolist(), "sticking": orb.sticking,
+            "chatter_cut": orb.chatter_cut, "converged": bool(orb.converged),
+            "iterations": orb.iterations, "residual": orb.residual, "message": orb.message}
+    if out is not None:
+        from ..storage import atomic_write_json
+        from .common import _jsonable
+
+        atomic_write_json(out / "orbit.json", _jsonable(data))
+        data["files"] = [str(out / "orbit.json")]
+    state = ", ".join(f"{n} = {v:.12g}" for n, v in zip(model.state_names, orb.y0, strict=True))
+    lines = [f"orbit {orb.label} (period {orb.period}) of {type(model).__name__}",
+             f"  Newton: {orb.message} after {orb.iterations} iterations, residual "
+             f"{orb.residual:.3g}", f"  {state}"]
+    if failed:
+        lines.append(f"  no orbit: the trajectory {orb.label} within {orb.period} period(s)")
+    else:
+        lines.append(f"  multipliers: {fmt_mults(mults)}  -> "
+                     f"{'stable' if orb.stable else 'unstable'}")
+        for i, n in enumerate(names):
+            lines.append(f"  {n}: crossings down {orb.crossings[i, 0]}, up "
+                         f"{orb.crossings[i, 1]}; grazing distance {orb.grazing[i]:+.3e}")
+        if orb.sticking or orb.chatter_cut:
+            lines.append(f"  sticking phases {orb.sticking}, chatter sequences cut "
+                         f"{orb.chatter_cut}")
+    if out is not None:
+        lines.append(f"  files: {', '.join(data['files'])}")
+    emit(as_json, data, "\n".join(lines))
     return 0 if orb.converged else 1
 
 

@@ -13,4 +13,36 @@ from .two_clearance import TwoClearance
 
 __all__ = ["Description", "ImpactPair", "LinearField", "MultiHarmonicGear", "OneSidedStop",
            "PiecewiseLinearModel", "Reset", "Surface", "TwoClearance", "describe",
-           "impact_pair", "one_sided_stop"]
+           "impact_pair", "model_class", "one_sided_stop", "shipped_models"]
+
+
+def shipped_models() -> dict:
+    """The shipped models by name (the CLI's ``--model`` and a study file's ``[model] kind``):
+    ``gear_pair`` is the seed's ``GearModel`` (with the seed study's phi = pi preset)."""
+    from ..model import GearModel
+
+    return {"gear_pair": GearModel, "multi_harmonic_gear": MultiHarmonicGear,
+            "one_sided_stop": OneSidedStop, "impact_pair": ImpactPair,
+            "two_clearance": TwoClearance}
+
+
+def model_class(name: str):
+    """A shipped model by name, or a user's model class ``"package.module:ClassName"``."""
+    import importlib
+
+    if not isinstance(name, str):
+        raise TypeError(f"a model name must be a string, got {name!r}")
+    shipped = shipped_models()
+    if name in shipped:
+        return shipped[name]
+    if ":" not in name:
+        raise ValueError(f"unknown model {name!r}; shipped models are {sorted(shipped)}, or give "
+                         f"a model class as 'package.module:ClassName'")
+    module, _, attr = name.partition(":")
+    try:
+        cls = getattr(importlib.import_module(module), attr)
+    except (ImportError, AttributeError) as exc:
+        raise ValueError(f"cannot import the model class {name!r}: {exc}") from None
+    if not (isinstance(cls, type) and issubclass(cls, PiecewiseLinearModel)):
+        raise TypeError(f"{name!r} is not a geardyn.models.PiecewiseLinearModel subclass")
+    return cls
