@@ -137,9 +137,7 @@ def shoot(model: GearModel, guess, period: int = 1, *, tol: float = 1e-11,
     if not single:
         raise ValueError(f"guess must be one state of shape (2,), got shape {np.shape(guess)}")
     y = y[0]
-    period = _checks.as_count(period, "period", 1)
-    tol = _checks.as_positive(tol, "tol")
-    max_iter = _checks.as_count(max_iter, "max_iter", 1)
+    period, tol, max_iter = _newton_settings(period, tol, max_iter)
 
     def residual_of(state):
         x, jac, st, _, _ = map_orbit(model, state, period, monodromy=True, bound=bound,
@@ -153,6 +151,12 @@ def shoot(model: GearModel, guess, period: int = 1, *, tol: float = 1e-11,
     y, norm, converged, message, it = newton_fixed_point(residual_of, y, g, jac, tol, max_iter)
     return characterise(model, y, period, converged=converged, iterations=it, residual=norm,
                         message=message, n_steps=n_steps)
+
+
+def _newton_settings(period, tol, max_iter) -> tuple[int, float, int]:
+    """``period``, ``tol``, ``max_iter`` of ``shoot`` / ``shoot_model``, validated."""
+    return (_checks.as_count(period, "period", 1), _checks.as_positive(tol, "tol"),
+            _checks.as_count(max_iter, "max_iter", 1))
 
 
 def newton_fixed_point(residual_of, y, g, jac, tol, max_iter):
@@ -281,9 +285,7 @@ def shoot_model(model, guess, period: int = 1, *, tol: float = 1e-11, max_iter: 
         raise ValueError(f"guess must be one state of shape ({model.dimension},), got shape "
                          f"{np.shape(guess)}")
     y = y[0]
-    period = _checks.as_count(period, "period", 1)
-    tol = _checks.as_positive(tol, "tol")
-    max_iter = _checks.as_count(max_iter, "max_iter", 1)
+    period, tol, max_iter = _newton_settings(period, tol, max_iter)
 
     def residual_of(state):
         x, jac, stats, _, _ = orbit_flow(model, state, period, monodromy=True, bound=bound,
