@@ -9,10 +9,12 @@ parameter planes and the seed study's Figure 1.
 
 from .census import census_table, coexistence_intervals, hysteresis_intervals
 from .classify import CHAOS_MARGIN, MOTIONS
+from .model_diagram import model_diagram
 from .plane import parameter_plane
 from .sweep import ChunkEvent, bifurcation_diagram, initial_conditions
 
 __all__ = [
+    "model_diagram",
     "CHAOS_MARGIN",
     "MOTIONS",
     "ChunkEvent",

@@ -631,7 +631,7 @@ def bifurcation_diagram(model: GearModel, param: str = "Omega", values=None, *, 
                         match_tol: float = C.MATCH_TOL, cloud_tol: float = C.CLOUD_TOL,
                         bound: float = DEFAULT_BOUND, chunk: int = 64, store=None,
                         overwrite: bool = False, progress=None,
-                        max_transient: int = MAX_TRANSIENT):
+                        max_transient: int = MAX_TRANSIENT, observable: str | None = None):
     """Multi-initial-condition bifurcation diagram of ``model`` over ``param`` = ``values``.
 
     Parameters
@@ -655,6 +655,11 @@ def bifurcation_diagram(model: GearModel, param: str = "Omega", values=None, *, 
     progress : True for a rich progress bar, a callable receiving a ``ChunkEvent`` per step, or
         None (default): a bar when stderr is a terminal and there is more than one step.
     max_transient : limit on ``transient`` (a guard against typos); lift it explicitly.
+    observable : for a model other than the gear pair, the state coordinate shown (default
+        the first); such models run on ``geardyn.diagram.model_diagram`` (generic flow), which
+        takes ``ics``, ``sweeps``, ``sweep_start``, ``transient``, ``record``, ``lle_periods``,
+        ``max_period``, ``period_tol``, ``chaos_margin`` and ``bound``; the other options belong
+        to the gear pair's engine.
 
     Returns
     -------
@@ -663,6 +668,14 @@ def bifurcation_diagram(model: GearModel, param: str = "Omega", values=None, *, 
     ``motion``, ``attractor`` and diagnostics; every setting in ``attrs``.  Use
     ``geardyn.diagram.census_table`` and ``hysteresis_intervals`` on it.
     """
+    if not isinstance(model, GearModel):
+        from .model_diagram import model_diagram  # model_diagram imports check_values from here
+
+        return model_diagram(model, param, values, ics=ics, sweeps=sweeps,
+                             sweep_start=sweep_start, transient=transient, record=record,
+                             lle_periods=lle_periods, max_period=max_period,
+                             period_tol=period_tol, chaos_margin=chaos_margin,
+                             observable=observable, bound=bound)
     if values is None:
         raise ValueError("values must be given (the parameter values of the diagram)")
     s = make_settings(model, param, values, ics=ics, grid=grid, box=box, random=random,

@@ -1,0 +1,135 @@
+"""Brute-force bifurcation diagrams of any ``PiecewiseLinearModel`` (the generic flow).
+
+For every parameter value: the initial conditions ``ics`` and the ``up`` / ``down`` sweeps (each
+value starts from the previous value's end state) are mapped ``transient + record`` periods
+exactly (``geardyn.flow.strobe_flow``); the last ``record`` Poincaré points are kept, the period
+is detected on every pair of state coordinates with the diagrams' rule
+(``geardyn.diagram.classify.detect_period``; the run's period is their least common multiple),
+the sweeps' largest Lyapunov exponent is averaged over ``lle_periods`` periods
+(``geardyn.flow.lyapunov_flow``), and each periodic run is labelled ``n-c1-c2-...`` by the
+model's label events over one cycle.  The gear pair's own diagram engine
+(``geardyn.diagram.sweep``: early settling, resumable stores, census) is its fast path.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+from .. import _checks
+from ..floquet import is_stable, multipliers
+from ..flow import DEFAULT_BOUND, as_model_states, lyapunov_flow, orbit_flow, strobe_flow
+from ..shooting import model_label
+from .classify import CHAOS_MARGIN, PERIOD_TOL, detect_period, motion_codes, motion_names
+from .sweep import check_values
+
+
+def run_period(points: np.ndarray, max_period: int, tol: float) -> int:
+    """The period of recorded states (m, d): the lcm of the periods of the coordinate pairs
+    (0, 1), (2, 3), ... (the last coordinate paired with the first when d is odd); 0 if any
+    pair has none."""
+    d = points.shape[1]
+    cols = list(range(d)) + ([0] if d % 2 else [])
+    n = 1
+    for a in range(0, len(cols), 2):
+        p = detect_period(points[:, [cols[a], cols[a + 1]]], max_period, tol)
+        if p == 0:
+            return 0
+        n = math.lcm(n, p)
+    return n if n <= max_period else 0
+
+
+def model_diagram(model, param: str = "Omega", values=None, *, ics=None,
+                  sweeps=("up", "down"), sweep_start=None, transient: int = 300,
+                  record: int = 64, lle_periods: int = 0, max_period: int = 32,
+                  period_tol: float = PERIOD_TOL, chaos_margin: float = CHAOS_MARGIN,
+                  observable: str | None = None, bound: float = DEFAULT_BOUND) -> xr.Dataset:
+    """Bifurcation diagram of any model over ``param`` = ``values`` (see the module docstring).
+
+    ``ics`` (m, d) initial conditions (default: none; the sweeps only), ``sweep_start`` the
+    sweeps' first state (default: the origin), ``observable`` the state coordinate shown as the
+    diagram's main variable (default: the first).  Returns an xarray Dataset with dimensions
+    (``param``, ``run``, ``point``, ``state``): ``poincare`` (all coordinates), the observable by
+    its name, ``period``, ``label``, ``lle`` (sweeps; NaN for grid runs), ``status``, ``motion``
+    and the ``kind`` of each run (grid / up / down).
+    """
+    if values is None:
+        raise ValueError("values must be given (the parameter values of the diagram)")
+    if param not in model.parameters:
+        raise ValueError(f"unknown parameter name {param!r}; the parameters of "
+                         f"{type(model).__name__} are {list(model.parameters)}")
+    vals = check_values(values)
+    d = model.dimension
+    names = tuple(model.state_names)
+    observable = names[0] if observable is None else observable
+    if observable not in names:
+        raise ValueError(f"unknown observable {observable!r}; the state coordinates of "
+                         f"{type(model).__name__} are {list(names)}")
+    grid = np.empty((0, d)) if ics is None else as_model_states(model, ics, "ics")[0]
+    sweeps = tuple(sweeps)
+    for s in sweeps:
+        if s not in ("up", "down"):
+            raise ValueError(f"sweeps must be a subset of ('up', 'down'), got {s!r}")
+    start = np.zeros(d) if sweep_start is None else \
+        as_model_states(model, sweep_start, "sweep_start")[0][0]
+    transient = _checks.as_count(transient, "transient", 0)
+    record = _checks.as_count(record, "record", 1)
+    lle_periods = _checks.as_count(lle_periods, "lle_periods", 0)
+    max_period = _checks.as_count(max_period, "max_period", 1)
+    kinds = ["grid"] * len(grid) + list(sweeps)
+    n_runs, n_vals = len(kinds), len(vals)
+    poin = np.full((n_vals, n_runs, record, d), np.nan)
+    status = np.zeros((n_vals, n_runs), dtype=np.int64)
+    lle = np.full((n_vals, n_runs), np.nan)
+    models = [model.replace(**{param: float(v)}) for v in vals]
+    for j, m in enumerate(models):
+        if len(grid):
+            res = strobe_flow(m, grid, transient + record, record=record, bound=bound)
+            poin[j, : len(grid)] = res.poincare
+            status[j, : len(grid)] = res.status
+    for q, kind in enumerate(sweeps):
+        col = len(grid) + q
+        state = start.copy()
+        order = range(n_vals) if kind == "up" else range(n_vals - 1, -1, -1)
+        for j in order:
+            res = strobe_flow(models[j], state, transient + record, record=record, bound=bound)
+            poin[j, col], status[j, col] = res.poincare, int(res.status)
+            if res.status != 0:
+                state = start.copy()  # a diverged sweep restarts from its first state
+                continue
+            state = res.y
+            if lle_periods:
+                ex, st = lyapunov_flow(models[j], state, lle_periods, 0, bound=bound)
+                lle[j, col] = ex[0] if st == 0 else np.nan
+    period = np.zeros((n_vals, n_runs), dtype=np.int64)
+    label = np.full((n_vals, n_runs), "", dtype=object)
+    for j, m in enumerate(models):
+        for i in range(n_runs):
+            if status[j, i] != 0:
+                label[j, i] = "diverged"
+                continue
+            n = run_period(poin[j, i], max_period, period_tol)
+            period[j, i] = n
+            if n:
+                _, jac, st, _, _ = orbit_flow(m, poin[j, i, -1], n, log_capacity=0)
+                label[j, i] = model_label(m, n, st, is_stable(multipliers(jac)))
+    motion = motion_codes(period, lle, np.where(status == 0, 0, 1), chaos_margin)
+    k = names.index(observable)
+    return xr.Dataset(
+        data_vars={
+            "poincare": ((param, "run", "point", "state"), poin),
+            observable: ((param, "run", "point"), poin[..., k]),
+            "period": ((param, "run"), period),
+            "label": ((param, "run"), label.astype(str)),
+            "lle": ((param, "run"), lle),
+            "status": ((param, "run"), status),
+            "motion": ((param, "run"), np.asarray(motion_names(motion), dtype=str)),
+        },
+        coords={param: vals, "run": np.arange(n_runs), "kind": ("run", kinds),
+                "state": list(names)},
+        attrs={"model": type(model).__name__, "param": param, "observable": observable,
+               "transient": transient, "record": record, "lle_periods": lle_periods,
+               "max_period": max_period, "period_tol": period_tol,
+               "chaos_margin": chaos_margin})
