@@ -13,7 +13,9 @@ Printed, not asserted.
 
 from __future__ import annotations
 
+import sys
 import time
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -23,15 +25,8 @@ from geardyn.flow import strobe_flow
 from geardyn.models import TwoClearance
 from geardyn.reference import reference_flow
 
-
-def _best_of(fn, repeats=3):
-    best = np.inf
-    out = None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+sys.path.insert(0, str(Path(__file__).parent))
+from bench_map import _best_of  # noqa: E402
 
 
 def main(n_ic: int = 40_000, periods: int = 10, n_check: int = 6) -> dict:

@@ -159,7 +159,34 @@ class MapProblem(ABC):
 
 
 # ------------------------------------------------------------------------------------------------
-class GearProblem(MapProblem):
+class ModelParameterProblem(MapProblem):
+    """A problem continuing the parameter ``param`` of ``self.model`` (the model's own rules
+    decide admissibility); the model at a parameter value is cached for the last value."""
+
+    model: object
+    _cache: tuple = (None, None)
+
+    @property
+    def value(self) -> float:
+        return float(getattr(self.model, self.param))
+
+    def model_at(self, mu: float):
+        if self._cache[0] == mu:
+            return self._cache[1]
+        m = self.model.replace(**{self.param: float(mu)})
+        self._cache = (mu, m)
+        return m
+
+    def check_value(self, mu: float) -> str | None:
+        try:
+            self.model.replace(**{self.param: float(mu)})
+        except (ValueError, TypeError) as exc:
+            return str(exc)
+        return None
+
+
+# ------------------------------------------------------------------------------------------------
+class GearProblem(ModelParameterProblem):
     """Fixed points of the stroboscopic map ``P^n`` of a ``GearModel`` in the field ``param``.
 
     The parameter ``mu`` replaces ``model.<param>``; admissibility follows the model's own rules
@@ -180,33 +207,13 @@ class GearProblem(MapProblem):
         self.period = _checks.as_count(period, "period", 1)
         self.n_steps = n_steps
         self.bound = bound
-        self._cache_mu = None
-        self._cache_model = None
 
     def __repr__(self):
         return f"GearProblem({self.model!r}, param={self.param!r}, period={self.period})"
 
     @property
-    def value(self) -> float:
-        return float(getattr(self.model, self.param))
-
-    @property
     def boundaries(self) -> tuple:  # type: ignore[override]
         return (self.model.b, -self.model.b)
-
-    def model_at(self, mu: float) -> GearModel:
-        if mu == self._cache_mu:
-            return self._cache_model
-        m = self.model.replace(**{self.param: float(mu)})
-        self._cache_mu, self._cache_model = mu, m
-        return m
-
-    def check_value(self, mu: float) -> str | None:
-        try:
-            self.model.replace(**{self.param: float(mu)})
-        except (ValueError, TypeError) as exc:
-            return str(exc)
-        return None
 
     def evaluate(self, y, mu, *, jacobian=True, details=True) -> MapEvaluation:
         model = self.model_at(mu)
@@ -349,7 +356,7 @@ class LinearForcedProblem(MapProblem):
 
 
 # ------------------------------------------------------------------------------------------------
-class ModelProblem(MapProblem):
+class ModelProblem(ModelParameterProblem):
     """Fixed points of ``P^n`` of any ``PiecewiseLinearModel`` in its parameter ``param``.
 
     Grazing is detected per switching surface: ``turning`` holds the distinct turning points of
@@ -374,14 +381,9 @@ class ModelProblem(MapProblem):
         self.dim = model.dimension
         self.n_steps = n_steps
         self.bound = bound
-        self._cache = (None, None)
 
     def __repr__(self):
         return f"ModelProblem({self.model!r}, param={self.param!r}, period={self.period})"
-
-    @property
-    def value(self) -> float:
-        return float(getattr(self.model, self.param))
 
     @property
     def boundaries(self) -> tuple:  # type: ignore[override]
@@ -389,20 +391,6 @@ class ModelProblem(MapProblem):
 
     def boundaries_at(self, mu: float) -> tuple:
         return tuple(self.model_at(mu).description.offsets)
-
-    def model_at(self, mu: float):
-        if self._cache[0] == mu:
-            return self._cache[1]
-        m = self.model.replace(**{self.param: float(mu)})
-        self._cache = (mu, m)
-        return m
-
-    def check_value(self, mu: float) -> str | None:
-        try:
-            self.model.replace(**{self.param: float(mu)})
-        except (ValueError, TypeError) as exc:
-            return str(exc)
-        return None
 
     def evaluate(self, y, mu, *, jacobian=True, details=True) -> MapEvaluation:
         model = self.model_at(mu)
