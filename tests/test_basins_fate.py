@@ -119,3 +119,32 @@ def test_window_far_from_the_attractors_is_labelled():
     r = gb.basins(m, ((100.0, 101.0), (100.0, 101.0)), (10, 10), saddles=False)
     assert r.outcomes["sink"][0] <= 0.05 or r.warnings
     assert sum(a.fraction for a in r.attractors) > 0.95, (r.census(), r.warnings)
+
+
+@pytest.mark.parametrize("point", ["unseen", "seed"])
+def test_verified_ellipses_converge_to_their_attractor(point, unseen):
+    # the recurrence kernel stops a trajectory once it enters the outermost verified ellipse
+    # of an attractor point: points of that ellipse (near its boundary) must converge to it
+    m = unseen if point == "unseen" else GearModel.seed_study(b=0.6, Omega=0.61)
+    win = WINDOW if point == "unseen" else gb.DEFAULT_WINDOW
+    r = gb.basins(m, win, (40, 40), "recurrence", saddles=False)
+    reg = gb.AttractorRegistry(m)
+    for a in r.attractors:
+        reg.attractors.append(a)
+    pts, pt_att, pt_q = reg.recurrence_targets()[:3]
+    grown = [a for a in r.attractors if a.trap_regions is not None
+             and np.any(a.trap_regions[1] > a.trap_regions[2])]
+    assert grown, "no verified ellipse grew beyond the trapping disc"
+    rng = np.random.default_rng(3)
+    starts, want = [], []
+    for k in range(len(pts)):
+        q = np.array([[pt_q[k, 0], pt_q[k, 1]], [pt_q[k, 1], pt_q[k, 2]]])
+        w, v = np.linalg.eigh(q)
+        th = rng.uniform(0.0, 2.0 * np.pi, 60)
+        u = np.column_stack((np.cos(th), np.sin(th))) * rng.uniform(0.9, 0.999, (60, 1))
+        starts.append(pts[k] + u @ (v @ np.diag(w ** -0.5) @ v.T).T)
+        want += [int(pt_att[k])] * 60
+    res = geardyn.strobe(m, np.vstack(starts), periods=800)
+    assert np.all(res.status == 0)
+    dist = np.array([[a.distance(res.y)[i] for a in r.attractors] for i in range(len(res.y))])
+    assert np.all(dist[np.arange(len(want)), want] < 1e-7)

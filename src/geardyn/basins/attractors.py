@@ -61,6 +61,9 @@ class Attractor:
         ``sqrt(f (1 - f) / N)``, number of cells (filled by ``basins``).
     trap_radius : radius of the verified trapping discs around the Poincaré points of a
         periodic attractor (``trapping_radius``; NaN until computed).
+    trap_regions : ``(Q (n, 2, 2), R (n,), base (n,))``: the verified ellipses
+        ``e^T Q_j e < R_j^2`` around the Poincaré points (``trapping_regions``; None until
+        computed).
     """
 
     index: int
@@ -78,6 +81,7 @@ class Attractor:
     fraction_se: float = float("nan")
     n_cells: int = 0
     trap_radius: float = float("nan")
+    trap_regions: tuple | None = field(default=None, repr=False)
     _occ: tuple | None = field(default=None, repr=False)
 
     @property
@@ -174,6 +178,105 @@ def trapping_radius(model: GearModel, a: Attractor, *, bound: float = DEFAULT_BO
         r = 0.0
     a.trap_radius = float(r)
     return a.trap_radius
+
+
+#: growth factor of the radius from one nested verified ellipse to the next
+REGION_GROWTH = 1.2
+#: nested ellipses tried around each Poincaré point
+REGION_LEVELS = 40
+#: periods of P^n within which a level's boundary must map into the level inside it
+REGION_PERIODS = 30
+#: boundary samples of a level (the number is raised while only the arc bound fails)
+REGION_SAMPLES = (64, 256, 1024)
+
+
+def _lyapunov_form(mono) -> np.ndarray:
+    """``Q`` with ``M^T Q M - Q = -I`` for the monodromy ``M`` of ``P^n`` (a quadratic
+    Lyapunov function of the linearisation), scaled so that its smallest eigenvalue is 1:
+    ``e^T Q e >= |e|^2``, so ``e^T Q e < r^2`` lies in the disc of radius ``r``."""
+    from scipy.linalg import solve_discrete_lyapunov
+
+    q = solve_discrete_lyapunov(np.asarray(mono).T, np.eye(2))
+    q = 0.5 * (q + q.T)
+    w = np.linalg.eigvalsh(q)
+    if not (np.all(np.isfinite(w)) and w[0] > 0):
+        return np.eye(2)
+    return q / w[0]
+
+
+def _qnorm(q, e) -> np.ndarray:
+    return np.sqrt(np.maximum(np.einsum("...i,ij,...j->...", e, q, e), 0.0))
+
+
+def trapping_regions(model: GearModel, a: Attractor, base: float, *, others=None,
+                     bound: float = DEFAULT_BOUND) -> tuple:
+    """Nested verified ellipses around the Poincaré points of the periodic attractor ``a``.
+
+    Around each point ``p_j`` the ellipses are ``E_j(R) = {p_j + e : e^T Q_j e < R^2}``, ``Q_j``
+    the quadratic Lyapunov form of the linearisation (``_lyapunov_form``; ``E_j(R)`` lies in
+    the disc of radius ``R``).  ``E_j(base)`` lies in the verified trapping disc of radius
+    ``base`` (``trapping_radius``).  A level ``R_i = REGION_GROWTH R_(i-1)`` is accepted when
+    the boundary of ``E_j(R_i)``, sampled at ``s`` points and mapped ``m n`` periods with the
+    exact map (the first ``m <= REGION_PERIODS`` that works), lies in ``E_j(R_(i-1))``: every
+    image sample ``z_k`` and the chord to its neighbour must satisfy
+    ``max(|z_k|_Q, |z_(k+1)|_Q) + |z_(k+1) - z_k|_Q <= R_(i-1)`` (the image arc between two
+    samples is no longer than its chord to first order, so it stays inside), ``s`` raised from
+    64 to 1024 while only this arc bound fails.  P is a homeomorphism and ``E_j(R_(i-1))`` is
+    convex, so the image of ``E_j(R_i)`` (the region bounded by the image of its boundary) lies
+    in ``E_j(R_(i-1))``: by induction every point of the outermost accepted level reaches the
+    trapping disc, i.e. converges to ``a``.  Levels stop at the first failure, after
+    ``REGION_LEVELS``, or before an ellipse would come within 1.25 R (in its own norm) of a
+    point of ``others`` (other attractors' points) or of the orbit's other points.
+
+    Returns ``(Q (n, 2, 2), R (n,), base (n,))`` (``R = base`` where no level was accepted).
+    Cached in ``a.trap_regions``."""
+    if a.trap_regions is not None:
+        return a.trap_regions
+    n = a.period
+    pts = a.points
+    qs = np.empty((len(pts), 2, 2))
+    rs = np.full(len(pts), float(base))
+    span = min(REGION_PERIODS, max(1, 400 // n))
+    for j, p in enumerate(pts):
+        q = _lyapunov_form(characterise(model, p, n).monodromy)
+        qs[j] = q
+        if not base > 0:
+            continue
+        w, v = np.linalg.eigh(q)
+        half_inv = v @ np.diag(w ** -0.5) @ v.T  # Q^(-1/2): unit circle -> boundary of E(1)
+        near = [pts[np.arange(len(pts)) != j]]
+        if others is not None and len(others):
+            near.append(np.asarray(others))
+        near = np.vstack(near)
+        cap = 0.8 * float(_qnorm(q, near - p).min()) if len(near) else np.inf
+        r_prev = float(base)
+        for _level in range(REGION_LEVELS):
+            r = REGION_GROWTH * r_prev
+            if r > cap:
+                break
+            ok = False
+            for s in REGION_SAMPLES:
+                th = 2.0 * np.pi * np.arange(s) / s
+                starts = p + r * np.column_stack((np.cos(th), np.sin(th))) @ half_inv.T
+                res = strobe(model, starts, periods=span * n, record=span * n, bound=bound)
+                if np.any(res.status != 0):
+                    break
+                img = res.poincare[:, n - 1::n, :] - p  # (s, span, 2) after n, 2n, ... periods
+                qi = _qnorm(q, img)
+                arc = _qnorm(q, np.roll(img, -1, axis=0) - img)
+                inside = np.all(qi <= r_prev, axis=0)
+                good = np.all(np.maximum(qi, np.roll(qi, -1, axis=0)) + arc <= r_prev, axis=0)
+                if good.any():
+                    ok = True
+                    break
+                if not inside.any():
+                    break  # the samples themselves leave: more samples cannot help
+            if not ok:
+                break
+            r_prev = r
+        rs[j] = r_prev
+    a.trap_regions = (qs, rs, np.full(len(pts), float(base)))
+    return a.trap_regions
 
 
 class AttractorRegistry:
@@ -278,24 +381,31 @@ class AttractorRegistry:
 
     # -- convergence targets of the recurrence kernel -------------------------------------
     def recurrence_targets(self):
-        """Arrays for ``geardyn.kernels.recurrence.recurrence_map``: the Poincaré points of the
-        periodic attractors with their attractor index and squared convergence radius (the
-        verified ``trapping_radius``, at most ``TRAP_SHARE`` of the distance to any other
-        attractor's points), and the dilated fine occupancy grids of the chaotic clouds.
-        Returns ``(pts (K, 2), pt_att (K,), pt_r2 (K,), occ (C, M, M), occ_box (C, 4),
+        """Arrays for ``geardyn.kernels.recurrence.recurrence_map``: the verified regions of
+        the periodic attractors and the dilated fine occupancy grids of the chaotic clouds.
+        Around each Poincaré point two regions: the verified trapping disc (``trapping_radius``,
+        at most ``TRAP_SHARE`` of the distance to any other attractor's points) and the
+        outermost nested verified ellipse (``trapping_regions``), each as a centre, the
+        attractor index and the quadratic form ``(q11, q12, q22)`` of ``e^T Q e < 1``.
+        Returns ``(pts (K, 2), pt_att (K,), pt_q (K, 3), occ (C, M, M), occ_box (C, 4),
         occ_att (C,))``."""
         per = [a for a in self.attractors if a.kind == "periodic"]
-        pts, att, r2 = [np.empty((0, 2))], [], []
+        pts, att, qf = [np.empty((0, 2))], [], [np.empty((0, 3))]
         for a in per:
             r = trapping_radius(self.model, a, bound=self.bound)
             others = [b.points for b in self.attractors if b.index != a.index]
-            if others:
-                o = np.vstack(others)
+            o = np.vstack(others) if others else np.empty((0, 2))
+            if len(o):
                 d = np.linalg.norm(a.points[:, None, :] - o[None, :, :], axis=2).min()
                 r = min(r, TRAP_SHARE * float(d))
-            pts.append(a.points)
-            att += [a.index] * len(a.points)
-            r2 += [r * r] * len(a.points)
+            if not r > 0:
+                continue
+            qs, rs, _ = trapping_regions(self.model, a, r, others=o, bound=self.bound)
+            disc = np.tile([1.0 / (r * r), 0.0, 1.0 / (r * r)], (len(a.points), 1))
+            ell = np.column_stack((qs[:, 0, 0], qs[:, 0, 1], qs[:, 1, 1])) / (rs * rs)[:, None]
+            pts += [a.points, a.points]
+            att += [a.index] * (2 * len(a.points))
+            qf += [disc, ell]
         chaos = [a for a in self.attractors if a.kind == "chaotic"]
         m = chaos[0]._occupancy()[2] if chaos else 1
         occ = np.zeros((len(chaos), m, m), dtype=np.bool_)
@@ -305,7 +415,7 @@ class AttractorRegistry:
             occ[c] = dil
             box[c] = (lo[0], hi[0], lo[1], hi[1])
         return (np.ascontiguousarray(np.vstack(pts)), np.array(att, dtype=np.int32),
-                np.array(r2, dtype=float), occ, box,
+                np.ascontiguousarray(np.vstack(qf)), occ, box,
                 np.array([a.index for a in chaos], dtype=np.int32))
 
     # -- identification ------------------------------------------------------------------

@@ -2,10 +2,12 @@
 
 Every initial condition is iterated with the exact stroboscopic map (``advance_period``) until
 
-* it lies within ``sqrt(pt_r2[k])`` of a Poincaré point ``pts[k]`` of a known periodic attractor
-  ``pt_att[k]`` (the radius of a verified trapping disc around that point, see
-  ``geardyn.basins.attractors.trapping_radius``): the trajectory has converged to the attractor,
-  outcome ``pt_att[k]``; or
+* it lies in a *verified region* ``k`` of a known periodic attractor ``pt_att[k]``: the
+  ellipse ``e^T Q_k e < 1`` around the Poincaré point ``pts[k]`` (``e`` the offset from it,
+  ``Q_k = [[pt_q[k, 0], pt_q[k, 1]], [pt_q[k, 1], pt_q[k, 2]]]``), a region whose every point
+  is verified to reach the attractor's trapping disc (see
+  ``geardyn.basins.attractors.trapping_regions``): the trajectory has converged to the
+  attractor, outcome ``pt_att[k]``; or
 * it has stayed ``chaos_hits`` consecutive periods in the occupied fine cells of the cloud of a
   known chaotic attractor ``c`` (``occ[c]``, an ``M x M`` grid over the box ``occ_box[c]``):
   outcome ``occ_att[c]``; or
@@ -30,12 +32,12 @@ CHUNK = 64
 
 
 @njit(cache=True)
-def converged_to(x0, x1, pts, pt_att, pt_r2):
-    """Attractor index of the first periodic point within its trapping radius, else -1."""
+def converged_to(x0, x1, pts, pt_att, pt_q):
+    """Attractor index of the first verified ellipse that contains the state, else -1."""
     for k in range(pts.shape[0]):
         e0 = x0 - pts[k, 0]
         e1 = x1 - pts[k, 1]
-        if e0 * e0 + e1 * e1 < pt_r2[k]:
+        if pt_q[k, 0] * e0 * e0 + 2.0 * pt_q[k, 1] * e0 * e1 + pt_q[k, 2] * e1 * e1 < 1.0:
             return pt_att[k]
     return -1
 
@@ -62,7 +64,7 @@ def in_cloud(x0, x1, occ, occ_box):
 
 
 @njit(parallel=True, cache=True)
-def recurrence_map(coef, endmap, h, b, ics, pts, pt_att, pt_r2, occ, occ_box, occ_att,
+def recurrence_map(coef, endmap, h, b, ics, pts, pt_att, pt_q, occ, occ_box, occ_att,
                    chaos_hits, max_iter, bound):
     """Map every row of ``ics`` (m, 2) to an attractor index (see module docstring).
 
@@ -91,7 +93,7 @@ def recurrence_map(coef, endmap, h, b, ics, pts, pt_att, pt_r2, occ, occ_box, oc
             out = UNRESOLVED
             it = 0
             while True:
-                a = converged_to(x[0], x[1], pts, pt_att, pt_r2)
+                a = converged_to(x[0], x[1], pts, pt_att, pt_q)
                 if a >= 0:
                     out = a
                     break
