@@ -266,3 +266,28 @@ def test_bad_parameters_are_refused():
     with pytest.raises(TypeError, match="complex"):
         geardyn.strobe(OneSidedStop(), np.array([0.1 + 1j, 0.0]))
     assert ImpactPair().replace(restitution=0.5).restitution == 0.5
+
+
+def test_simulate_any_model_dense_and_exact():
+    """Dense output of the generic flow: the samples at tau = kT equal the map on its own grid,
+    the stops are never passed, and the event log carries impacts and sticking."""
+    model = ImpactPair(force=-0.5, harmonics=((1, 0.7, 0.0),), restitution=0.5, lower=-0.5,
+                       upper=0.5, Omega=1.0)
+    tr = geardyn.simulate(model, [0.1, 0.2], 3, samples_per_period=64)
+    assert tr.status == 0 and tr.y.shape == (3 * 64 + 1, 2)
+    np.testing.assert_allclose(tr.poincare[1:], geardyn.strobe(model, [0.1, 0.2], 3,
+                                                              record=3).poincare, atol=1e-12)
+    assert tr.y[:, 0].min() >= model.lower - 1e-12 and tr.y[:, 0].max() <= model.upper + 1e-12
+    kinds = set(tr.events[:, 1].astype(int))
+    assert {K.EV_IMPACT, K.EV_STICK, K.EV_RELEASE} <= kinds
+
+
+def test_resources_are_checked_for_any_model():
+    with pytest.raises(ValueError, match="max_memory"):
+        geardyn.strobe(TwoClearance(Omega=1e-6), [0.0, 0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="max_work"):
+        geardyn.strobe(TwoClearance(), [0.0, 0.0, 0.0, 0.0], periods=10**12)
+    with pytest.raises(ValueError, match="max_work"):
+        geardyn.lyapunov_spectrum(TwoClearance(), [0.0, 0.0, 0.0, 0.0], periods=10**12)
+    with pytest.raises(ValueError, match="max_memory"):
+        geardyn.simulate(OneSidedStop(), [0.0, 0.0], 10**6, samples_per_period=8192)

@@ -15,17 +15,29 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import _checks
+from . import _checks, limits
 from .kernels.pwl import flow as K
 from .kernels.pwl.tables import build_rates, build_tables
 from .models.base import Description, PiecewiseLinearModel
 
-#: largest grid step (in tau), fewest steps per period, Taylor degrees tried, tail tolerance
+#: largest grid step (in tau: keeps crossing detection local), fewest steps per period, Taylor
+#: degrees tried (lowest first; the first whose tail is below TAIL_TOLERANCE is used) -- the
+#: rules of every model's grid, the gear pair's fast path included
 MAX_STEP = 0.25
 MIN_STEPS = 16
 TAYLOR_DEGREES = (12, 14, 16, 18, 20, 24, 28)
 TAIL_TOLERANCE = 1e-16
 DEFAULT_BOUND = 1e6
+
+#: names of the event kinds in the generic event log (column 1)
+EVENT_NAMES = {
+    K.EV_TURNING: "turning point of a surface function",
+    K.EV_CROSSING: "crossing",
+    K.EV_IMPACT: "impact (reset)",
+    K.EV_STICK: "sticking starts",
+    K.EV_RELEASE: "release from the stop",
+    K.EV_CHATTER_CUT: "chatter sequence cut",
+}
 
 STATUS_TEXT = {
     K.STATUS_OK: "ok",
@@ -56,6 +68,7 @@ class FlowTables:
 
 
 def default_steps(model) -> int:
+    """Steps per period of the default grid: ``max(MIN_STEPS, ceil(T / MAX_STEP))``."""
     return max(MIN_STEPS, math.ceil(model.period / MAX_STEP))
 
 
@@ -66,6 +79,7 @@ def flow_tables(model: PiecewiseLinearModel, n_steps: int | None = None) -> Flow
     require_pwl_model(model)
     desc = model.description
     n = default_steps(model) if n_steps is None else _checks.as_count(n_steps, "n_steps", 2)
+    limits.check_model(model, n)
     harm = np.ascontiguousarray(desc.harmonics)
     while True:
         for degree in TAYLOR_DEGREES:
@@ -79,6 +93,9 @@ def flow_tables(model: PiecewiseLinearModel, n_steps: int | None = None) -> Flow
             n *= 2
             continue
         break
+    if not np.all(np.isfinite(endmap)):
+        raise ValueError(f"the step maps of {type(model).__name__} at Omega = {model.Omega:g} "
+                         "are not finite (coefficients or Omega too large)")
     rates = build_rates(harm, desc.normals, desc.Omega, n)
     signs_all = np.ascontiguousarray(desc.signs[desc.stick_of[:, 2]])
     P = (coef, endmap, rates, desc.normals, desc.offsets, desc.lookup, signs_all, harm,
@@ -171,6 +188,9 @@ def strobe_flow(model, y0, periods: int = 1, *, monodromy: bool = False, record:
         raise ValueError(f"record must be <= periods ({periods}), got {record}")
     bound = _checks.as_positive(bound, "bound")
     tab = flow_tables(model, n_steps)
+    limits.check_run(model, len(states), periods, steps=tab.n_steps, what="strobe",
+                     record_bytes=8.0 * len(states) * (record + model.dimension + 1)
+                     * model.dimension)
     y, poin, mono, st = K.strobe_batch(tab.P, states, periods, record, bool(monodromy), bound)
     stats = FlowStats.from_kernel(st[0] if single else st, tab.description.n_surfaces)
     if single:
@@ -191,9 +211,11 @@ def orbit_flow(model, y0, periods: int, *, monodromy: bool = True, bound: float 
 
 
 def sample_flow(model, y0, periods: int, *, bound: float = DEFAULT_BOUND,
-                log_capacity: int = 4096, n_steps: int | None = None):
-    """Exact states at every grid point: ``(tau, states, n_done, FlowStats, log)``."""
-    tab = flow_tables(model, n_steps)
+                log_capacity: int = 4096, n_steps: int | None = None,
+                tables: FlowTables | None = None):
+    """Exact states at every grid point: ``(tau, states, n_done, FlowStats, log)`` (on
+    ``tables`` when given, e.g. a dense grid built outside the cache)."""
+    tab = flow_tables(model, n_steps) if tables is None else tables
     states, n_done, st, log = K.sample_trajectory(tab.P, np.ascontiguousarray(y0, dtype=float),
                                                   int(periods), float(bound), int(log_capacity))
     tau = np.arange(states.shape[0]) * tab.P[12][0]
@@ -211,5 +233,6 @@ def lyapunov_flow(model, y0, periods: int = 2000, transient: int = 500, *,
     periods = _checks.as_count(periods, "periods", 1)
     transient = _checks.as_count(transient, "transient", 0)
     tab = flow_tables(model, n_steps)
+    limits.check_run(model, 1, transient + periods, steps=tab.n_steps, what="lyapunov_spectrum")
     ex, status = K.lyapunov_spectrum(tab.P, states[0], transient, periods, float(bound))
     return np.sort(ex)[::-1], int(status)

@@ -40,7 +40,7 @@ MAX_COUNT = 2**62
 
 #: bytes per float64
 _F8 = 8
-#: the Taylor degree the propagator tables start with (``stroboscopic.TAYLOR_DEGREES[0]``)
+#: the Taylor degree the propagator tables start with (``flow.TAYLOR_DEGREES[0]``)
 _FIRST_DEGREE = 12
 
 _UNITS = {"": 1, "b": 1, "k": 2**10, "kb": 2**10, "kib": 2**10, "m": 2**20, "mb": 2**20,
@@ -215,9 +215,22 @@ def propagator_bytes(n_steps: int, degree: int = _FIRST_DEGREE) -> int:
     return int(n_steps) * 3 * 6 * (degree + 2) * _F8
 
 
+def table_bytes(model, n_steps: int) -> int:
+    """Bytes of ``model``'s propagator tables on ``n_steps`` steps per period: the gear pair's
+    (``propagator_bytes``), or for any model R regions x (degree + 2) x d x (d + 1) floats per
+    step plus the surface rates (``geardyn.kernels.pwl.tables``)."""
+    from .model import GearModel
+
+    if isinstance(model, GearModel):
+        return propagator_bytes(n_steps)
+    desc = model.description
+    regions, d, m = desc.harmonics.shape[0], desc.d, desc.n_surfaces
+    return int(n_steps) * regions * (d + 1) * (d * (_FIRST_DEGREE + 2) + m) * _F8
+
+
 def steps_per_period(model, n_steps: int | None = None) -> int:
     """The grid steps per period ``model`` is integrated on (``n_steps`` if given)."""
-    from .stroboscopic import default_steps
+    from .flow import default_steps
 
     return int(n_steps) if n_steps is not None else default_steps(model)
 
@@ -227,7 +240,7 @@ def total_steps(model, param: str, values) -> float:
     (closed form, vectorised: only Omega changes the grid)."""
     import numpy as np
 
-    from .stroboscopic import MAX_STEP, MIN_STEPS, default_steps
+    from .flow import MAX_STEP, MIN_STEPS, default_steps
 
     if param != "Omega":
         return float(default_steps(model)) * len(values)
@@ -238,7 +251,7 @@ def total_steps(model, param: str, values) -> float:
 def check_omega(omega: float, what: str = "") -> int:
     """Check the propagator tables at frequency ``omega`` (default grid) against
     ``max_memory``, from Omega alone (no model needed).  Returns the steps per period."""
-    from .stroboscopic import MAX_STEP, MIN_STEPS
+    from .flow import MAX_STEP, MIN_STEPS
 
     n = max(MIN_STEPS, math.ceil(2.0 * math.pi / float(omega) / MAX_STEP))
     check_memory(propagator_bytes(n), f"{what}the exact propagators at Omega = {omega:g} "
@@ -249,13 +262,16 @@ def check_omega(omega: float, what: str = "") -> int:
 def check_model(model, n_steps: int | None = None, what: str = "") -> int:
     """Check that ``model``'s propagators can be built: a finite forcing amplitude and tables
     within ``max_memory``.  Returns the steps per period."""
-    forcing = abs(model.We) * model.Omega * model.Omega  # float product: inf, never an exception
-    if not math.isfinite(forcing):
-        raise ValueError(f"{what}Omega = {model.Omega:g} is too large: the forcing amplitude "
-                         f"We Omega^2 overflows (We = {model.We:g})")
+    from .model import GearModel
+
+    if isinstance(model, GearModel):
+        forcing = abs(model.We) * model.Omega * model.Omega  # float product: inf, no exception
+        if not math.isfinite(forcing):
+            raise ValueError(f"{what}Omega = {model.Omega:g} is too large: the forcing "
+                             f"amplitude We Omega^2 overflows (We = {model.We:g})")
     n = steps_per_period(model, n_steps)
-    check_memory(propagator_bytes(n), f"{what}the exact propagators at Omega = "
-                                      f"{model.Omega:g} ({format_count(n)} steps per period)")
+    check_memory(table_bytes(model, n), f"{what}the exact propagators at Omega = "
+                                        f"{model.Omega:g} ({format_count(n)} steps per period)")
     return n
 
 

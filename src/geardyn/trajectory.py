@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _checks, limits
+from .flow import require_pwl_model
 from .kernels import layout as L
 from .kernels.periodmap import sample_trajectory
 from .model import GearModel
@@ -70,8 +71,12 @@ def simulate(model: GearModel, y0, periods: int = 1, *, samples_per_period: int 
     """Integrate ``periods`` periods (after discarding ``transient`` periods) with dense output.
 
     Returns a ``Trajectory`` sampled ``samples_per_period`` times per period (exact states, not
-    interpolated), with every turning point and crossing of ``y1 = +-b`` located.
+    interpolated), with every turning point and crossing of ``y1 = +-b`` located.  Any other
+    ``PiecewiseLinearModel`` runs on the generic flow; its events are rows ``(tau, kind,
+    surface, rate, x_1 .. x_d)`` (``geardyn.flow.EVENT_NAMES``).
     """
+    if not isinstance(model, GearModel):
+        return _simulate_model(model, y0, periods, samples_per_period, transient, bound)
     _checks.require_model(model)
     states, single = _checks.as_states(y0)
     if not single:
@@ -107,3 +112,41 @@ def simulate(model: GearModel, y0, periods: int = 1, *, samples_per_period: int 
     tau = np.arange(n_done + 1) * prop.h
     return Trajectory(model, tau[::stride], ys[: n_done + 1][::stride], log,
                       int(st[L.ST_STATUS]), samples_per_period, periods)
+
+
+def _simulate_model(model, y0, periods, samples_per_period, transient, bound) -> Trajectory:
+    """``simulate`` for any ``PiecewiseLinearModel`` (dense grid of the generic flow)."""
+    from .flow import as_model_states, default_steps, flow_tables, sample_flow, strobe_flow
+
+    require_pwl_model(model)
+    states, single = as_model_states(model, y0)
+    if not single:
+        raise ValueError(f"y0 must be one state of shape ({model.dimension},), got shape "
+                         f"{np.shape(y0)}")
+    periods = _checks.as_count(periods, "periods", 1)
+    transient = _checks.as_count(transient, "transient", 0)
+    samples_per_period = _checks.as_count(samples_per_period, "samples_per_period", 2)
+    n_dense = samples_per_period * -(-default_steps(model) // samples_per_period)
+    limits.check_run(model, 1, transient + periods, n_steps=n_dense, what="simulate")
+    limits.check_memory(float(periods) * n_dense * 8.0 * (2 * model.dimension + 1),
+                        f"simulate with dense output of {periods} periods x "
+                        f"{samples_per_period} samples per period ({n_dense} steps per period)")
+    x = states[0]
+    if transient:
+        res = strobe_flow(model, x, transient, bound=bound)
+        if res.status != 0:
+            return Trajectory(model, np.array([0.0]), res.y[None, :],
+                              np.empty((0, 4 + model.dimension)), int(res.status),
+                              samples_per_period, periods)
+        x = res.y
+    stride = n_dense // samples_per_period
+    capacity = 64 * periods + 64
+    tab = flow_tables.__wrapped__(model, n_dense)  # large and used once: outside the cache
+    while True:
+        tau, ys, n_done, stats, log = sample_flow(model, x, periods, bound=bound,
+                                                  log_capacity=capacity, tables=tab)
+        if log.shape[0] < capacity:
+            break
+        capacity *= 8
+    return Trajectory(model, tau[: n_done + 1][::stride], ys[: n_done + 1][::stride], log,
+                      int(stats.status), samples_per_period, periods)
