@@ -26,7 +26,7 @@ import numpy as np
 from .. import _checks
 from ..storage import ChunkStore, canonical
 from . import census as C
-from .classify import CHAOS_MARGIN
+from .classify import CHAOS_MARGIN, PERIOD_TOL
 from .sweep import (
     DEFAULT_BOUND,
     MAX_TRANSIENT,
@@ -142,7 +142,7 @@ def parameter_plane(model, x_param: str = "Omega", x_values=None, y_param: str =
                     y_values=None, *, ics=None, grid=(3, 3), box=None, sweeps=("up", "down"),
                     transient: int = 300, record: int = 64, lle_periods: int = 500,
                     grid_lle_periods: int | None = None, max_period: int = 32,
-                    period_tol: float = 1e-6, settle_tol: float = 1e-10,
+                    period_tol: float = PERIOD_TOL, settle_tol: float = 1e-10,
                     chaos_margin: float = CHAOS_MARGIN, bound: float = DEFAULT_BOUND,
                     chunk: int = 64, store=None, overwrite: bool = False, progress=False,
                     max_transient: int = MAX_TRANSIENT):

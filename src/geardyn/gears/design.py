@@ -72,7 +72,14 @@ import numpy as np
 
 from .. import _checks
 from ..diagram import census as C
-from ..diagram.classify import CHAOS_MARGIN, CHAOTIC, DIVERGENT, PERIODIC, QUASI_PERIODIC
+from ..diagram.classify import (
+    CHAOS_MARGIN,
+    CHAOTIC,
+    DIVERGENT,
+    PERIOD_TOL,
+    PERIODIC,
+    QUASI_PERIODIC,
+)
 from ..diagram.plane import dominant_runs, summarize_row
 from ..diagram.sweep import (
     MemorySink,
@@ -304,7 +311,7 @@ def design_map(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
                chi: float | None = None, ics=None,
                sweeps=("up", "down"), transient: int = 300, record: int = 64,
                lle_periods: int = 300, grid_lle_periods: int | None = None,
-               max_period: int = 16, period_tol: float = 1e-6, settle_tol: float = 1e-10,
+               max_period: int = 16, period_tol: float = PERIOD_TOL, settle_tol: float = 1e-10,
                chaos_margin: float = CHAOS_MARGIN, match_tol: float = C.MATCH_TOL,
                cloud_tol: float = C.CLOUD_TOL, store=None, overwrite: bool = False,
                scheduler="local", workers: int = 2, threads_per_worker: int = 1,
