@@ -1,14 +1,18 @@
 """Benchmark: 1000 x 1000 basins by simple cell mapping and by recurrence (printed only).
 
 The whole default call is timed (cells, attractors, sample check, saddles, manifolds, boundary
-check).  Targets (issue 11): SCM <= 2 s and recurrence <= 6 s wall on the 2-core machine,
-after compilation.  The share of time in the map kernel is measured two ways: the wall time of the
-compiled mapping calls themselves, and (number of one-period maps) x (calibrated cost of one
+check), best of ``repeat`` calls, after a warm-up call of the whole default pipeline on a small
+grid (so that every kernel is compiled or loaded from the cache before timing).  Targets
+(issue 11): SCM <= 2 s and recurrence <= 6 s wall on the 2-core machine.  The machine's load
+average is printed with the figures (the machine is shared; timings scale with the load).
+The share of time in the map kernel is measured two ways: the wall time of the compiled
+mapping calls themselves, and (number of one-period maps) x (calibrated cost of one
 ``advance_period`` per core) / (cores x wall).
 """
 
 from __future__ import annotations
 
+import os
 import time
 
 import numba
@@ -30,21 +34,33 @@ def _calibrate(model, n=100_000):
     return (time.perf_counter() - t0) / n  # wall seconds per map with all threads
 
 
-def main(resolution=(1000, 1000), omega=0.61):
+def _load() -> str:
+    try:
+        return "load average " + ", ".join(f"{v:.2f}" for v in os.getloadavg())
+    except OSError:
+        return "load average unknown"
+
+
+def main(resolution=(1000, 1000), omega=0.61, repeat=3):
     model = geardyn.GearModel.seed_study(b=0.6, Omega=omega)
     threads = numba.get_num_threads()
-    # compile / load caches and warm up on a small grid
+    # compile / load caches: the whole default pipeline (saddles, manifolds, boundary check)
     for method in ("scm", "recurrence"):
-        gb.basins(model, gb.DEFAULT_WINDOW, (40, 40), method, saddles=False)
+        gb.basins(model, gb.DEFAULT_WINDOW, (40, 40), method)
     per_map = _calibrate(model)
     print(f"bench_basins: Omega = {omega}, b = 0.6, window {gb.DEFAULT_WINDOW}, "
-          f"{resolution[0]} x {resolution[1]} cells, {threads} threads")
+          f"{resolution[0]} x {resolution[1]} cells, {threads} threads, best of {repeat}; "
+          f"{_load()}")
     print(f"  one-period map: {1e6 * per_map:.2f} us wall per state with {threads} threads "
           f"({1e6 * per_map * threads:.2f} us per core)")
     for method, target in (("scm", 2.0), ("recurrence", 6.0)):
-        t0 = time.perf_counter()
-        r = gb.basins(model, gb.DEFAULT_WINDOW, resolution, method)
-        wall = time.perf_counter() - t0
+        wall, r = np.inf, None
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            res = gb.basins(model, gb.DEFAULT_WINDOW, resolution, method)
+            w = time.perf_counter() - t0
+            if w < wall:
+                wall, r = w, res
         maps = r.stats["kernel_maps"] + r.stats["identify_maps"]
         kern = r.timings.get("map_kernel", 0.0)
         share_calls = (kern + r.timings.get("identify", 0.0)) / wall
@@ -56,6 +72,7 @@ def main(resolution=(1000, 1000), omega=0.61):
               f"(compiled calls), {100 * share_model:.0f}% (maps x calibrated cost)")
         print(f"              stages {', '.join(f'{k} {v:.2f}s' for k, v in r.timings.items())}")
         print(f"              census: {census}")
+    print(f"  ({_load()} after the runs)")
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ import geardyn
 import geardyn.basins as gb
 from geardyn import GearModel
 from geardyn.basins.core import exact_mapper
-from geardyn.basins.manifolds import project_to_stable
+from geardyn.basins.manifolds import project_to_stable, project_to_stable_points
 
 WINDOW = gb.DEFAULT_WINDOW
 
@@ -123,13 +123,27 @@ def test_saddles_found_and_their_stable_manifolds_are_boundaries(scm061, model06
     pl = np.vstack(s.manifold)
     pl = pl[np.all(np.isfinite(pl), axis=1)]
     pts = pl[np.linspace(20, len(pl) - 1, 5).astype(int)]
+    nrms = []
     for x in pts:
         step = pl[np.argsort(np.linalg.norm(pl - x, axis=1))[1]] - x
         nrm = np.array([-step[1], step[0]]) / np.linalg.norm(step)
+        nrms.append(nrm)
         q = project_to_stable(model061, s, x, nrm)
         assert q is not None and np.linalg.norm(q - x) < 1e-2
         rec = geardyn.strobe(model061, q, 30, record=30).poincare
         assert np.min(np.linalg.norm(rec - s.point, axis=1)) < 1e-3
+    # all at once in compiled code: the same projections; moved off the manifold by 1e-3
+    # along the normal, the points are projected back onto it (to second order in the
+    # distance of the closest approach to the saddle)
+    proj, ok = project_to_stable_points(model061, s, pts, np.array(nrms))
+    assert ok.all()
+    for x, nrm, q in zip(pts, nrms, proj, strict=True):
+        assert np.linalg.norm(q - project_to_stable(model061, s, x, nrm)) < 1e-12
+    back, ok = project_to_stable_points(model061, s, proj + 1e-3 * np.array(nrms),
+                                        np.array(nrms))
+    assert ok.all() and np.max(np.linalg.norm(back - proj, axis=1)) < 1e-5
+    with pytest.raises(ValueError, match="shape"):
+        project_to_stable_points(model061, s, pts, np.array(nrms)[:2])
 
 
 @pytest.mark.parametrize(

@@ -12,7 +12,7 @@ from .._checks import as_choice
 from ..model import GearModel
 from .attractors import DIVERGED, SINK, UNRESOLVED, AttractorRegistry
 from .grid import Grid, check_resolution, check_window
-from .manifolds import project_to_stable, sample_manifold, stable_manifold
+from .manifolds import project_to_stable_points, sample_manifold, stable_manifold
 from .mappers import METHODS, SINK_WARN, RecurrenceMapper, make_mapper
 from .measures import basin_entropy, fractions
 from .result import BasinResult
@@ -42,14 +42,14 @@ def unstable_targets(mapper, saddle, delta) -> tuple:
 def boundary_fraction(mapper, saddle, window, *, n: int = 60, eps: float, rng) -> float:
     """Share of sampled stable-manifold points whose two sides (``+-eps`` along the normal) go
     to different outcomes (NaN if no manifold point lies in the window).  The sampled points
-    are first projected exactly onto the manifold (``project_to_stable``)."""
+    are first projected exactly onto the manifold, all at once in compiled code
+    (``project_to_stable_points``), and both sides of all points are mapped in one call."""
     pts, nrm = sample_manifold(saddle.manifold, window, n, rng, margin=10 * eps)
-    proj = [project_to_stable(mapper.model, saddle, x, v) for x, v in zip(pts, nrm, strict=True)]
-    keep = [i for i, q in enumerate(proj) if q is not None]
-    if not keep:
+    proj, ok = project_to_stable_points(mapper.model, saddle, pts, nrm)
+    if not ok.any():
         return float("nan")
-    pts = np.array([proj[i] for i in keep])
-    nrm = nrm[keep]
+    pts = proj[ok]
+    nrm = nrm[ok]
     lab = mapper.map_points(np.vstack((pts + eps * nrm, pts - eps * nrm)))
     k = len(pts)
     return float(np.mean(lab[:k] != lab[k:]))

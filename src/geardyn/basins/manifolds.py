@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kernels.invariant import preimage_path
+from ..kernels.manifolds import project_to_stable_batch
 from ..model import GearModel
 from ..shooting import characterise
 from ..stroboscopic import DEFAULT_BOUND, propagators
@@ -141,46 +142,46 @@ def stable_manifold(model: GearModel, saddle: Saddle, window, **options) -> list
     return out
 
 
-def project_to_stable(model: GearModel, saddle: Saddle, x, normal, *, k_max: int = 40,
-                      iterations: int = 8) -> np.ndarray | None:
-    """Move ``x`` along ``normal`` onto the stable manifold of the saddle orbit.
+def project_to_stable_points(model: GearModel, saddle: Saddle, xs, normals, *,
+                             k_max: int = 40, iterations: int = 8):
+    """Move each point ``xs[i]`` (m, 2) along ``normals[i]`` onto the stable manifold of the
+    saddle orbit, all points at once in compiled code
+    (``geardyn.kernels.manifolds.project_to_stable_batch``).
 
     The forward orbit of a point on the stable manifold converges to the saddle.  With ``k``
-    the iterate of ``P^N`` (``N = n``) that comes closest to the saddle orbit, Newton solves
-    ``u . (P^(kN)(x + t normal) - p) = 0`` for ``t`` (``u`` the left eigenvector of the
-    unstable multiplier at the orbit point ``p`` that is approached, the derivative from the
-    exact monodromy).  Returns the projected point, or None when the orbit never comes close.
-    """
-    from ..stroboscopic import strobe
-
+    the number of periods (at most ``k_max n``) after which the orbit of ``x`` comes closest to
+    a point ``p`` of the saddle orbit, Newton solves ``u . (P^k(x + t normal) - p) = 0`` for
+    ``t`` (``u`` the left eigenvector of the unstable multiplier of the monodromy of ``P^n`` at
+    ``p``, the derivative from the exact monodromy of ``P^k``).  Returns ``(proj (m, 2),
+    ok (m,))``: ``ok`` is False where the orbit diverged or the shift exceeds
+    ``1e-2 (1 + max|x|)``."""
+    xs = np.ascontiguousarray(np.atleast_2d(np.asarray(xs, dtype=float)))
+    normals = np.ascontiguousarray(np.atleast_2d(np.asarray(normals, dtype=float)))
+    if xs.shape != normals.shape or xs.ndim != 2 or xs.shape[1] != 2:
+        raise ValueError(f"xs and normals must both have shape (m, 2), got {xs.shape} and "
+                         f"{normals.shape}")
+    if not len(xs):
+        return np.empty((0, 2)), np.zeros(0, dtype=bool)
     n = saddle.period
-    rec = strobe(model, np.asarray(x, dtype=float), k_max * n, record=k_max * n).poincare
-    pts = saddle.points
-    dist = np.linalg.norm(rec[:, None, :] - pts[None, :, :], axis=2)
-    flat = int(np.argmin(dist))
-    kk, jj = divmod(flat, len(pts))
-    periods = kk + 1
-    p = pts[jj]
-    mono = characterise(model, p, n).monodromy
-    w, vl = np.linalg.eig(mono.T)  # left eigenvectors
-    u = np.real(vl[:, int(np.argmax(np.abs(w)))])
-    t = 0.0
-    normal = np.asarray(normal, dtype=float)
-    for _ in range(iterations):
-        res = strobe(model, x + t * normal, periods, monodromy=True)
-        if res.status != 0:
-            return None
-        g = float(u @ (res.y - p))
-        dg = float(u @ res.monodromy @ normal)
-        if dg == 0.0:
-            return None
-        dt = -g / dg
-        t += dt
-        if abs(dt) < 1e-13 * (1.0 + abs(t)):
-            break
-    if abs(t) > 1e-2 * (1.0 + float(np.abs(x).max())):
-        return None
-    return x + t * normal
+    u = np.empty((n, 2))
+    for j, p in enumerate(saddle.points):
+        w, vl = np.linalg.eig(characterise(model, p, n).monodromy.T)  # left eigenvectors
+        u[j] = np.real(vl[:, int(np.argmax(np.abs(w)))])
+    max_shift = 1e-2 * (1.0 + np.abs(xs).max(axis=1))
+    prop = propagators(model)
+    return project_to_stable_batch(*prop.args, xs, normals,
+                                   np.ascontiguousarray(saddle.points, dtype=float), u,
+                                   int(k_max), int(iterations), max_shift, DEFAULT_BOUND)
+
+
+def project_to_stable(model: GearModel, saddle: Saddle, x, normal, *, k_max: int = 40,
+                      iterations: int = 8) -> np.ndarray | None:
+    """One point ``x`` moved along ``normal`` onto the stable manifold of the saddle orbit
+    (``project_to_stable_points``), or None when the orbit never comes close."""
+    proj, ok = project_to_stable_points(model, saddle, np.asarray(x, dtype=float)[None, :],
+                                        np.asarray(normal, dtype=float)[None, :],
+                                        k_max=k_max, iterations=iterations)
+    return proj[0] if ok[0] else None
 
 
 def sample_manifold(polylines, window, n: int, rng, margin: float):
