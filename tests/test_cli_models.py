@@ -62,3 +62,29 @@ def test_bad_model_input(capsys, argv, needle):
     assert run(["orbit", *argv]) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and err[0].startswith("geardyn: error: ") and needle in err[0], err
+
+
+def test_continue_any_model(capsys, tmp_path):
+    code = run(["continue", "--model", "one_sided_stop", "--omega", "0.6", "--guess", "0.2,0.5",
+                "--to", "1.0", "--json", "--out", str(tmp_path / "c")])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0 and data["model"]["model"] == "OneSidedStop"
+    kinds = [sp["kind"] for sp in data["special_points"]]
+    assert "SN" in kinds
+    sn = next(sp for sp in data["special_points"] if sp["kind"] == "SN")
+    assert min(abs(complex(z["re"], z["im"]) - 1) for z in sn["multipliers"]) < 1e-8
+    assert any(f.endswith(".zarr") for f in data["files"])
+
+
+def test_lyapunov_spectrum_of_four_states(capsys):
+    code = run(["lyapunov", "--model", "two_clearance", "--y0", "0.3,0.1,-0.2,0.4",
+                "--periods", "200", "--transient", "20", "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0 and len(data["exponents"]) == 4
+    assert abs(data["sum"] - (-0.2)) < 1e-10
+
+
+def test_continue_unknown_parameter_of_the_model(capsys):
+    assert run(["continue", "--model", "impact_pair", "--param", "gap", "--to", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "'gap' is not a parameter of ImpactPair" in err and "restitution" in err

@@ -241,11 +241,24 @@ def default_state(model):
 
 
 def model_dict(model) -> dict:
+    """The model's parameters (and, for a model other than the gear pair, its class name)."""
+    from ..model import GearModel
+
+    if not isinstance(model, GearModel):
+        import dataclasses
+
+        return {"model": type(model).__name__, **dataclasses.asdict(model)}
     return {k: getattr(model, k) for k in ("zeta", "Wm", "We", "chi", "beta_deg", "b", "Omega",
                                            "phi")}
 
 
 def model_line(model) -> str:
+    """One line naming the model's parameter values."""
+    from ..model import GearModel
+
+    if not isinstance(model, GearModel):
+        return f"{type(model).__name__}(" + ", ".join(
+            f"{k} = {getattr(model, k):g}" for k in model.parameters) + ")"
     ph = model.phi / math.pi
     return (f"b = {model.b:g}, Omega = {model.Omega:g}, phi = {ph:.4g} pi (zeta = "
             f"{model.zeta:g}, Wm = {model.Wm:g}, We = {model.We:g}, chi = {model.chi:g}, "
@@ -386,3 +399,17 @@ def any_model_options(f):
                                 "impact_pair, two_clearance, or a user's "
                                 "'package.module:ClassName'")(wrapper)
     return limit_options(wrapper)
+
+
+def start_state(model, guess):
+    """The ``--guess`` / ``--y0`` state (the model's dimension, comma-separated numbers) or the
+    default: the gear pair's static equilibrium, the origin for other models."""
+    from ..model import GearModel
+
+    if guess is None:
+        return tuple(default_state(model)) if isinstance(model, GearModel) else \
+            (0.0,) * model.dimension
+    try:
+        return Numbers(model.dimension, ",".join(model.state_names)).convert(guess, None, None)
+    except click.BadParameter as exc:
+        raise click.UsageError(f"Invalid value for '--guess': {exc.message}") from None

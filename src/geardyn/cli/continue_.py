@@ -4,19 +4,18 @@ from __future__ import annotations
 
 import click
 
-from ..model import PARAMETERS
+from ..model import PARAMETERS, GearModel
 from .common import (
     NUMBER,
-    PAIR,
     FiniteRange,
-    default_state,
+    any_model_options,
     emit,
     ensure_out,
     json_option,
     model_dict,
     model_line,
-    model_options,
     out_option,
+    start_state,
 )
 from .progress import CommandProgress, progress_option
 
@@ -26,13 +25,16 @@ PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the
 @click.command("continue", epilog="\b\nExamples:\n"
                "  geardyn continue --b 0.6 --omega 0.2 --to 2.0\n"
                "  geardyn continue --b 0.6 --omega 0.2 --to 2.0 --max-period 8 --out runs/b06\n"
-               "  geardyn continue --omega 1.0 --param b --to 0.2 --guess 1.1,0")
-@model_options
-@click.option("--param", type=click.Choice(PARAMS), default="Omega", show_default=True,
-              help="the continued model field; the branch starts at the model's value of it")
+               "  geardyn continue --omega 1.0 --param b --to 0.2 --guess 1.1,0\n"
+               "  geardyn continue --model one_sided_stop --omega 0.6 --guess 0.2,0.5 --to 1.6")
+@any_model_options
+@click.option("--param", default="Omega", show_default=True,
+              help=f"the continued model parameter ({', '.join(PARAMS)} for the gear pair); "
+                   "the branch starts at the model's value of it")
 @click.option("--to", "stop", type=NUMBER, required=True, help="final value of the parameter")
-@click.option("--guess", type=PAIR, default=None,
-              help="start state y1,y2 of the orbit [default: static equilibrium]")
+@click.option("--guess", default=None, metavar="X1,X2,...",
+              help="start state of the orbit [default: the gear pair's static equilibrium; "
+                   "the origin for other models]")
 @click.option("--period", type=click.IntRange(1, 64), default=1, show_default=True,
               help="period multiplicity of the start orbit")
 @click.option("--max-period", type=click.IntRange(1, 64), default=None,
@@ -60,11 +62,15 @@ def continue_cmd(model, param, stop, guess, period, max_period, step, max_step, 
         raise click.UsageError(f"--step {step:g} must be <= --max-step {max_step:g}")
     if max_period is not None and max_period < period:
         raise click.UsageError(f"--max-period {max_period} must be >= --period {period}")
+    if param not in model.parameters:
+        raise click.UsageError(f"Invalid value for '--param': {param!r} is not a parameter of "
+                               f"{type(model).__name__}; choose from "
+                               f"{', '.join(model.parameters)}")
     start = float(getattr(model, param))
     if stop == start:
         raise click.UsageError(f"--to {stop:g} equals the start value {param} = {start:g}")
     out = ensure_out(out)
-    y0 = default_state(model) if guess is None else guess
+    y0 = start_state(model, guess)
     kw = {"step": step, "max_step": max_step, "max_points": max_points}
     with CommandProgress("continue", progress, as_json) as pg:
         with pg.stage(f"period-{period} branch, {param} {start:g} -> {stop:g}"):
@@ -87,7 +93,7 @@ def continue_cmd(model, param, stop, guess, period, max_period, step, max_step, 
         files = [br.save(out / f"branch_{k:02d}_P{br.n}.zarr") for k, br in enumerate(branches)]
         files.append(save_table(branches, out / "bifurcations.csv"))
         files.append(save_table(branches, out / "bifurcations.md"))
-        if param == "Omega":
+        if param == "Omega" and isinstance(model, GearModel):
             files += _figure(branches, out, model)
         data["files"] = [str(f) for f in files]
     lines = [f"continuation in {param} from {start:g} to {stop:g} at {model_line(model)}"]

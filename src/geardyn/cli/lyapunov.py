@@ -5,24 +5,25 @@ from __future__ import annotations
 import click
 
 from .common import (
-    PAIR,
-    default_state,
+    any_model_options,
     emit,
     ensure_out,
     json_option,
     model_dict,
     model_line,
-    model_options,
     out_option,
+    start_state,
 )
 
 
 @click.command("lyapunov", epilog="\b\nExamples:\n"
                "  geardyn lyapunov --b 0.6 --omega 1.5 --periods 4000\n"
-               "  geardyn lyapunov --omega 0.61 --y0 0.8,0 --json")
-@model_options
-@click.option("--y0", type=PAIR, default=None,
-              help="initial state y1,y2 [default: static equilibrium]")
+               "  geardyn lyapunov --omega 0.61 --y0 0.8,0 --json\n"
+               "  geardyn lyapunov --model two_clearance --y0 0.3,0.1,-0.2,0.4")
+@any_model_options
+@click.option("--y0", default=None, metavar="X1,X2,...",
+              help="initial state [default: the gear pair's static equilibrium; the origin for "
+                   "other models]")
 @click.option("--periods", type=click.IntRange(1, 10_000_000), default=2000, show_default=True,
               help="averaging periods (QR renormalisation every period)")
 @click.option("--transient", type=click.IntRange(0, 10_000_000), default=500,
@@ -33,9 +34,12 @@ def lyapunov_cmd(model, y0, periods, transient, out, as_json):
     """Both Lyapunov exponents (per unit tau, largest first) from the exact tangent dynamics
     of the stroboscopic map; checks the sum rule lambda1 + lambda2 = -2 zeta cos(beta)."""
     from ..lyapunov import lyapunov
+    from ..model import GearModel
 
     out = ensure_out(out)
-    y = default_state(model) if y0 is None else y0
+    y = start_state(model, y0)
+    if not isinstance(model, GearModel):
+        return _spectrum(model, y, periods, transient, out, as_json)
     res = lyapunov(model, list(y), periods=periods, transient=transient,
                    max_periods=max(periods, transient, 1))
     lle = float(res.exponents[0])
@@ -68,3 +72,28 @@ def lyapunov_cmd(model, y0, periods, transient, out, as_json):
     ])
     emit(as_json, data, text)
     return 0 if res.status == 0 else 1
+
+
+def _spectrum(model, y, periods, transient, out, as_json) -> int:
+    """All d exponents of a model other than the gear pair (``geardyn.lyapunov_spectrum``)."""
+    from ..flow import STATUS_TEXT, lyapunov_flow
+
+    ex, status = lyapunov_flow(model, list(y), periods=periods, transient=transient)
+    ok = status == 0
+    verdict = (("chaotic (lle > 5e-3)" if ex[0] > 5e-3 else "not chaotic") if ok else
+               f"unclassified: {STATUS_TEXT.get(status, status)}")
+    data = {"model": model_dict(model), "y0": list(y), "exponents": ex.tolist(),
+            "lle": float(ex[0]), "sum": float(ex.sum()), "periods": periods,
+            "transient": transient, "status": status, "classification": verdict}
+    if out is not None:
+        from ..storage import atomic_write_json
+        from .common import _jsonable
+
+        atomic_write_json(out / "lyapunov.json", _jsonable(data))
+        data["files"] = [str(out / "lyapunov.json")]
+    text = "\n".join([f"Lyapunov exponents of {model_line(model)}",
+                      "  " + ", ".join(f"lambda{i + 1} = {v:+.6f}" for i, v in enumerate(ex))
+                      + f" per unit tau ({verdict})",
+                      f"  sum {ex.sum():+.6f}; {periods} periods averaged after {transient}"])
+    emit(as_json, data, text)
+    return 0 if ok else 1

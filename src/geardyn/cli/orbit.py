@@ -8,9 +8,7 @@ import click
 
 from .common import (
     FiniteRange,
-    Numbers,
     any_model_options,
-    default_state,
     emit,
     ensure_out,
     fmt_mults,
@@ -18,6 +16,7 @@ from .common import (
     model_dict,
     model_line,
     out_option,
+    start_state,
 )
 
 
@@ -48,7 +47,7 @@ def orbit(model, guess, period, tol, max_iter, out, as_json):
     from ..shooting import shoot
 
     out = ensure_out(out)
-    y0 = _guess(model, guess)
+    y0 = start_state(model, guess)
     orb = shoot(model, list(y0), period=period, tol=tol, max_iter=max_iter)
     if not isinstance(model, GearModel):
         return _model_orbit(model, y0, orb, out, as_json)
@@ -87,19 +86,6 @@ def orbit(model, guess, period, tol, max_iter, out, as_json):
     ]) + ([f"  files: {', '.join(data['files'])}"] if out is not None else []))
     emit(as_json, data, text)
     return 0 if orb.converged else 1
-
-
-def _guess(model, guess):
-    """The ``--guess`` state (d numbers) or the default start state."""
-    from ..model import GearModel
-
-    if guess is None:
-        return tuple(default_state(model)) if isinstance(model, GearModel) else \
-            (0.0,) * model.dimension
-    try:
-        return Numbers(model.dimension, ",".join(model.state_names)).convert(guess, None, None)
-    except click.BadParameter as exc:
-        raise click.UsageError(f"Invalid value for '--guess': {exc.message}") from None
 
 
 def _model_orbit(model, y0, orb, out, as_json) -> int:
