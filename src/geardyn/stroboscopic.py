@@ -94,7 +94,8 @@ class StrobeResult:
     poincare : states after each of the last ``record`` periods, (record, 2) or (m, record, 2).
     monodromy : product of the state-transition matrices over all periods, or None.
     p, q : impacts (entries into y1 > b and into y1 < -b) over all periods.
-    y1_min, y1_max : extrema of y1 over all periods (exact turning points included).
+    y1_min, y1_max : extrema of y1 over all periods (exact turning points included); NaN in
+        the lean map mode.
     status : 0 ok, 1 divergent (left ``|y| <= bound``), 2 chattering (too many events per step).
     """
 
@@ -112,9 +113,16 @@ class StrobeResult:
         return self.status == L.STATUS_DIVERGENT
 
 
+def check_lean(lean) -> bool:
+    """``lean`` as a bool (the lean map mode switch), or a TypeError naming it."""
+    if not isinstance(lean, (bool, np.bool_)):
+        raise TypeError(f"lean must be True or False, got {lean!r}")
+    return bool(lean)
+
+
 def strobe(model: GearModel, y0, periods: int = 1, *, monodromy: bool = False,
            record: int = 0, bound: float = DEFAULT_BOUND,
-           n_steps: int | None = None) -> StrobeResult:
+           n_steps: int | None = None, lean: bool = False) -> StrobeResult:
     """Apply the stroboscopic map ``P: y(0) -> y(T)`` ``periods`` times, exactly.
 
     ``y0`` is one state (shape (2,)) or a batch (m, 2); batches run in parallel over states.
@@ -123,7 +131,13 @@ def strobe(model: GearModel, y0, periods: int = 1, *, monodromy: bool = False,
     ``record`` periods.  Trajectories leaving ``|y1|, |y2| <= bound`` are flagged divergent.
     Any ``geardyn.models.PiecewiseLinearModel`` other than ``GearModel`` runs on the generic
     flow (``geardyn.flow.strobe_flow``) and gives a ``FlowResult``.
+
+    ``lean=True`` is the lean map mode for brute-force work: crossings are located exactly as
+    always, turning points only where a bound says the extremum may reach ``y1 = +-b``; the
+    states, monodromy, impacts and status are those of the full map, ``y1_min`` / ``y1_max``
+    are NaN (not computed).  The generic flow of other models ignores it (full map).
     """
+    lean = check_lean(lean)
     if not isinstance(model, GearModel):
         return strobe_flow(model, y0, periods, monodromy=monodromy, record=record, bound=bound,
                            n_steps=n_steps)
@@ -139,7 +153,7 @@ def strobe(model: GearModel, y0, periods: int = 1, *, monodromy: bool = False,
     limits.check_run(model, m, periods, what="strobe", steps=prop.n_steps,
                      record_bytes=m * (16.0 * record + 16.0 + 32.0 + 8.0 * L.N_STATS))
     y_end, poin, mono, st = strobe_batch(*prop.args, states, periods, record, bool(monodromy),
-                                         bound)
+                                         bound, lean)
     p = st[:, L.ST_P].astype(np.int64)
     q = st[:, L.ST_Q].astype(np.int64)
     status = st[:, L.ST_STATUS].astype(np.int64)

@@ -36,7 +36,7 @@ from .._checks import as_choice, as_real
 from ..kernels import sweep as K
 from ..model import PARAMETERS, GearModel
 from ..storage import ChunkStore, canonical
-from ..stroboscopic import DEFAULT_BOUND, propagators
+from ..stroboscopic import DEFAULT_BOUND, check_lean, propagators
 from . import census as C
 from .classify import CHAOS_MARGIN, motion_codes, motion_names, run_labels
 
@@ -65,6 +65,7 @@ class DiagramSettings:
     settle_tol: float
     bound: float
     chunk: int
+    lean: bool = False
 
     @property
     def n_values(self) -> int:
@@ -167,7 +168,7 @@ def make_settings(model, param, values, *, ics=None, grid=(5, 5), box=None, rand
                   seed=0, sweeps=("up", "down"), sweep_start=None, transient=500, record=128,
                   lle_periods=1000, grid_lle_periods=None, max_period=64, period_tol=1e-6,
                   settle_tol=1e-10, bound=DEFAULT_BOUND, chunk=64,
-                  max_transient=MAX_TRANSIENT,
+                  max_transient=MAX_TRANSIENT, lean=False,
                   what: str = "the bifurcation diagram") -> DiagramSettings:
     """Validate the arguments of ``bifurcation_diagram`` (see there) into settings; ``what``
     names the diagram in a refusal by ``geardyn.limits``."""
@@ -203,6 +204,7 @@ def make_settings(model, param, values, *, ics=None, grid=(5, 5), box=None, rand
                          f"{period_tol!r}")
     bound = _checks.as_positive(bound, "bound")
     chunk = _checks.as_count(chunk, "chunk", 1)
+    lean = check_lean(lean)
     if isinstance(sweeps, str):
         sweeps = (sweeps,)
     sweeps = tuple(sweeps)
@@ -244,7 +246,7 @@ def make_settings(model, param, values, *, ics=None, grid=(5, 5), box=None, rand
         sweep_start=tuple((float(a), float(b)) for a, b in starts), transient=transient,
         record=record, lle_periods=lle_periods, grid_lle_periods=grid_lle_periods,
         max_period=max_period, period_tol=period_tol, settle_tol=float(settle_tol),
-        bound=bound, chunk=chunk)
+        bound=bound, chunk=chunk, lean=lean)
 
 
 # -- the compute engine -------------------------------------------------------------------------
@@ -342,7 +344,8 @@ def run_pieces(settings: DiagramSettings, pieces: list[tuple[str, list, np.ndarr
         np.ascontiguousarray(np.array(y0s, dtype=float).reshape(-1, 2)),
         np.ascontiguousarray(np.array(resets, dtype=float).reshape(-1, 2)),
         np.array(nlle, dtype=np.int64), settings.transient, settings.record,
-        settings.settle_tol, settings.period_tol, settings.max_period, settings.bound)
+        settings.settle_tol, settings.period_tol, settings.max_period, settings.bound,
+        settings.lean)
     out = [None] * len(pieces)
     for ip, a, b in layout:
         kind, vals, starts, _ = pieces[ip]
@@ -583,6 +586,7 @@ def assemble(s: DiagramSettings, sink, *, chaos_margin: float = CHAOS_MARGIN,
              "lle_periods": s.lle_periods, "grid_lle_periods": s.grid_lle_periods,
              "max_period": s.max_period, "period_tol": s.period_tol,
              "settle_tol": s.settle_tol, "bound": s.bound, "chunk": s.chunk,
+             "lean": int(s.lean),
              "sweeps": list(s.sweeps), "n_ics": G, "chaos_margin": float(chaos_margin),
              "match_tol": float(match_tol), "cloud_tol": float(cloud_tol),
              "periods_integrated": work, "periods_nominal": s.nominal_work(),
@@ -612,7 +616,7 @@ def _describe(ds, s: DiagramSettings):
         "lle_periods": "periods the exponents were averaged over",
         "settled": "transient periods integrated before the run settled on a cycle",
         "work": "periods integrated for this run",
-        "y1_min": "min of y1 over the window (exact turning points)",
+        "y1_min": "min of y1 over the window (exact turning points; NaN in the lean mode)",
         "y1_max": "max of y1 over the window",
         "y1_end": "final state y1 (where the next value of a sweep starts)",
         "y2_end": "final state y2",
@@ -631,7 +635,8 @@ def bifurcation_diagram(model: GearModel, param: str = "Omega", values=None, *, 
                         match_tol: float = C.MATCH_TOL, cloud_tol: float = C.CLOUD_TOL,
                         bound: float = DEFAULT_BOUND, chunk: int = 64, store=None,
                         overwrite: bool = False, progress=None,
-                        max_transient: int = MAX_TRANSIENT, observable: str | None = None):
+                        max_transient: int = MAX_TRANSIENT, observable: str | None = None,
+                        lean: bool = False):
     """Multi-initial-condition bifurcation diagram of ``model`` over ``param`` = ``values``.
 
     Parameters
@@ -660,6 +665,9 @@ def bifurcation_diagram(model: GearModel, param: str = "Omega", values=None, *, 
         takes ``ics``, ``sweeps``, ``sweep_start``, ``transient``, ``record``, ``lle_periods``,
         ``max_period``, ``period_tol``, ``chaos_margin`` and ``bound``; the other options belong
         to the gear pair's engine.
+    lean : the gear pair's lean map mode (``geardyn.strobe``): the same Poincare points,
+        labels, impacts and exponents, computed faster; ``y1_min`` / ``y1_max`` are then NaN.
+        Other models ignore it.
 
     Returns
     -------
@@ -668,6 +676,7 @@ def bifurcation_diagram(model: GearModel, param: str = "Omega", values=None, *, 
     ``motion``, ``attractor`` and diagnostics; every setting in ``attrs``.  Use
     ``geardyn.diagram.census_table`` and ``hysteresis_intervals`` on it.
     """
+    lean = check_lean(lean)
     if not isinstance(model, GearModel):
         from .model_diagram import model_diagram  # model_diagram imports check_values from here
 
@@ -682,7 +691,7 @@ def bifurcation_diagram(model: GearModel, param: str = "Omega", values=None, *, 
                       seed=seed, sweeps=sweeps, sweep_start=sweep_start, transient=transient,
                       record=record, lle_periods=lle_periods, grid_lle_periods=grid_lle_periods,
                       max_period=max_period, period_tol=period_tol, settle_tol=settle_tol,
-                      bound=bound, chunk=chunk, max_transient=max_transient)
+                      bound=bound, chunk=chunk, max_transient=max_transient, lean=lean)
     as_real(chaos_margin, "chaos_margin")
     for name, v in (("match_tol", match_tol), ("cloud_tol", cloud_tol)):
         _checks.as_positive(v, name)

@@ -7,7 +7,8 @@
   gear model is a homeomorphism -- Lipschitz vector field, unique solutions in both time
   directions -- so the solution is unique and *is* the backward-integrated state; each one is
   verified to ``tol``).  Used to grow stable manifolds of saddles.
-* ``lyapunov_batch``: largest Lyapunov exponent and mean impacts per period after a transient.
+* ``lyapunov_batch``: largest Lyapunov exponent and mean impacts per period after a transient
+  (``lyapunov.lyapunov_window``, the one implementation of the QR exponents).
 """
 
 import math
@@ -15,7 +16,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .layout import N_STATS, ST_P, ST_Q
+from .layout import N_STATS
+from .lyapunov import lyapunov_window
 from .periodmap import advance_period, reset_stats
 from .stepper import region_of
 
@@ -205,52 +207,29 @@ def preimage_path(coef, endmap, h, b, targets, x_start, y_start, jac_start, n, t
 def lyapunov_batch(coef, endmap, h, b, starts, n_transient, n_periods, bound):
     """Largest Lyapunov exponent (per unit tau) and mean impacts per period of each start.
 
-    Returns ``(lle (m,), p_mean (m,), q_mean (m,))``; NaN where the trajectory diverged.
+    The exponent is ``lyapunov.lyapunov_window``'s, with the tangent vector starting along
+    ``(1, 1 / sqrt 2)``.  Returns ``(lle (m,), p_mean (m,), q_mean (m,))``; NaN where the
+    trajectory diverged.
     """
     m = starts.shape[0]
     lle = np.full(m, np.nan)
     pm = np.full(m, np.nan)
     qm = np.full(m, np.nan)
     period = h * endmap.shape[0]
+    v0 = 1.0
+    v1 = 1.0 / math.sqrt(2.0)
+    nv = math.sqrt(v0 * v0 + v1 * v1)
+    q0 = np.empty((2, 2))
+    q0[0, 0] = v0 / nv
+    q0[1, 0] = v1 / nv
+    q0[0, 1] = -v1 / nv
+    q0[1, 1] = v0 / nv
     for i in prange(m):
-        x = starts[i].copy()
-        jac = np.eye(2)
-        st = np.empty(N_STATS)
-        log = np.empty((0, 4))
-        reset_stats(st, x[0])
-        r = region_of(x[0], b)
-        good = True
-        for _ in range(n_transient):
-            r = advance_period(coef, endmap, h, b, x, r, jac, False, st, log, 0.0, bound)
-            if r < 0:
-                good = False
-                break
-        if not good:
-            continue
-        reset_stats(st, x[0])
-        v0 = 1.0
-        v1 = 1.0 / math.sqrt(2.0)
-        nv = math.sqrt(v0 * v0 + v1 * v1)
-        v0 /= nv
-        v1 /= nv
-        acc = 0.0
-        for _ in range(n_periods):
-            jac[0, 0] = 1.0
-            jac[0, 1] = 0.0
-            jac[1, 0] = 0.0
-            jac[1, 1] = 1.0
-            r = advance_period(coef, endmap, h, b, x, r, jac, True, st, log, 0.0, bound)
-            if r < 0:
-                good = False
-                break
-            w0 = jac[0, 0] * v0 + jac[0, 1] * v1
-            w1 = jac[1, 0] * v0 + jac[1, 1] * v1
-            nw = math.sqrt(w0 * w0 + w1 * w1)
-            acc += math.log(nw)
-            v0 = w0 / nw
-            v1 = w1 / nw
-        if good:
-            lle[i] = acc / (n_periods * period)
-            pm[i] = st[ST_P] / n_periods
-            qm[i] = st[ST_Q] / n_periods
+        sums, nd, _h, _x, _s, p, q = lyapunov_window(coef, endmap, h, b, starts[i], q0,
+                                                     n_transient, n_periods, n_periods + 1,
+                                                     bound)
+        if n_periods > 0 and nd == n_periods:
+            lle[i] = sums[0] / (n_periods * period)
+            pm[i] = p / n_periods
+            qm[i] = q / n_periods
     return lle, pm, qm

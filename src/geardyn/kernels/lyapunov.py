@@ -61,8 +61,11 @@ def qr_renormalise(a, q):
 
 
 @njit(cache=True)
-def lyapunov_run(coef, endmap, h, b, y0, n_transient, n_periods, stride, bound):
-    """Both exponents of the trajectory from ``y0`` after ``n_transient`` periods.
+def lyapunov_window(coef, endmap, h, b, y0, q0, n_transient, n_periods, stride, bound):
+    """Both exponents of the trajectory from ``y0`` after ``n_transient`` periods, from the
+    orthonormal initial frame ``q0`` (2x2; its first column is the tangent vector whose growth
+    gives the largest exponent).  The one implementation of the QR exponents of a trajectory:
+    ``lyapunov_run`` (frame = identity) and ``invariant.lyapunov_batch`` use it.
 
     Returns ``(sums (2,), n_done, history (n_periods // stride, 2), x_end (2,), status, p, q)``:
     ``sums`` are the accumulated ``log|R_ii|`` over the ``n_done`` periods of the averaging
@@ -75,7 +78,7 @@ def lyapunov_run(coef, endmap, h, b, y0, n_transient, n_periods, stride, bound):
     st = np.empty(N_STATS)
     log = np.empty((0, 4))
     jac = np.eye(2)
-    q = np.eye(2)
+    q = q0.copy()
     sums = np.zeros(2)
     n_hist = n_periods // stride
     hist = np.full((n_hist, 2), np.nan)
@@ -103,6 +106,13 @@ def lyapunov_run(coef, endmap, h, b, y0, n_transient, n_periods, stride, bound):
             hist[i, 0] = sums[0] / (n_done * period)
             hist[i, 1] = sums[1] / (n_done * period)
     return sums, n_done, hist, x, int(st[ST_STATUS]), int(st[ST_P]), int(st[ST_Q])
+
+
+@njit(cache=True)
+def lyapunov_run(coef, endmap, h, b, y0, n_transient, n_periods, stride, bound):
+    """``lyapunov_window`` from the identity frame (see there for the returned tuple)."""
+    return lyapunov_window(coef, endmap, h, b, y0, np.eye(2), n_transient, n_periods, stride,
+                           bound)
 
 
 @njit(parallel=True, cache=True)

@@ -3,7 +3,9 @@
 ``advance_period`` is the primitive every other kernel (Lyapunov exponents, cell mapping,
 bifurcation diagrams) composes: it advances one state over one excitation period, optionally
 multiplying the state-transition matrix, and accumulates impact counts, extrema, grazing
-distances and the event log.
+distances and the event log.  With ``lean=True`` (brute-force work: diagrams, basins) the
+same states and impacts come with fewer exact turning-point resolutions and no extrema
+statistics (see ``run_steps``).
 """
 
 import numpy as np
@@ -24,7 +26,7 @@ from .layout import (
     STATUS_EVENT_OVERFLOW,
     STATUS_OK,
 )
-from .stepper import region_of, resolve_step, stays_in_region
+from .stepper import lean_stays, region_of, resolve_step, stays_in_region
 
 
 @njit(cache=True)
@@ -60,13 +62,22 @@ def _store(x, jac, st, x1, x2, j00, j01, j10, j11, ymin, ymax):
 
 
 @njit(cache=True)
-def run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound, trace):
+def run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound, trace,
+              lean=False):
     """Advance ``x`` (in place) over the ``n_steps`` grid steps of one period from region ``r``.
 
     The common step is one exact affine map on local scalars; ``resolve_step`` handles steps
     with turning points or crossings.  When ``trace`` has ``n_steps`` rows, the state after each
     step is written into it.  Returns the end region, or -1 with ``st[ST_STATUS]`` set on
     divergence (``|y1|`` or ``|y2|`` above ``bound``; ``x`` keeps the last state) or chattering.
+
+    ``lean``: a step with a velocity turning point (or hidden turning points) that ends in its
+    region is taken as the one affine map when ``stepper.lean_stays`` proves that y1 reaches no
+    surface on the step; only the other such steps (and every crossing) are resolved exactly.
+    The states and state-transition matrices are those of the full map (the exact resolution of
+    a step without a crossing ends on the same affine map).  The extrema statistics ``ST_YMIN``,
+    ``ST_YMAX``, ``ST_GPLUS``, ``ST_GMINUS`` and the turning points of the log are then not
+    meaningful (only partly accumulated); impacts ``ST_P``, ``ST_Q`` and crossings are exact.
     """
     n_steps = endmap.shape[0]
     tracing = trace.shape[0] == n_steps
@@ -78,7 +89,10 @@ def run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound, tra
         e11 = endmap[k, r, 1, 1]
         n1 = e00 * x1 + e01 * x2 + endmap[k, r, 0, 2]
         n2 = e10 * x1 + e11 * x2 + endmap[k, r, 1, 2]
-        if stays_in_region(x1, x2, n1, n2, r, b, h):
+        fast = stays_in_region(x1, x2, n1, n2, r, b, h)
+        if lean and not fast:
+            fast = lean_stays(coef, k, r, x1, x2, n1, n2, h, b)
+        if fast:
             x1 = n1
             x2 = n2
             if want_stm:
@@ -88,10 +102,11 @@ def run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound, tra
                 j11 = e10 * j01 + e11 * j11
                 j00 = a00
                 j01 = a01
-            if n1 < ymin:
-                ymin = n1
-            elif n1 > ymax:
-                ymax = n1
+            if not lean:
+                if n1 < ymin:
+                    ymin = n1
+                elif n1 > ymax:
+                    ymax = n1
         else:
             _store(x, jac, st, x1, x2, j00, j01, j10, j11, ymin, ymax)
             r = resolve_step(coef, endmap, k, h, b, x, r, jac, want_stm, st, log, tau0 + k * h)
@@ -111,15 +126,16 @@ def run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound, tra
 
 
 @njit(cache=True)
-def advance_period(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound):
+def advance_period(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound, lean=False):
     """Advance ``x`` (in place) over one period from region ``r``; returns the end region.
 
     ``jac`` is left-multiplied by the period's state-transition matrix when ``want_stm``.  On
     divergence (``|y1|`` or ``|y2|`` above ``bound``) or chattering the status is written into
-    ``st[ST_STATUS]`` and -1 is returned; ``x`` then holds the last state reached.
+    ``st[ST_STATUS]`` and -1 is returned; ``x`` then holds the last state reached.  ``lean``:
+    the lean map mode of ``run_steps`` (same states and impacts, no extrema statistics).
     """
     return run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound,
-                     np.empty((0, 2)))
+                     np.empty((0, 2)), lean)
 
 
 @njit(cache=True)
@@ -147,12 +163,13 @@ def orbit_map(coef, endmap, h, b, y0, n_periods, want_stm, bound, log_capacity):
 
 
 @njit(parallel=True, cache=True)
-def strobe_batch(coef, endmap, h, b, y0, n_periods, n_record, want_stm, bound):
+def strobe_batch(coef, endmap, h, b, y0, n_periods, n_record, want_stm, bound, lean=False):
     """Map every row of ``y0`` (m x 2) over ``n_periods`` periods, in parallel.
 
     Returns ``(y_end, poincare, monodromy, stats)``: end states (m, 2); the states after each of
     the last ``n_record`` periods (m, n_record, 2); the product of all state-transition matrices
     (m, 2, 2; identity when not ``want_stm``); statistics (m, N_STATS) over all periods.
+    ``lean``: the lean map mode (see ``run_steps``; the extrema statistics are then NaN).
     Diverged trajectories keep their last finite state and carry ``STATUS_DIVERGENT``; their
     unreached Poincaré points are NaN.
     """
@@ -172,7 +189,8 @@ def strobe_batch(coef, endmap, h, b, y0, n_periods, n_record, want_stm, bound):
         reset_stats(st, x[0])
         r = region_of(x[0], b)
         for j in range(n_periods):
-            r = advance_period(coef, endmap, h, b, x, r, jac, want_stm, st, log, 0.0, bound)
+            r = advance_period(coef, endmap, h, b, x, r, jac, want_stm, st, log, 0.0, bound,
+                               lean)
             if r < 0:
                 break
             if j >= first_rec:
@@ -183,6 +201,9 @@ def strobe_batch(coef, endmap, h, b, y0, n_periods, n_record, want_stm, bound):
         for a in range(2):
             for c in range(2):
                 mono[i, a, c] = jac[a, c]
+        if lean:
+            for a in (ST_YMIN, ST_YMAX, ST_GPLUS, ST_GMINUS):
+                st[a] = np.nan
         for a in range(N_STATS):
             stats[i, a] = st[a]
     return y_end, poincare, mono, stats
@@ -209,7 +230,8 @@ def sample_trajectory(coef, endmap, h, b, y0, n_periods, bound, log_capacity):
     n_done = 0
     for j in range(n_periods):
         trace = states[1 + j * n_steps: 1 + (j + 1) * n_steps]
-        r = run_steps(coef, endmap, h, b, x, r, jac, False, st, log, j * period, bound, trace)
+        r = run_steps(coef, endmap, h, b, x, r, jac, False, st, log, j * period, bound, trace,
+                      False)
         if r < 0:
             # count the rows written before the stop
             for i in range(n_steps):

@@ -147,20 +147,107 @@ def _root(coef, k, r, row, w1, w2, target, ta, tb, fa, fb):
 
 
 @njit(cache=True)
+def hermite_vertex(ya, da, yb, db, dt):
+    """Fraction in (0, 1) of the interval where the cubic Hermite interpolant (values ``ya``,
+    ``yb``, derivatives ``da``, ``db`` per unit time, interval length ``dt``) has its derivative
+    extremum, when that extremum has the opposite sign of ``da`` although ``db`` has the sign of
+    ``da`` (two hidden turning points); -1 otherwise."""
+    m0 = dt * da
+    m1 = dt * db
+    qa = 6.0 * ya + 3.0 * m0 - 6.0 * yb + 3.0 * m1
+    qb = -6.0 * ya - 4.0 * m0 + 6.0 * yb - 2.0 * m1
+    if qa == 0.0:
+        return -1.0
+    tv = -qb / (2.0 * qa)
+    if tv <= 0.0 or tv >= 1.0:
+        return -1.0
+    dv = m0 - qb * qb / (4.0 * qa)
+    if (dv < 0.0) != (m0 < 0.0):
+        return tv
+    return -1.0
+
+
+@njit(cache=True)
 def hermite_hides_turning(y1a, y2a, y1b, y2b, dt):
     """True if the cubic Hermite interpolant of y1 on an interval of length ``dt`` (in tau) has
     two interior extrema although the velocity has the same sign at both ends."""
-    m0 = dt * y2a
-    m1 = dt * y2b
-    qa = 6.0 * y1a + 3.0 * m0 - 6.0 * y1b + 3.0 * m1
-    qb = -6.0 * y1a - 4.0 * m0 + 6.0 * y1b - 2.0 * m1
+    return hermite_vertex(y1a, y2a, y1b, y2b, dt) > 0.0
+
+
+#: absolute margin added to the enclosure of ``y1_step_range`` (rounding of the end map, of the
+#: Hermite extremum, and the Taylor tail of the tables, below 1e-16)
+RANGE_MARGIN = 1e-9
+
+
+@njit(cache=True)
+def y1_step_range(coef, k, r, w1, w2, e1, e2, h):
+    """Rigorous enclosure ``(lo, hi)`` of ``y1(theta)``, theta in [0, 1], on grid step ``k`` in
+    region ``r`` from the state ``(w1, w2)`` whose step-end state is ``(e1, e2)``.
+
+    In the step's unit time theta (tau = tau_k + theta h), ``y1(theta) = sum_n a_n theta^n`` with
+    ``a_n = coef[k, r, n, 0] . (w1, w2, 1)``.  The cubic Hermite interpolant ``H`` of the end
+    values ``w1, e1`` and end slopes ``h w2, h e2`` satisfies
+    ``|y1 - H| <= M4 theta^2 (1 - theta)^2 / 24 <= M4 / 384`` on [0, 1], with ``M4`` the
+    maximum of the fourth theta-derivative of y1 on [0, 1], and
+    ``M4 <= sum_{n >= 4} n (n - 1) (n - 2) (n - 3) |a_n|``.  So ``[min H - E, max H + E]``,
+    ``E`` = that bound + ``RANGE_MARGIN``, contains every value of y1 on the step; the extrema
+    of ``H`` lie at the ends or at the real roots of ``H'`` inside (0, 1).
+    """
+    nc = coef.shape[2]
+    m4 = 0.0
+    for n in range(4, nc):
+        a = coef[k, r, n, 0, 0] * w1 + coef[k, r, n, 0, 1] * w2 + coef[k, r, n, 0, 2]
+        m4 += (n * (n - 1) * (n - 2) * (n - 3)) * abs(a)
+    err = m4 / 384.0 + RANGE_MARGIN
+    # H(t) = w1 + m0 t + c2 t^2 + c3 t^3,  H'(t) = m0 + qb t + qa t^2
+    m0 = h * w2
+    m1 = h * e2
+    c2 = -3.0 * w1 - 2.0 * m0 + 3.0 * e1 - m1
+    c3 = 2.0 * w1 + m0 - 2.0 * e1 + m1
+    lo = min(w1, e1)
+    hi = max(w1, e1)
+    qa = 3.0 * c3
+    qb = 2.0 * c2
+    t0 = -1.0
+    t1 = -1.0
     if qa == 0.0:
+        if qb != 0.0:
+            t0 = -m0 / qb
+    else:
+        disc = qb * qb - 4.0 * qa * m0
+        if disc >= 0.0:
+            # the two roots without cancellation: q = -(qb + sign(qb) sqrt(disc)) / 2
+            sq = disc ** 0.5
+            q = -0.5 * (qb + sq) if qb >= 0.0 else -0.5 * (qb - sq)
+            t0 = q / qa
+            if q != 0.0:
+                t1 = m0 / q
+    if 0.0 < t0 < 1.0:
+        v = w1 + t0 * (m0 + t0 * (c2 + t0 * c3))
+        lo = min(lo, v)
+        hi = max(hi, v)
+    if 0.0 < t1 < 1.0:
+        v = w1 + t1 * (m0 + t1 * (c2 + t1 * c3))
+        lo = min(lo, v)
+        hi = max(hi, v)
+    return lo - err, hi + err
+
+
+@njit(cache=True)
+def lean_stays(coef, k, r, w1, w2, e1, e2, h, b):
+    """Lean-mode test for a step the fast path refused (a velocity sign change or hidden
+    turning points) although it may stay in region ``r``: True when ``y1_step_range`` proves
+    that y1 reaches no surface of ``r`` on the whole step.  The step is then the one affine map
+    (its exact resolution would only locate turning points, which leave the virtual state
+    unchanged, and end on the same ``endmap`` evaluation), so the state is unchanged too."""
+    if region_of(e1, b) != r:
         return False
-    tv = -qb / (2.0 * qa)
-    if tv <= 0.0 or tv >= 1.0:
-        return False
-    dv = m0 - qb * qb / (4.0 * qa)
-    return (dv < 0.0) != (m0 < 0.0)
+    lo, hi = y1_step_range(coef, k, r, w1, w2, e1, e2, h)
+    if r == REGION_CONTACT:
+        return lo > b
+    if r == REGION_BACK:
+        return hi < -b
+    return lo >= -b and hi <= b
 
 
 @njit(cache=True)
@@ -234,24 +321,18 @@ def resolve_step(coef, endmap, k, h, b, x, r, jac, want_stm, st, log, tau0):
         t_tp = -1.0
         if (y2c > 0.0 and y2e < 0.0) or (y2c < 0.0 and y2e > 0.0):
             t_tp = _root(coef, k, r, 1, w1, w2, 0.0, tc, tend, y2c, y2e)
-        elif (
-            not split_checked
-            and y2c != 0.0
-            and hermite_hides_turning(y1c, y2c, y1e, y2e, (tend - tc) * h)
-        ):
-            # two turning points may hide inside: split at the Hermite velocity extremum
-            split_checked = True
-            m0 = (tend - tc) * h * y2c
-            m1 = (tend - tc) * h * y2e
-            qa = 6.0 * y1c + 3.0 * m0 - 6.0 * y1e + 3.0 * m1
-            qb = -6.0 * y1c - 4.0 * m0 + 6.0 * y1e - 2.0 * m1
-            tmid = tc + (tend - tc) * (-qb / (2.0 * qa))
-            ymid, vmid = _state(coef, k, r, w1, w2, tmid)
-            if (vmid < 0.0) != (y2c < 0.0):
-                tend = tmid
-                y1e = ymid
-                y2e = vmid
-                continue
+        elif not split_checked and y2c != 0.0:
+            tv = hermite_vertex(y1c, y2c, y1e, y2e, (tend - tc) * h)
+            if tv > 0.0:
+                # two turning points may hide inside: split at the Hermite velocity extremum
+                split_checked = True
+                tmid = tc + (tend - tc) * tv
+                ymid, vmid = _state(coef, k, r, w1, w2, tmid)
+                if (vmid < 0.0) != (y2c < 0.0):
+                    tend = tmid
+                    y1e = ymid
+                    y2e = vmid
+                    continue
         if t_tp >= 0.0:
             y1p = _row(coef, k, r, 0, w1, w2, t_tp)[0]
             rp = region_of(y1p, b)

@@ -19,7 +19,8 @@ final state.  Every row does, at its parameter value:
 3. reduction on the fly: period detection on the recorded points (smallest ``n <= n_max``
    with ``max_j |x_{j+n} - x_j|_inf <= period_tol (1 + scale)``), impacts ``p, q`` over the
    detected cycle (over the whole recorded window when aperiodic), ``y1`` extrema, the two
-   exponents and the number of periods integrated.
+   exponents and the number of periods integrated.  With ``lean`` the map runs in its lean mode
+   (``periodmap.run_steps``): the same points, impacts and exponents, no ``y1`` extrema (NaN).
 
 Rows that diverge (or chatter) keep NaN points; the chain continues from the task's reset
 state (a sweep's first start state).  Tasks are independent, so the result of a row does not
@@ -116,12 +117,12 @@ def _converging_divisor(pts, n):
 
 
 @njit(cache=True)
-def _advance_periods(coef, endmap, h, b, x, r, jac, st, log, bound, n):
+def _advance_periods(coef, endmap, h, b, x, r, jac, st, log, bound, n, lean):
     """Advance ``x`` over up to ``n`` periods (stopping on failure); returns
     ``(region, periods done)`` -- used to phase-align a settled cycle with the full window."""
     done = 0
     for _ in range(n):
-        r = advance_period(coef, endmap, h, b, x, r, jac, False, st, log, 0.0, bound)
+        r = advance_period(coef, endmap, h, b, x, r, jac, False, st, log, 0.0, bound, lean)
         done += 1
         if r < 0:
             break
@@ -130,11 +131,12 @@ def _advance_periods(coef, endmap, h, b, x, r, jac, st, log, bound, n):
 
 @njit(cache=True)
 def run_row(coef, endmap, h, b, x, n_transient, n_record, n_lle, settle_tol, period_tol,
-            n_max, bound, pts, iout, fout, ring, ring_m, imp):
+            n_max, bound, pts, iout, fout, ring, ring_m, imp, lean):
     """One row (see the module docstring).  ``x`` (2,) is the start state, advanced in place
     to the final state; ``pts`` (n_record, 2), ``iout`` (N_IOUT,), ``fout`` (N_FOUT,) receive the
     results; ``ring`` (2 n_max + 1, 2), ``ring_m`` (n_max, 4), ``imp`` (n_record, 2) are
-    scratch."""
+    scratch.  ``lean``: the lean map mode of ``advance_period`` (the same points, impacts and
+    exponents; ``FO_YMIN`` / ``FO_YMAX`` are then NaN)."""
     period = h * endmap.shape[0]
     st = np.empty(N_STATS)
     log = np.empty((0, 4))
@@ -161,7 +163,7 @@ def run_row(coef, endmap, h, b, x, n_transient, n_record, n_lle, settle_tol, per
     settled = n_transient
     j = 0
     while j < n_transient:
-        r = advance_period(coef, endmap, h, b, x, r, jac, False, st, log, 0.0, bound)
+        r = advance_period(coef, endmap, h, b, x, r, jac, False, st, log, 0.0, bound, lean)
         work += 1
         j += 1
         if r < 0:
@@ -173,7 +175,8 @@ def run_row(coef, endmap, h, b, x, n_transient, n_record, n_lle, settle_tol, per
             if n > 0:
                 settled = j
                 extra = (n_transient - j) % n
-                r, done = _advance_periods(coef, endmap, h, b, x, r, jac, st, log, bound, extra)
+                r, done = _advance_periods(coef, endmap, h, b, x, r, jac, st, log, bound, extra,
+                                           lean)
                 work += done
                 break
     iout[IO_SETTLED] = settled
@@ -201,7 +204,7 @@ def run_row(coef, endmap, h, b, x, n_transient, n_record, n_lle, settle_tol, per
             jac[0, 1] = 0.0
             jac[1, 0] = 0.0
             jac[1, 1] = 1.0
-        r = advance_period(coef, endmap, h, b, x, r, jac, stm, st, log, 0.0, bound)
+        r = advance_period(coef, endmap, h, b, x, r, jac, stm, st, log, 0.0, bound, lean)
         work += 1
         if r < 0:
             break
@@ -256,7 +259,8 @@ def run_row(coef, endmap, h, b, x, n_transient, n_record, n_lle, settle_tol, per
                     s1 += l1
                 n_lle_done = n_lle
                 extra = (n_window - k) % n
-                r, done = _advance_periods(coef, endmap, h, b, x, r, jac, st, log, bound, extra)
+                r, done = _advance_periods(coef, endmap, h, b, x, r, jac, st, log, bound, extra,
+                                           lean)
                 work += done
                 break
     iout[IO_WORK] = work
@@ -273,8 +277,9 @@ def run_row(coef, endmap, h, b, x, n_transient, n_record, n_lle, settle_tol, per
     if n_lle_done > 0:
         fout[FO_LLE] = s0 / (n_lle_done * period)
         fout[FO_LE2] = s1 / (n_lle_done * period)
-    fout[FO_YMIN] = st[ST_YMIN]
-    fout[FO_YMAX] = st[ST_YMAX]
+    if not lean:
+        fout[FO_YMIN] = st[ST_YMIN]
+        fout[FO_YMAX] = st[ST_YMAX]
     n = detect_period(pts, n_max, period_tol)
     iout[IO_PERIOD] = n
     first = n_record - n if n > 0 else 0
@@ -290,13 +295,13 @@ def run_row(coef, endmap, h, b, x, n_transient, n_record, n_lle, settle_tol, per
 @njit(parallel=True, cache=True)
 def run_tasks(coef, endmap, offs, nst, hs, bs, rows_value, task_first, task_len, task_y0,
               task_reset, task_nlle, n_transient, n_record, settle_tol, period_tol, n_max,
-              bound):
+              bound, lean=False):
     """Run every task (chain of rows) in parallel; see the module docstring.
 
     ``rows_value[i]`` is the table index of row ``i``; task ``t`` owns rows
     ``task_first[t] : task_first[t] + task_len[t]`` in chain order, starts from ``task_y0[t]``
     and computes exponents over ``task_nlle[t]`` periods per row; after a divergent row the
-    chain continues from ``task_reset[t]``.
+    chain continues from ``task_reset[t]``.  ``lean``: the lean map mode (see ``run_row``).
 
     Returns ``(pts (rows, n_record, 2), iout (rows, N_IOUT) int64, fout (rows, N_FOUT))``.
     """
@@ -318,7 +323,7 @@ def run_tasks(coef, endmap, offs, nst, hs, bs, rows_value, task_first, task_len,
             n = nst[v]
             run_row(coef[o:o + n], endmap[o:o + n], hs[v], bs[v], x, n_transient, n_record,
                     task_nlle[t], settle_tol, period_tol, n_max, bound, pts[i], iout[i],
-                    fout[i], ring, ring_m, imp)
+                    fout[i], ring, ring_m, imp, lean)
             if iout[i, IO_STATUS] != STATUS_OK:
                 x[0] = task_reset[t, 0]
                 x[1] = task_reset[t, 1]

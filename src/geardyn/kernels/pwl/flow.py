@@ -39,6 +39,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from ..stepper import hermite_vertex
+
 MAX_EVENTS_PER_STEP = 4096
 CHATTER_TIME = 1e-6
 #: after a turning point of a surface function the next one is sought from this theta later
@@ -197,27 +199,6 @@ def solve_in_place(a, b):
             for p in range(i + 1, d):
                 acc -= a[i, p] * b[p, j]
             b[i, j] = acc / a[i, i]
-
-
-@njit(cache=True)
-def hermite_vertex(ya, da, yb, db, dt):
-    """Fraction in (0, 1) of the interval where the cubic Hermite interpolant (values ``ya``,
-    ``yb``, derivatives ``da``, ``db`` per unit time, interval length ``dt``) has its derivative
-    extremum, when that extremum has the opposite sign of ``da`` although ``db`` has the sign of
-    ``da`` (two hidden turning points); -1 otherwise."""
-    m0 = dt * da
-    m1 = dt * db
-    qa = 6.0 * ya + 3.0 * m0 - 6.0 * yb + 3.0 * m1
-    qb = -6.0 * ya - 4.0 * m0 + 6.0 * yb - 2.0 * m1
-    if qa == 0.0:
-        return -1.0
-    tv = -qb / (2.0 * qa)
-    if tv <= 0.0 or tv >= 1.0:
-        return -1.0
-    dv = m0 - qb * qb / (4.0 * qa)
-    if (dv < 0.0) != (m0 < 0.0):
-        return tv
-    return -1.0
 
 
 # -- polynomials of the surface functions ---------------------------------------------------------

@@ -1,0 +1,152 @@
+"""The lean map mode: turning points resolved only where a bound says the extremum may reach
+a surface, extrema statistics skipped; Poincare states, impacts, diagram and basin labels
+identical to the full map."""
+
+import numpy as np
+import pytest
+
+import geardyn
+from geardyn.kernels import layout as L
+from geardyn.kernels.cellmap import cell_index, scm_destinations
+from geardyn.kernels.periodmap import strobe_batch
+from geardyn.kernels.stepper import (
+    _endpoint,
+    _state,
+    hermite_hides_turning,
+    hermite_vertex,
+    y1_step_range,
+)
+
+CASES = [(0.61, 0.6), (1.22, 0.6), (1.5, 0.6), (0.9, 0.2), (1.8, 0.2), (0.35, 0.4)]
+
+
+def _states(b, n, seed):
+    rng = np.random.default_rng(seed)
+    y = rng.uniform([-2.0, -2.0], [2.5, 2.0], size=(n, 2))
+    # near-grazing starts: at rest just inside / outside the surfaces, and slow crossings
+    d = 10.0 ** rng.uniform(-14, -2, size=n // 4)
+    s = rng.choice([-1.0, 1.0], size=n // 4)
+    near = np.column_stack((s * (b - d * rng.choice([-1.0, 1.0], size=n // 4)),
+                            rng.normal(0.0, 1e-3, size=n // 4) * rng.integers(0, 2, n // 4)))
+    return np.ascontiguousarray(np.vstack((y, near)))
+
+
+@pytest.mark.parametrize("omega,b", CASES)
+def test_lean_poincare_states_and_impacts_identical(omega, b):
+    model = geardyn.GearModel.seed_study(Omega=omega, b=b)
+    y0 = _states(b, 2000, int(100 * omega + 10 * b))
+    full = geardyn.strobe(model, y0, periods=40, record=40, monodromy=True)
+    lean = geardyn.strobe(model, y0, periods=40, record=40, monodromy=True, lean=True)
+    ok = np.isfinite(full.poincare)
+    assert np.array_equal(ok, np.isfinite(lean.poincare))
+    assert np.max(np.abs(full.poincare[ok] - lean.poincare[ok])) <= 1e-12
+    assert np.max(np.abs(full.monodromy - lean.monodromy)) <= 1e-12 * (
+        1.0 + np.max(np.abs(full.monodromy)))
+    assert np.array_equal(full.p, lean.p)
+    assert np.array_equal(full.q, lean.q)
+    assert np.array_equal(full.status, lean.status)
+    # extrema statistics are skipped in lean mode: reported as NaN, never as numbers
+    assert np.all(np.isnan(lean.y1_min)) and np.all(np.isnan(lean.y1_max))
+    assert np.all(np.isfinite(full.y1_min[full.status == 0]))
+
+
+def test_lean_near_grazing_orbits():
+    """Trajectories that graze y1 = b within 1e-12 .. 1e-3: states started on the grazing
+    point of their own turning point (found with the full map's event log)."""
+    model = geardyn.GearModel.seed_study(Omega=1.22, b=0.6)
+    prop = geardyn.propagators(model)
+    rng = np.random.default_rng(3)
+    starts = []
+    for d in 10.0 ** rng.uniform(-12, -3, size=300):
+        side = rng.choice([-1.0, 1.0])
+        starts.append((side * (model.b - d), 0.0))   # turning point just inside the gap
+        starts.append((side * (model.b + d), 0.0))   # turning point just inside the contact
+    y0 = np.ascontiguousarray(starts)
+    args = prop.args
+    yf, pf, mf, sf = strobe_batch(*args, y0, 20, 20, True, 1e6, False)
+    yl, pl, ml, sl = strobe_batch(*args, y0, 20, 20, True, 1e6, True)
+    assert np.max(np.abs(pf - pl)) <= 1e-12
+    assert np.array_equal(sf[:, L.ST_P], sl[:, L.ST_P])
+    assert np.array_equal(sf[:, L.ST_Q], sl[:, L.ST_Q])
+
+
+def _sampled_range(coef, k, r, w1, w2, n=4001):
+    th = np.linspace(0.0, 1.0, n)
+    ys = np.array([_state(coef, k, r, w1, w2, t)[0] for t in th])
+    return ys.min(), ys.max()
+
+
+@pytest.mark.parametrize("omega,b", [(0.61, 0.6), (1.5, 0.6), (0.3, 0.2)])
+def test_step_range_bound_never_violated(omega, b):
+    """The enclosure of y1 on a step contains the exact values (dense sampling, which only
+    underestimates the true range) and is tight (within 1e-3 of them)."""
+    model = geardyn.GearModel.seed_study(Omega=omega, b=b)
+    coef, endmap, h, _ = geardyn.propagators(model).args
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for _ in range(300):
+        k = int(rng.integers(endmap.shape[0]))
+        w1, w2 = rng.uniform(-2.0, 2.0, 2)
+        if rng.random() < 0.3:
+            w2 = rng.normal(0.0, 0.05)  # a turning point inside the step is likely
+        r = int(rng.integers(3))
+        e1, e2 = _endpoint(endmap, k, r, w1, w2)
+        lo, hi = y1_step_range(coef, k, r, w1, w2, e1, e2, h)
+        slo, shi = _sampled_range(coef, k, r, w1, w2)
+        assert lo <= slo and hi >= shi, (k, r, w1, w2, lo, slo, hi, shi)
+        worst = max(worst, slo - lo, hi - shi)
+    assert worst < 1e-3
+
+
+def test_hermite_vertex_is_one_function():
+    from geardyn.kernels.pwl import flow as pwl_flow
+
+    assert pwl_flow.hermite_vertex is hermite_vertex
+    # two hidden turning points: y = t^3 - 1.5 t^2 + 0.6 t on [0, 1], y' = 0.6 at both ends,
+    # y' < 0 around t = 1/2
+    ya, yb, da, db = 0.0, 0.1, 0.6, 0.6
+    tv = hermite_vertex(ya, da, yb, db, 1.0)
+    assert tv == pytest.approx(0.5)
+    assert hermite_hides_turning(ya, da, yb, db, 1.0)
+    assert hermite_vertex(0.0, 1.0, 1.0, 1.0, 1.0) == -1.0
+    assert not hermite_hides_turning(0.0, 1.0, 1.0, 1.0, 1.0)
+
+
+def test_lean_bifurcation_diagram_unchanged():
+    model = geardyn.GearModel.seed_study(b=0.6)
+    values = np.linspace(1.0, 1.6, 7)
+    kw = dict(grid=(3, 3), transient=150, record=32, lle_periods=64, max_period=8)
+    full = geardyn.bifurcation_diagram(model, "Omega", values, **kw)
+    lean = geardyn.bifurcation_diagram(model, "Omega", values, lean=True, **kw)
+    for v in ("y1", "y2", "lle", "le2"):
+        a, c = full[v].values, lean[v].values
+        assert np.array_equal(np.isnan(a), np.isnan(c))
+        assert np.nanmax(np.abs(a - c)) <= 1e-12, v
+    for v in ("label", "period", "p", "q", "status", "motion", "attractor", "work"):
+        assert np.array_equal(full[v].values, lean[v].values), v
+    assert np.all(np.isnan(lean["y1_min"].values))
+    assert lean.attrs["lean"] and not full.attrs["lean"]
+
+
+def test_basin_cells_unchanged():
+    """The SCM kernel (always lean) gives the image cells of the full map."""
+    model = geardyn.GearModel.seed_study(Omega=0.61, b=0.6)
+    args = geardyn.propagators(model).args
+    lo1, lo2, n1, n2 = -1.5, -2.0, 70, 60
+    d1, d2 = 4.0 / n1, 4.0 / n2
+    dest = scm_destinations(*args, lo1, lo2, d1, d2, n1, n2, 1e6, 0)
+    i1, i2 = np.divmod(np.arange(n1 * n2), n2)
+    c = np.ascontiguousarray(np.column_stack((lo1 + (i1 + 0.5) * d1, lo2 + (i2 + 0.5) * d2)))
+    y, _, _, st = strobe_batch(*args, c, 1, 0, False, 1e6, False)
+    ref = np.array([cell_index(a, e, lo1, lo2, d1, d2, n1, n2) if s == 0 else -1
+                    for (a, e), s in zip(y, st[:, L.ST_STATUS], strict=True)])
+    ref[ref < 0] = n1 * n2
+    assert np.array_equal(dest, ref)
+
+
+def test_lean_flag_checked():
+    model = geardyn.GearModel.seed_study()
+    with pytest.raises(TypeError, match="lean"):
+        geardyn.strobe(model, (0.1, 0.0), lean="yes")
+    with pytest.raises(TypeError, match="lean"):
+        geardyn.bifurcation_diagram(model, "Omega", [1.0, 1.1], lean=1)
