@@ -188,6 +188,8 @@ REGION_LEVELS = 40
 REGION_PERIODS = 30
 #: boundary samples of a level (the number is raised while only the arc bound fails)
 REGION_SAMPLES = (64, 256, 1024)
+#: candidate levels mapped together in one call
+REGION_BATCH = 8
 
 
 def _lyapunov_form(mono) -> np.ndarray:
@@ -206,6 +208,30 @@ def _lyapunov_form(mono) -> np.ndarray:
 
 def _qnorm(q, e) -> np.ndarray:
     return np.sqrt(np.maximum(np.einsum("...i,ij,...j->...", e, q, e), 0.0))
+
+
+def _boundary_images(model, p, half_inv, radii, samples, n, span, bound):
+    """Images after n, 2n, ..., span n periods of ``samples`` points on the boundary of each
+    ellipse ``E(R)``, ``R`` in ``radii``, as offsets from ``p``: ``(len(radii), samples, span,
+    2)``, and whether any sample of each ellipse diverged."""
+    th = 2.0 * np.pi * np.arange(samples) / samples
+    circ = np.column_stack((np.cos(th), np.sin(th))) @ half_inv.T
+    starts = (p + radii[:, None, None] * circ[None, :, :]).reshape(-1, 2)
+    res = strobe(model, starts, periods=span * n, record=span * n, bound=bound)
+    img = res.poincare[:, n - 1::n, :] - p
+    bad = (res.status != 0).reshape(len(radii), samples).any(axis=1)
+    return img.reshape(len(radii), samples, span, 2), bad
+
+
+def _level_test(q, img, r_prev):
+    """``(accepted, inside)`` for the boundary images ``img`` (samples, span, 2) of a level:
+    accepted when at some period every sample and chord satisfies the arc bound in
+    ``E(r_prev)``; inside when at some period every sample lies in it."""
+    qi = _qnorm(q, img)
+    arc = _qnorm(q, np.roll(img, -1, axis=0) - img)
+    inside = np.all(qi <= r_prev, axis=0)
+    good = np.all(np.maximum(qi, np.roll(qi, -1, axis=0)) + arc <= r_prev, axis=0)
+    return bool(good.any()), bool(inside.any())
 
 
 def trapping_regions(model: GearModel, a: Attractor, base: float, *, others=None,
@@ -250,30 +276,31 @@ def trapping_regions(model: GearModel, a: Attractor, base: float, *, others=None
         near = np.vstack(near)
         cap = 0.8 * float(_qnorm(q, near - p).min()) if len(near) else np.inf
         r_prev = float(base)
-        for _level in range(REGION_LEVELS):
-            r = REGION_GROWTH * r_prev
-            if r > cap:
+        level = 0
+        while level < REGION_LEVELS:
+            # the next REGION_BATCH candidate levels are mapped in one call
+            radii = r_prev * REGION_GROWTH ** np.arange(1, REGION_BATCH + 1)
+            radii = radii[radii <= cap][:REGION_LEVELS - level]
+            if not len(radii):
                 break
-            ok = False
-            for s in REGION_SAMPLES:
-                th = 2.0 * np.pi * np.arange(s) / s
-                starts = p + r * np.column_stack((np.cos(th), np.sin(th))) @ half_inv.T
-                res = strobe(model, starts, periods=span * n, record=span * n, bound=bound)
-                if np.any(res.status != 0):
+            imgs, bad = _boundary_images(model, p, half_inv, radii, REGION_SAMPLES[0], n, span,
+                                         bound)
+            stop = False
+            for r, img, diverged in zip(radii, imgs, bad, strict=True):
+                ok, inside = (False, False) if diverged else _level_test(q, img, r_prev)
+                for smp in REGION_SAMPLES[1:]:
+                    if ok or not inside:
+                        break  # accepted, or the samples themselves leave
+                    im2, b2 = _boundary_images(model, p, half_inv, np.array([r]), smp, n,
+                                               span, bound)
+                    ok, inside = (False, False) if b2[0] else _level_test(q, im2[0], r_prev)
+                if not ok:
+                    stop = True
                     break
-                img = res.poincare[:, n - 1::n, :] - p  # (s, span, 2) after n, 2n, ... periods
-                qi = _qnorm(q, img)
-                arc = _qnorm(q, np.roll(img, -1, axis=0) - img)
-                inside = np.all(qi <= r_prev, axis=0)
-                good = np.all(np.maximum(qi, np.roll(qi, -1, axis=0)) + arc <= r_prev, axis=0)
-                if good.any():
-                    ok = True
-                    break
-                if not inside.any():
-                    break  # the samples themselves leave: more samples cannot help
-            if not ok:
+                r_prev = float(r)
+                level += 1
+            if stop:
                 break
-            r_prev = r
         rs[j] = r_prev
     a.trap_regions = (qs, rs, np.full(len(pts), float(base)))
     return a.trap_regions
