@@ -38,7 +38,7 @@ from ..model import PARAMETERS, GearModel
 from ..storage import ChunkStore, canonical
 from ..stroboscopic import DEFAULT_BOUND, check_lean, propagators
 from . import census as C
-from .classify import CHAOS_MARGIN, motion_codes, motion_names, run_labels
+from .classify import CHAOS_MARGIN, PERIOD_TOL, motion_codes, motion_names, run_labels
 
 #: default limit on transient periods (lift with ``max_transient=``)
 MAX_TRANSIENT = 100_000
@@ -166,7 +166,7 @@ def check_resources(model, param, vals, n_runs, transient, record, window, rows=
 
 def make_settings(model, param, values, *, ics=None, grid=(5, 5), box=None, random=None,
                   seed=0, sweeps=("up", "down"), sweep_start=None, transient=500, record=128,
-                  lle_periods=1000, grid_lle_periods=None, max_period=64, period_tol=1e-6,
+                  lle_periods=1000, grid_lle_periods=None, max_period=64, period_tol=PERIOD_TOL,
                   settle_tol=1e-10, bound=DEFAULT_BOUND, chunk=64,
                   max_transient=MAX_TRANSIENT, lean=False,
                   what: str = "the bifurcation diagram") -> DiagramSettings:
@@ -630,7 +630,7 @@ def bifurcation_diagram(model: GearModel, param: str = "Omega", values=None, *, 
                         grid=(5, 5), box=None, random=None, seed=0, sweeps=("up", "down"),
                         sweep_start=None, transient: int = 500, record: int = 128,
                         lle_periods: int = 1000, grid_lle_periods: int | None = None,
-                        max_period: int = 64, period_tol: float = 1e-6,
+                        max_period: int = 64, period_tol: float = PERIOD_TOL,
                         settle_tol: float = 1e-10, chaos_margin: float = CHAOS_MARGIN,
                         match_tol: float = C.MATCH_TOL, cloud_tol: float = C.CLOUD_TOL,
                         bound: float = DEFAULT_BOUND, chunk: int = 64, store=None,
