@@ -26,7 +26,8 @@ tip shortening):
 
 Stiffness (ISO 6336-1, method B):
 
-* virtual numbers of teeth ``zn = z / (cos^2(beta_b) cos(beta))``;
+* virtual numbers of teeth ``zn = z / (cos^2(beta_b) cos(beta))`` (the formula of ISO
+  6336-1 method B and ISO 6336-3; the cruder ``z / cos^3(beta)`` is not used);
 * flexibility ``q' = C1 + C2/zn1 + C3/zn2 + C4 x1 + C5 x1/zn1 + C6 x2 + C7 x2/zn2 + C8 x1^2
   + C9 x2^2`` (mm um / N), theoretical single stiffness ``c'th = 1 / q'``;
 * single stiffness ``c' = c'th CM CR CB ER cos(beta)``, ``CM = 0.8``;
@@ -34,7 +35,8 @@ Stiffness (ISO 6336-1, method B):
   clipped to [0.2, 1.2], ``sR/mn`` to >= 1); ``CB = [1 + 0.5 (1.2 - hfP/mn)][1 - 0.02 (20 deg
   - alpha_n)]``; ``ER = E / 206000 MPa``; for a line load ``w = Ft KA / b < 100 N/mm`` times
   ``(w / 100)^0.25`` (``c_prime_at``);
-* mesh stiffness ``c_gamma_alpha = c' (0.75 eps_alpha + 0.25)``,
+* mesh stiffness ``c_gamma_alpha = c' (0.75 eps_alpha + 0.25)`` (times 0.9 for
+  ``eps_alpha < 1.2``, ISO's reduction of up to 10 %),
   ``c_gamma_beta = 0.85 c_gamma_alpha``; mean mesh stiffness ``k = c_gamma_alpha b``.
 
 Dynamics: solid-disk inertias ``I = rho pi r^4 b / 2`` on the reference radius (or given
@@ -62,6 +64,8 @@ ISO_Q_CONSTANTS = (0.04723, 0.15551, 0.25791, -0.00635, -0.11654, -0.00193, -0.2
 C_M = 0.8
 #: reference Young's modulus of steel in ISO 6336-1 (MPa)
 E_STEEL = 206000.0
+#: ISO 6336-1 reduction of c_gamma_alpha for eps_alpha < 1.2 ("up to 10 %"; the full 10 % used)
+C_GAMMA_REDUCTION = 0.9
 #: line load (N/mm) above which ISO 6336-1 applies no load correction to c'
 FULL_STIFFNESS_LINE_LOAD = 100.0
 
@@ -482,8 +486,11 @@ class HelicalPair:
 
     @property
     def c_gamma_alpha(self) -> float:
-        """Mean mesh stiffness per unit width ``c' (0.75 eps_alpha + 0.25)`` [N / (mm um)]."""
-        return self.c_prime * (0.75 * self.eps_alpha + 0.25)
+        """Mean mesh stiffness per unit width ``c' (0.75 eps_alpha + 0.25)`` [N / (mm um)];
+        for ``eps_alpha < 1.2`` ISO 6336-1 (9.3) allows a reduction of up to 10 %: the full
+        reduction, ``0.9 c' (0.75 eps_alpha + 0.25)``, is applied (``C_GAMMA_REDUCTION``)."""
+        c = self.c_prime * (0.75 * self.eps_alpha + 0.25)
+        return c * C_GAMMA_REDUCTION if self.eps_alpha < 1.2 else c
 
     @property
     def c_gamma_beta(self) -> float:
@@ -529,6 +536,44 @@ class HelicalPair:
     def chi(self) -> float:
         """``fluctuation("harmonic")``."""
         return self.fluctuation("harmonic")
+
+    @property
+    def chi_phase(self) -> float:
+        """Phase [rad] of the first harmonic of ``L(s)`` (``stiffness_harmonics(1)[0][1]``)."""
+        return self.stiffness_harmonics(1)[0][1]
+
+    @property
+    def back_flank_offset(self) -> float:
+        """Roll offset ``C`` [mm] of the back flank: its contact-line length is ``L(C - s)`` at
+        drive roll position ``s``.  ``C = 2 AP + s_wt1 cos(alpha_wt)``: ``AP = sqrt(ra2^2 -
+        rb2^2) - rb2 tan(alpha_wt)`` (start of contact to pitch point), ``s_wt1`` the pinion's
+        transverse tooth thickness on the working pitch circle (zero backlash: the backlash
+        shifts it by ``jbt``, neglected), reduced mod ``p_bt``."""
+        ra2, rb2 = self._radii(2)
+        aw = self.alpha_wt_rad
+        ap = math.sqrt(ra2 * ra2 - rb2 * rb2) - rb2 * math.tan(aw)
+        st1 = self.mt * (0.5 * math.pi + 2.0 * self.x1 * math.tan(self.alpha_n_rad))
+        dw1 = self.db1 / math.cos(aw)
+        sw1 = dw1 * (st1 / self.d1 + involute(self.alpha_t_rad) - involute(aw))
+        return math.fmod(2.0 * ap + sw1 * math.cos(aw), self.p_bt)
+
+    def stiffness_harmonics(self, order: int, flank: str = "drive"
+                            ) -> tuple[tuple[float, float], ...]:
+        """``((chi_1, psi_1), ..., (chi_order, psi_order))`` of the contact-line length:
+        ``L / L0 = 1 + sum chi_k cos(k theta + psi_k)`` with the mesh angle ``theta = 2 pi s /
+        p_bt`` (closed form, ``fluctuation.contact_line_harmonics``).  ``flank="back"``: the
+        back flank, ``L(C - s)`` (``back_flank_offset``), same amplitudes, phases ``-theta_k -
+        2 pi k C / p_bt``.  These are ``MultiHarmonicGear(stiffness=...)`` for the
+        stiffness proportional to ``L`` with mesh angle ``Omega tau``."""
+        if flank not in ("drive", "back"):
+            raise ValueError(f"flank = {flank!r} violates the rule flank in ('drive', 'back')")
+        h = _fl.contact_line_harmonics(self.eps_alpha,
+                                       self.eps_beta if self.beta_deg > 0 else 0.0, order)
+        if flank == "drive":
+            return h
+        c = self.back_flank_offset / self.p_bt
+        return tuple((a, math.remainder(-t - 2.0 * math.pi * k * c, 2.0 * math.pi) if a else 0.0)
+                     for k, (a, t) in enumerate(h, start=1))
 
     # -- inertias, equivalent mass, natural frequency ----------------------------------------
     def _disk_inertia(self, d_mm: float) -> float:
