@@ -27,15 +27,26 @@ from geardyn.kernels.periodmap import strobe_batch
 
 
 def _best(fn, repeats):
-    """Best wall time of ``repeats`` calls of ``fn`` for each mode, the modes alternating."""
+    """Best wall and CPU times of ``repeats`` calls of ``fn`` per mode, the modes alternating:
+    ``({False: (wall, cpu), True: (wall, cpu)}, results)``.  The CPU time (all threads) is the
+    steadier figure on a shared machine."""
     times = {False: [], True: []}
     out = {}
     for _ in range(repeats):
         for lean in (False, True):
             t0 = time.perf_counter()
+            c0 = time.process_time()
             out[lean] = fn(lean)
-            times[lean].append(time.perf_counter() - t0)
-    return min(times[False]), min(times[True]), out
+            times[lean].append((time.perf_counter() - t0, time.process_time() - c0))
+    best = {k: (min(t[0] for t in v), min(t[1] for t in v)) for k, v in times.items()}
+    return best, out
+
+
+def _report(best):
+    (wf, cf), (wl, cl) = best[False], best[True]
+    return (f"full {wf:.3f} s wall / {cf:.3f} s CPU, lean {wl:.3f} s / {cl:.3f} s: lean / full "
+            f"speed-up {wf / wl:.2f}x wall, {cf / cl:.2f}x CPU (target >= 2.5x: "
+            f"{'met' if cf / cl >= 2.5 else 'NOT met'})")
 
 
 def _steps_resolved(args, y0):
@@ -119,7 +130,7 @@ def figure1(n_values=48, repeats=3):
         kernel[lean].append(clock.seconds)
         return out
 
-    tf, tl, ds = _best(run, repeats)
+    best, ds = _best(run, repeats)
     kf, kl = min(kernel[False]), min(kernel[True])
     a, c = ds[False], ds[True]
     same = all(np.array_equal(a[v].values, c[v].values)
@@ -128,11 +139,11 @@ def figure1(n_values=48, repeats=3):
     work = int(a["work"].sum())
     print(f"  (a) Figure-1-like diagram, b = 0.6, {n_values} values of Omega in [0.2, 2], "
           f"{a.sizes['run']} runs each, {work} periods:")
-    print(f"      full {tf:.3f} s, lean {tl:.3f} s: lean / full speed-up {tf / tl:.2f}x "
-          f"(target >= 2.5x: {'met' if tf / tl >= 2.5 else 'NOT met'}); labels, periods, "
-          f"impacts identical: {same}; max |difference| of points and exponents {diff:.1e}")
+    print(f"      {_report(best)}")
+    print(f"      labels, periods, impacts identical: {same}; max |difference| of points and "
+          f"exponents {diff:.1e}")
     print(f"      compiled sweep kernel alone: full {kf:.3f} s, lean {kl:.3f} s: "
-          f"speed-up {kf / kl:.2f}x (the rest is tables, census and the Dataset)")
+          f"speed-up {kf / kl:.2f}x wall (the rest is tables, census and the Dataset)")
 
 
 def basin(n=1000, omega=0.61, repeats=3):
@@ -144,7 +155,7 @@ def basin(n=1000, omega=0.61, repeats=3):
                                                a2 + (i2 + 0.5) * (b2 - a2) / n)))
     for lean in (False, True):
         strobe_batch(*args, y0[:64], 1, 0, False, 1e6, lean)
-    tf, tl, out = _best(lambda lean: strobe_batch(*args, y0, 1, 0, False, 1e6, lean), repeats)
+    best, out = _best(lambda lean: strobe_batch(*args, y0, 1, 0, False, 1e6, lean), repeats)
     (yf, _, _, sf), (yl, _, _, sl) = out[False], out[True]
     ok = sf[:, ST_STATUS] == 0
     same = all(np.array_equal(sf[:, c], sl[:, c]) for c in (ST_STATUS, ST_P, ST_Q))
@@ -152,9 +163,9 @@ def basin(n=1000, omega=0.61, repeats=3):
     rf, rl = _steps_resolved(args, y0[:: max(1, len(y0) // 20000)])
     print(f"  (b) basin workload, Omega = {omega}, {n} x {n} one-period maps of the window "
           f"{gb.DEFAULT_WINDOW}:")
-    print(f"      full {tf:.3f} s, lean {tl:.3f} s: lean / full speed-up {tf / tl:.2f}x "
-          f"(target >= 2.5x: {'met' if tf / tl >= 2.5 else 'NOT met'}); impacts and status "
-          f"identical: {same}; max |difference| of the image states {diff:.1e}")
+    print(f"      {_report(best)}")
+    print(f"      impacts and status identical: {same}; max |difference| of the image states "
+          f"{diff:.1e}")
     print(f"      exactly resolved steps per trajectory-period: full {rf:.2f}, lean {rl:.2f} "
           f"(of {args[1].shape[0]})")
 
