@@ -1,0 +1,335 @@
+"""Loaded static transmission error of a pair from a thin-slice model, and the multi-harmonic
+model built from it.
+
+Field of action (``geardyn.gears.fluctuation``): roll coordinate ``u`` along the transverse path
+of contact, from ``u = 0`` (start of contact A, the gear tip) to ``u = g_alpha`` (end E, the
+pinion tip), face coordinate ``0 <= z <= b``; tooth pair ``n`` touches along the straight line
+``u = s - n p_bt + z tan(beta_b)`` at roll position ``s`` (one mesh cycle is ``0 <= s <
+p_bt``, the mesh angle is ``theta = 2 pi s / p_bt``, the model's ``Omega tau``).
+
+Thin slices.  The face width is cut into ``n_slices`` strips; in each strip the part of every
+contact line inside the field is an independent spring of stiffness ``c_l dl`` (``dl`` its exact
+length, so that the unloaded total is the exact ``L(s)``) with ``c_l = k / L0``: the ISO 6336-1
+mesh stiffness ``k = c_gamma_alpha b`` (with ISO's low-load correction at this torque) spread
+uniformly over the mean contact-line length ``L0 = b eps_alpha / cos(beta_b)``.  No coupling
+between slices, stiffness uniform along the profile (the stated simplification; the ISO
+alternative is a single mean stiffness).  Each spring has an initial gap ``g`` [um, normal to
+the flanks] at its midpoint:
+
+* tip relief (``TipRelief``; linear or parabolic, amount ``C_a`` and length ``L_a`` measured as
+  roll length along the path of contact): pinion tip ``C_a ((u - (g_alpha - L_a)) / L_a)^e``
+  for ``u > g_alpha - L_a``, gear tip ``C_a ((L_a - u) / L_a)^e`` for ``u < L_a``, ``e = 1``
+  (linear) or 2 (parabolic);
+* lead crowning ``C_b (2 z / b - 1)^2`` (amount ``C_b`` at both face ends);
+* deviations (``Deviations``; signed, from ISO 1328 by ``Deviations.from_grade``, the larger
+  gear's tolerance values): base pitch deviation ``f_pb u / p_bt`` (every pair offset by
+  ``f_pb`` from the previous one: a pinion base pitch shorter than the gear's, the same on every
+  tooth so the TE stays mesh-periodic), profile slope ``f_Halpha (u / g_alpha - 1/2)``,
+  profile form ``f_falpha (1 - 4 (u / g_alpha - 1/2)^2)`` (a barrelled profile of depth
+  ``f_falpha``).
+
+The normal approach ``delta`` at each ``s`` solves ``sum c_l dl max(delta - g, 0) = F_bn``
+exactly (sorted gaps, piecewise linear), ``F_bn = T1 / (rb1 cos(beta_b))`` the normal mesh
+force.  Reported along the transverse line of action (the model's coordinate): the loaded
+static TE ``te = delta / cos(beta_b)`` (the measured TE, ``x + e``), its split into the elastic
+part ``F_bn / k_t(s)`` and the kinematic part ``e = sum_loaded w g / sum_loaded w`` (the
+stiffness-weighted mean gap of the loaded springs), with ``k_t(s) = sum_loaded c_l dl`` the
+tangent mesh stiffness.  ``geometric_model`` puts the harmonics of ``k_t / mean(k_t)`` into
+``MultiHarmonicGear.stiffness`` and those of ``e / bc`` into ``error``: the model's quasi-static
+``x + e`` is then this TE (up to the truncation of the harmonics).  Without gaps ``e = 0`` and
+``te = F_bn / (c_l L(s))``.  The load-dependent effective contact ratio is
+``mean(L_loaded) cos(beta_b) / b`` (``eps_alpha`` without modifications) and the effective
+stiffness ``mean(k_t)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _validate as V
+from .fluctuation import sampled_harmonics
+from .geometry import HelicalPair
+from .iso import iso1328_deviations
+
+__all__ = ["Deviations", "LoadedTE", "Modifications", "TipRelief", "geometric_model",
+           "loaded_te"]
+
+_SHAPES = {"linear": 1.0, "parabolic": 2.0}
+_NO_CONTACT = 1e30
+
+
+@dataclass(frozen=True)
+class TipRelief:
+    """Tip relief of one gear: ``amount_um`` (>= 0) at the tip, over ``length_mm`` (> 0) of roll
+    length along the path of contact, ``shape`` ``"linear"`` or ``"parabolic"``."""
+
+    amount_um: float
+    length_mm: float
+    shape: str = "linear"
+
+    def __post_init__(self):
+        a = V.real("TipRelief", "amount_um", self.amount_um)
+        if a < 0.0:
+            raise ValueError(f"TipRelief.amount_um = {a!r} violates the rule amount_um >= 0")
+        n = V.real("TipRelief", "length_mm", self.length_mm)
+        if n <= 0.0:
+            raise ValueError(f"TipRelief.length_mm = {n!r} violates the rule length_mm > 0")
+        if self.shape not in _SHAPES:
+            raise ValueError(f"TipRelief.shape = {self.shape!r} violates the rule shape in "
+                             f"{tuple(_SHAPES)}")
+        object.__setattr__(self, "amount_um", a)
+        object.__setattr__(self, "length_mm", n)
+
+    def check(self, pair: HelicalPair, who: str):
+        if self.length_mm > pair.g_alpha:
+            raise ValueError(f"{who} TipRelief.length_mm = {self.length_mm:g} mm is longer than "
+                             f"the active profile (roll length g_alpha = {pair.g_alpha:.6g} mm "
+                             f"along the path of contact)")
+
+    def gap(self, dist_from_tip):
+        """Relief [um] at roll distance ``dist_from_tip`` [mm] from the tip end."""
+        xi = np.clip((self.length_mm - dist_from_tip) / self.length_mm, 0.0, 1.0)
+        return self.amount_um * xi ** _SHAPES[self.shape]
+
+
+@dataclass(frozen=True)
+class Modifications:
+    """Flank modifications: ``pinion`` / ``gear`` tip relief (``TipRelief`` or None) and lead
+    crowning ``crowning_um`` (>= 0) at the face ends."""
+
+    pinion: TipRelief | None = None
+    gear: TipRelief | None = None
+    crowning_um: float = 0.0
+
+    def __post_init__(self):
+        for who in ("pinion", "gear"):
+            v = getattr(self, who)
+            if v is not None and not isinstance(v, TipRelief):
+                raise TypeError(f"Modifications.{who} must be a TipRelief or None, got {v!r}")
+        c = V.real("Modifications", "crowning_um", self.crowning_um)
+        if c < 0.0:
+            raise ValueError(f"Modifications.crowning_um = {c!r} violates the rule "
+                             f"crowning_um >= 0")
+        object.__setattr__(self, "crowning_um", c)
+
+    @classmethod
+    def long_relief(cls, pair: HelicalPair, torque_Nm: float,
+                    shape: str = "linear") -> Modifications:
+        """"Long relief, design load" on both tips: length ``(eps_alpha - 1) p_bt`` (the whole
+        double-contact zone of a spur pair), amount the normal deflection of one tooth pair
+        over the full face at the design load, ``F_bn / (c_l b / cos(beta_b))``."""
+        f_bn, c_l, _ = _load(pair, torque_Nm)
+        amount = f_bn / (c_l * pair.width / math.cos(pair.beta_b_rad))
+        length = max(pair.eps_alpha - 1.0, 1e-6) * pair.p_bt
+        tr = TipRelief(amount, length, shape)
+        return cls(pinion=tr, gear=tr)
+
+
+@dataclass(frozen=True)
+class Deviations:
+    """Signed manufacturing deviations [um]: base pitch ``f_pb_um``, profile slope
+    ``f_Halpha_um``, profile form ``f_falpha_um`` (module docstring for how each enters)."""
+
+    f_pb_um: float = 0.0
+    f_Halpha_um: float = 0.0
+    f_falpha_um: float = 0.0
+
+    def __post_init__(self):
+        for n in ("f_pb_um", "f_Halpha_um", "f_falpha_um"):
+            object.__setattr__(self, n, V.real("Deviations", n, getattr(self, n)))
+
+    @classmethod
+    def from_grade(cls, pair: HelicalPair, grade) -> Deviations:
+        """ISO 1328-1 tolerance values of accuracy ``grade`` (0..12) as deviations."""
+        d = iso1328_deviations(pair, grade)
+        return cls(f_pb_um=d.f_pb_um, f_Halpha_um=d.f_Halpha_um, f_falpha_um=d.f_falpha_um)
+
+
+def _load(pair: HelicalPair, torque_Nm: float):
+    t = V.real("loaded_te", "torque_Nm", torque_Nm)
+    if t == 0.0:
+        raise ValueError("loaded_te.torque_Nm = 0 violates the rule torque_Nm != 0 (no load)")
+    w = pair.line_load(abs(t))
+    k = pair.mesh_stiffness_at(w) * 1e-6  # N/um
+    c_l = k / pair.mean_contact_line_length  # N/um per mm of contact line
+    f_bn = abs(t) / (pair.db1 / 2000.0) / math.cos(pair.beta_b_rad)
+    return f_bn, c_l, k
+
+
+@dataclass(frozen=True)
+class LoadedTE:
+    """Loaded static TE over one mesh cycle (arrays over ``s_mm``; module docstring).
+
+    ``te_um`` loaded TE along the transverse line of action (``x + e``), ``gap_um`` its
+    kinematic part ``e``, ``stiffness_N_per_um`` the tangent mesh stiffness ``k_t(s)`` (normal
+    force over normal approach), ``contact_length_mm`` the unloaded ``L(s)``,
+    ``loaded_length_mm`` the loaded part of it, ``force_N`` the normal force ``F_bn``.
+    """
+
+    pair: HelicalPair
+    s_mm: np.ndarray
+    te_um: np.ndarray
+    gap_um: np.ndarray
+    stiffness_N_per_um: np.ndarray
+    contact_length_mm: np.ndarray
+    loaded_length_mm: np.ndarray
+    force_N: float
+
+    @property
+    def mean_te_um(self) -> float:
+        return float(self.te_um.mean())
+
+    @property
+    def te_pp_um(self) -> float:
+        return float(np.ptp(self.te_um))
+
+    @property
+    def eps_alpha_eff(self) -> float:
+        """Load-dependent effective contact ratio ``mean(L_loaded) cos(beta_b) / b``."""
+        return float(self.loaded_length_mm.mean() * math.cos(self.pair.beta_b_rad)
+                     / self.pair.width)
+
+    @property
+    def k_eff_N_per_m(self) -> float:
+        """Effective (mean tangent) mesh stiffness [N/m], ISO's normal convention."""
+        return float(self.stiffness_N_per_um.mean() * 1e6)
+
+    def te_harmonics(self, order: int):
+        """``((A_j [um], phi_j), ...)`` of ``te_um`` against the mesh angle."""
+        return sampled_harmonics(self.te_um, order)
+
+    def gap_harmonics(self, order: int):
+        """``((A_j [um], phi_j), ...)`` of the kinematic part ``gap_um``."""
+        return sampled_harmonics(self.gap_um, order)
+
+    def stiffness_harmonics(self, order: int):
+        """Relative harmonics ``((chi_j, psi_j), ...)`` of ``k_t / mean(k_t)``."""
+        k = self.stiffness_N_per_um
+        return sampled_harmonics(k / k.mean(), order)
+
+
+def _check_count(name, v, lo):
+    return V.whole("loaded_te", name, v, lo)
+
+
+def loaded_te(pair: HelicalPair, torque_Nm: float, modifications: Modifications | None = None,
+              deviations: Deviations | None = None, *, n_roll: int = 128,
+              n_slices: int = 40) -> LoadedTE:
+    """Loaded static TE of ``pair`` at pinion torque ``torque_Nm`` [N m] (drive flank; the sign
+    is ignored) over one mesh cycle sampled at ``n_roll`` roll positions, ``n_slices`` face
+    slices (module docstring)."""
+    if not isinstance(pair, HelicalPair):
+        raise TypeError(f"loaded_te needs a HelicalPair, got {type(pair).__name__}")
+    mods = modifications or Modifications()
+    dev = deviations or Deviations()
+    if not isinstance(mods, Modifications):
+        raise TypeError("loaded_te.modifications must be a Modifications")
+    if not isinstance(dev, Deviations):
+        raise TypeError("loaded_te.deviations must be a Deviations")
+    for who in ("pinion", "gear"):
+        tr = getattr(mods, who)
+        if tr is not None:
+            tr.check(pair, who)
+    n_roll = _check_count("n_roll", n_roll, 8)
+    n_slices = _check_count("n_slices", n_slices, 1)
+    f_bn, c_l, _ = _load(pair, torque_Nm)
+
+    ga, p, b, bb = pair.g_alpha, pair.p_bt, pair.width, pair.beta_b_rad
+    t = math.tan(bb)
+    span = b * t
+    s = np.arange(n_roll) * p / n_roll
+    n = np.arange(-int(math.ceil(span / p)) - 2, int(math.ceil(ga / p)) + 2)
+    z0 = np.arange(n_slices) * b / n_slices
+    z1 = z0 + b / n_slices
+    c = s[:, None, None] - n[None, :, None] * p  # u of line n at z = 0
+    if t == 0.0:
+        inside = (c >= 0.0) & (c <= ga)
+        lo = np.broadcast_to(z0, c.shape[:2] + (n_slices,))
+        hi = np.broadcast_to(z1, lo.shape)
+        lo = np.where(inside, lo, 0.0)
+        hi = np.where(inside, hi, 0.0)
+    else:
+        zin_lo = np.clip(-c / t, 0.0, b)
+        zin_hi = np.clip((ga - c) / t, 0.0, b)
+        lo = np.maximum(zin_lo, z0)
+        hi = np.minimum(zin_hi, z1)
+    dz = np.maximum(hi - lo, 0.0)
+    zm = 0.5 * (lo + hi)
+    u = c + zm * t
+    dl = dz / math.cos(bb)
+    gap = np.zeros_like(u)
+    if mods.gear is not None:
+        gap += mods.gear.gap(u)
+    if mods.pinion is not None:
+        gap += mods.pinion.gap(ga - u)
+    if mods.crowning_um:
+        gap += mods.crowning_um * (2.0 * zm / b - 1.0) ** 2
+    if dev.f_pb_um:
+        gap += dev.f_pb_um * u / p
+    if dev.f_Halpha_um:
+        gap += dev.f_Halpha_um * (u / ga - 0.5)
+    if dev.f_falpha_um:
+        gap += dev.f_falpha_um * (1.0 - 4.0 * (u / ga - 0.5) ** 2)
+
+    on = dl > 0.0
+    w = np.where(on, c_l * dl, 0.0).reshape(n_roll, -1)
+    g = np.where(on, gap, _NO_CONTACT).reshape(n_roll, -1)
+    length = dl.reshape(n_roll, -1)
+    order = np.argsort(g, axis=1, kind="stable")
+    gs = np.take_along_axis(g, order, axis=1)
+    ws = np.take_along_axis(w, order, axis=1)
+    W = np.cumsum(ws, axis=1)
+    G = np.cumsum(ws * np.where(ws > 0.0, gs, 0.0), axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cand = (f_bn + G) / W
+    g_next = np.concatenate([gs[:, 1:], np.full((n_roll, 1), np.inf)], axis=1)
+    valid = (W > 0.0) & (cand >= gs) & (cand <= g_next)
+    if not np.all(valid.any(axis=1)):
+        raise ValueError("loaded_te: no contact at some roll position (gaps everywhere?)")
+    m = np.argmax(valid, axis=1)
+    rows = np.arange(n_roll)
+    delta = cand[rows, m]
+    k_t = W[rows, m]
+    e = G[rows, m] / k_t
+    loaded = (g < delta[:, None]) & (w > 0.0)
+    cb = math.cos(bb)
+    return LoadedTE(pair=pair, s_mm=s, te_um=delta / cb, gap_um=e / cb,
+                    stiffness_N_per_um=k_t, contact_length_mm=length.sum(axis=1),
+                    loaded_length_mm=np.where(loaded, length, 0.0).sum(axis=1),
+                    force_N=f_bn)
+
+
+def geometric_model(pair: HelicalPair, op, *, rpm: float | None = None, order: int = 5,
+                    modifications: Modifications | None = None,
+                    deviations: Deviations | None = None, conventions=None,
+                    stiffness=None, error=None, contact_damping: bool = False,
+                    n_roll: int = 128, n_slices: int = 40):
+    """The ``MultiHarmonicGear`` of ``pair`` at ``op`` (an ``OperatingPoint``) with the mesh
+    stiffness and transmission error from the geometry: ``stiffness`` = the first ``order``
+    harmonics (with phases) of the loaded tangent stiffness ``k_t(s) / mean``, ``error`` = those
+    of the kinematic TE ``e(s) / bc`` (module docstring), both against the mesh angle
+    ``Omega tau``.  ``Wm``, ``b``, ``Omega``, ``zeta`` and ``beta_deg`` are the
+    ``Scaling``'s (``conventions``, default the seed's); ``stiffness`` / ``error`` given
+    explicitly override the geometric ones; ``op.te_amplitude_um`` is not used.
+    """
+    from ..models import MultiHarmonicGear
+
+    sc = op.scaling(pair, conventions)
+    if rpm is None:
+        if np.ndim(op.speed_rpm) != 0:
+            raise ValueError("OperatingPoint.speed_rpm is a range: pass rpm=...")
+        rpm = op.speed_rpm
+    base = sc.model(rpm, op.backlash_um, 0.0, op.zeta, backlash_kind=op.backlash_kind)
+    if stiffness is None or error is None:
+        r = loaded_te(pair, op.torque_Nm, modifications, deviations, n_roll=n_roll,
+                      n_slices=n_slices)
+        if stiffness is None:
+            stiffness = r.stiffness_harmonics(order)
+        if error is None:
+            error = tuple((a / op.bc_um, ph) for a, ph in r.gap_harmonics(order))
+    return MultiHarmonicGear(zeta=base.zeta, Wm=base.Wm, beta_deg=base.beta_deg, b=base.b,
+                             Omega=base.Omega, stiffness=tuple(stiffness), error=tuple(error),
+                             contact_damping=contact_damping)
