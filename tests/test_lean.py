@@ -150,3 +150,28 @@ def test_lean_flag_checked():
         geardyn.strobe(model, (0.1, 0.0), lean="yes")
     with pytest.raises(TypeError, match="lean"):
         geardyn.bifurcation_diagram(model, "Omega", [1.0, 1.1], lean=1)
+
+
+@pytest.mark.parametrize("omega", [0.61, 1.5])
+def test_lyapunov_kernels_share_one_exponent_step(omega):
+    """The diagram engine's exponents (kernels.sweep) and lyapunov_run's are one computation
+    (lyapunov.advance_frame): bitwise equal on the same trajectory, in both map modes."""
+    from geardyn.kernels.lyapunov import lyapunov_run
+    from geardyn.kernels.sweep import FO_LE2, FO_LLE, run_tasks
+
+    model = geardyn.GearModel.seed_study(Omega=omega, b=0.6)
+    coef, endmap, h, b = geardyn.propagators(model).args
+    y0 = np.array([[0.8, 0.1], [1.0, -0.5]])
+    n_tr, n_lle = 40, 60
+    sums, nd, *_ = lyapunov_run(coef, endmap, h, b, y0[1], n_tr, n_lle, n_lle + 1, 1e6)
+    period = h * endmap.shape[0]
+    one = np.ones(1, dtype=np.int64)
+    for lean in (False, True):
+        _, _, fout = run_tasks(coef, endmap, np.zeros(1, dtype=np.int64),
+                               np.array([endmap.shape[0]]), np.array([h]), np.array([b]),
+                               np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), one,
+                               y0[1:], y0[1:], np.array([n_lle]), n_tr, 8, 0.0, 1e-6, 4, 1e6,
+                               lean)
+        assert nd == n_lle
+        assert fout[0, FO_LLE] == sums[0] / (nd * period)
+        assert fout[0, FO_LE2] == sums[1] / (nd * period)

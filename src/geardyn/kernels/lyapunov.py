@@ -8,8 +8,8 @@ period map.  The exponents follow from the classical QR (Benettin / Shimada-Naga
 renormalisation: with an orthonormal frame ``Q_k``, ``M_k Q_k = Q_{k+1} R_{k+1}`` and
 ``lambda_i = sum_k log |R_k[i, i]| / (N T)`` (per unit of dimensionless time ``tau``).
 
-``advance_period`` left-multiplies ``jac`` by the period's state-transition matrix, so seeding
-``jac`` with the frame ``Q_k`` yields ``M_k Q_k`` directly.
+``advance_period`` left-multiplies ``jac`` by the period's state-transition matrix; starting
+from the identity it gives ``M_k``, and ``advance_frame`` forms ``M_k Q_k`` and renormalises.
 
 Every kernel here takes the propagator tables first (``coef, endmap, h, b``, see
 ``geardyn.stroboscopic.Propagators.args``), keeps Python out of the step loop and stores no
@@ -61,6 +61,20 @@ def qr_renormalise(a, q):
 
 
 @njit(cache=True)
+def advance_frame(jac, q, m00, m01, m10, m11):
+    """One exponent step: ``jac = M q`` for the period's state-transition matrix
+    ``M = [[m00, m01], [m10, m11]]`` and the frame ``q``, then its QR renormalisation into
+    ``q``; returns ``(log|R00|, log|R11|)``.  The one implementation of the QR exponent step:
+    ``lyapunov_window`` (and through it ``lyapunov_run``, ``invariant.lyapunov_batch``) and the
+    diagram engine ``sweep.run_row`` (which reuses a settled cycle's matrices) call it."""
+    jac[0, 0] = m00 * q[0, 0] + m01 * q[1, 0]
+    jac[0, 1] = m00 * q[0, 1] + m01 * q[1, 1]
+    jac[1, 0] = m10 * q[0, 0] + m11 * q[1, 0]
+    jac[1, 1] = m10 * q[0, 1] + m11 * q[1, 1]
+    return qr_renormalise(jac, q)
+
+
+@njit(cache=True)
 def lyapunov_window(coef, endmap, h, b, y0, q0, n_transient, n_periods, stride, bound):
     """Both exponents of the trajectory from ``y0`` after ``n_transient`` periods, from the
     orthonormal initial frame ``q0`` (2x2; its first column is the tangent vector whose growth
@@ -91,13 +105,14 @@ def lyapunov_window(coef, endmap, h, b, y0, q0, n_transient, n_periods, stride, 
     reset_stats(st, x[0])
     n_done = 0
     for j in range(n_periods):
-        for a in range(2):
-            for c in range(2):
-                jac[a, c] = q[a, c]
+        jac[0, 0] = 1.0
+        jac[0, 1] = 0.0
+        jac[1, 0] = 0.0
+        jac[1, 1] = 1.0
         r = advance_period(coef, endmap, h, b, x, r, jac, True, st, log, 0.0, bound)
         if r < 0:
             break
-        l0, l1 = qr_renormalise(jac, q)
+        l0, l1 = advance_frame(jac, q, jac[0, 0], jac[0, 1], jac[1, 0], jac[1, 1])
         sums[0] += l0
         sums[1] += l1
         n_done = j + 1

@@ -113,7 +113,8 @@ def recurrence_map(coef, endmap, h, b, ics, pts, pt_att, pt_q, occ, occ_box, occ
                         cnt = 0
                 if it >= max_iter:
                     break
-                r = advance_period(coef, endmap, h, b, x, r, jac, False, st, log, 0.0, bound)
+                r = advance_period(coef, endmap, h, b, x, r, jac, False, st, log, 0.0, bound,
+                                   True)
                 it += 1
                 if r < 0:
                     out = DIVERGED

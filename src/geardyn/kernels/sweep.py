@@ -12,9 +12,10 @@ final state.  Every row does, at its parameter value:
    phase as the full transient would;
 2. a window of ``max(n_record, n_lle)`` periods: the Poincare points of the first ``n_record``
    are recorded, the first ``n_lle`` carry the tangent dynamics with QR renormalisation each
-   period (see ``geardyn.kernels.lyapunov``).  Once recording is over and the run has settled on
-   an n-cycle, the remaining exponent periods reuse the cycle's per-period state-transition
-   matrices (the tangent dynamics of a periodic orbit are periodic), and the state is advanced
+   period (``lyapunov.advance_frame``, the exponent step of every Lyapunov kernel).  Once
+   recording is over and the run has settled on an n-cycle, the remaining exponent periods
+   reuse the cycle's per-period state-transition matrices (the tangent dynamics of a periodic
+   orbit are periodic), and the state is advanced
    ``(remaining mod n)`` periods so that the final state has the phase of the full window;
 3. reduction on the fly: period detection on the recorded points (smallest ``n <= n_max``
    with ``max_j |x_{j+n} - x_j|_inf <= period_tol (1 + scale)``), impacts ``p, q`` over the
@@ -37,7 +38,7 @@ import numpy as np
 from numba import njit, prange
 
 from .layout import N_STATS, ST_P, ST_Q, ST_STATUS, ST_YMAX, ST_YMIN, STATUS_OK
-from .lyapunov import qr_renormalise
+from .lyapunov import advance_frame
 from .periodmap import advance_period, reset_stats
 from .stepper import region_of
 
@@ -214,15 +215,7 @@ def run_row(coef, endmap, h, b, x, n_transient, n_record, n_lle, settle_tol, per
             ring_m[slot, 1] = jac[0, 1]
             ring_m[slot, 2] = jac[1, 0]
             ring_m[slot, 3] = jac[1, 1]
-            a00 = jac[0, 0] * q[0, 0] + jac[0, 1] * q[1, 0]
-            a01 = jac[0, 0] * q[0, 1] + jac[0, 1] * q[1, 1]
-            a10 = jac[1, 0] * q[0, 0] + jac[1, 1] * q[1, 0]
-            a11 = jac[1, 0] * q[0, 1] + jac[1, 1] * q[1, 1]
-            jac[0, 0] = a00
-            jac[0, 1] = a01
-            jac[1, 0] = a10
-            jac[1, 1] = a11
-            l0, l1 = qr_renormalise(jac, q)
+            l0, l1 = advance_frame(jac, q, jac[0, 0], jac[0, 1], jac[1, 0], jac[1, 1])
             s0 += l0
             s1 += l1
             n_lle_done = k + 1
@@ -250,11 +243,7 @@ def run_row(coef, endmap, h, b, x, n_transient, n_record, n_lle, settle_tol, per
                     ring_m[dst, 1] = m01
                     ring_m[dst, 2] = m10
                     ring_m[dst, 3] = m11
-                    jac[0, 0] = m00 * q[0, 0] + m01 * q[1, 0]
-                    jac[0, 1] = m00 * q[0, 1] + m01 * q[1, 1]
-                    jac[1, 0] = m10 * q[0, 0] + m11 * q[1, 0]
-                    jac[1, 1] = m10 * q[0, 1] + m11 * q[1, 1]
-                    l0, l1 = qr_renormalise(jac, q)
+                    l0, l1 = advance_frame(jac, q, m00, m01, m10, m11)
                     s0 += l0
                     s1 += l1
                 n_lle_done = n_lle
