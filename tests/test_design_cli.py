@@ -9,7 +9,7 @@ from geardyn.cli.design import design
 
 SMALL = ["--speed-points", "24", "--backlash-points", "2", "--transient", "150", "--record",
          "32", "--ics", "2", "--line-ics", "2", "--basin-resolution", "30", "--speed", "6000",
-         "--scheduler", "serial"]
+         "--scheduler", "serial", "--backlash", "8", "--backlash-range", "4", "12"]
 
 
 def test_design_writes_maps_report_and_prints_zones(tmp_path):

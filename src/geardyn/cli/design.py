@@ -61,16 +61,19 @@ def _range(name, lo, hi):
               help="damping ratio (a fraction)")
 @click.option("--bc", "bc_um", type=float, default=10.0, show_default=True,
               help="characteristic length bc of y = x / bc [um]")
-@click.option("--backlash", "backlash_um", type=float, default=8.0, show_default=True,
-              help="design backlash [um] (danger zones are computed there)")
+@click.option("--backlash", "backlash_um", type=float, default=None,
+              help="design backlash [um] (danger zones are computed there); default: the "
+                   "recommended minimum normal backlash of ISO/TR 10064-2, jbn,min = 2/3 (0.06 "
+                   "+ 0.0005 a + 0.03 mn) mm (138 um for the default pair)")
 @click.option("--backlash-kind", type=click.Choice(BACKLASH_KINDS), default="normal",
               show_default=True, help="what the backlash values are")
 @click.option("--speed-range", nargs=2, type=float, default=(2000.0, 19000.0),
               show_default=True, help="pinion speed range of the maps [rpm]")
 @click.option("--speed-points", type=click.IntRange(2, 100_000), default=120,
               show_default=True, help="speeds on the map axis")
-@click.option("--backlash-range", nargs=2, type=float, default=(4.0, 12.0), show_default=True,
-              help="backlash range of the maps [um]")
+@click.option("--backlash-range", nargs=2, type=float, default=None,
+              help="backlash range of the maps [um]; default: 0.5 to 1.5 times the design "
+                   "backlash")
 @click.option("--backlash-points", type=click.IntRange(2, 100_000), default=9,
               show_default=True, help="backlash values on the map axis")
 @click.option("--ics", type=click.IntRange(1, 20), default=3, show_default=True,
@@ -121,7 +124,8 @@ def design(z1, z2, mn, alpha_n, beta, width, torque, te_um, zeta, bc_um, backlas
     from ..scaleout import check_scheduler, cluster_client
 
     _range("--speed-range", *speed_range)
-    _range("--backlash-range", *backlash_range)
+    if backlash_range is not None:
+        _range("--backlash-range", *backlash_range)
     fmts = tuple(f.strip().lower() for f in formats.split(",") if f.strip())
     for f in fmts:
         if f not in ("png", "svg", "pdf"):
@@ -130,6 +134,13 @@ def design(z1, z2, mn, alpha_n, beta, width, torque, te_um, zeta, bc_um, backlas
         sched = check_scheduler(scheduler)
         pair = HelicalPair.seed_table2(z1=z1, z2=z2, mn=mn, alpha_n_deg=alpha_n,
                                        beta_deg=beta, width=width)
+        if backlash_um is None:
+            backlash_um = _iso_min_backlash(pair, backlash_kind)
+            click.echo(f"design backlash {backlash_um:.4g} um ({backlash_kind}): the "
+                       f"recommended minimum of ISO/TR 10064-2 for this pair (jbn,min = "
+                       f"{pair.min_backlash_um:.4g} um normal)", err=True)
+        if backlash_range is None:
+            backlash_range = (0.5 * backlash_um, 1.5 * backlash_um)
         op = OperatingPoint(torque_Nm=torque, speed_rpm=float(speeds[0]) if speeds else
                             float(np.mean(speed_range)), backlash_um=backlash_um,
                             te_amplitude_um=te_um, zeta=zeta, bc_um=bc_um,
@@ -234,6 +245,15 @@ def design(z1, z2, mn, alpha_n, beta, width, torque, te_um, zeta, bc_um, backlas
                 "danger_zones": [dataclasses.asdict(z) for z in zones],
                 "files": files, "seconds": seconds}
         emit(True, data, "")
+
+
+def _iso_min_backlash(pair, kind):
+    """ISO/TR 10064-2's recommended minimum normal backlash of ``pair``, as backlash ``kind``."""
+    from ..gears import OperatingPoint
+
+    sc = OperatingPoint(torque_Nm=0.0, speed_rpm=1000.0, backlash_um=0.0).scaling(pair)
+    return float(sc.backlash_um_of_transverse(sc.transverse_backlash_um(pair.min_backlash_um),
+                                              kind))
 
 
 def _save_nc(ds, path):

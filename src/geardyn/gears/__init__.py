@@ -13,7 +13,9 @@
 Modules: ``geometry`` (``HelicalPair``: ISO 21771 geometry, ISO 6336-1 method B stiffness,
 inertias), ``fluctuation`` (contact-line length and ``chi``), ``operating`` (``OperatingPoint``,
 ``Conventions``, ``Scaling``, ``from_model``), ``outputs`` (trajectories, ``Response``, speed
-sweeps), ``design`` (design maps over speed x backlash, danger zones in rpm, bifurcation curves,
+sweeps), ``te`` (thin-slice loaded TE, tip relief, crowning, deviations; ``geometric_model``: the
+``MultiHarmonicGear`` from the geometry), ``iso`` (ISO 1328-1 deviations, ISO 6336-1 method B
+``iso_kv``), ``design`` (design maps over speed x backlash, danger zones in rpm, bifurcation curves,
 basin robustness; ``docs/design.md``).  See ``docs/gears.md``.
 """
 
@@ -28,11 +30,13 @@ from .design import (
 )
 from .fluctuation import contact_line_length, fluctuation_harmonic, fluctuation_peak
 from .geometry import HelicalPair
+from .iso import iso1328_deviations, iso_kv, plot_kv, resonance_speed_rpm
 from .operating import Conventions, OperatingPoint, Scaling, from_model, torque_of_Wm
 from .outputs import (
     Response,
     SpeedSweep,
     Trajectory,
+    measured_te,
     response,
     run_up_down,
     simulate,
@@ -40,10 +44,14 @@ from .outputs import (
     static_state,
     sweep_models,
 )
+from .te import Deviations, Modifications, TipRelief, geometric_model, loaded_te
 
 __all__ = [
     "Conventions",
     "DangerZone",
+    "Deviations",
+    "Modifications",
+    "TipRelief",
     "basin_robustness",
     "bifurcation_curves",
     "danger_zones",
@@ -60,6 +68,13 @@ __all__ = [
     "fluctuation_harmonic",
     "fluctuation_peak",
     "from_model",
+    "geometric_model",
+    "iso1328_deviations",
+    "iso_kv",
+    "loaded_te",
+    "measured_te",
+    "plot_kv",
+    "resonance_speed_rpm",
     "response",
     "run_up_down",
     "simulate",

@@ -608,6 +608,14 @@ class HelicalPair:
     def natural_frequency_hz(self) -> float:
         return self.omega_n / (2.0 * math.pi)
 
+    @property
+    def min_backlash_um(self) -> float:
+        """Recommended minimum normal backlash [um], ISO/TR 10064-2:1996:
+        ``jbn,min = (2/3) (0.06 + 0.0005 a + 0.03 mn)`` mm (``a`` centre distance, ``mn``
+        module, in mm; industrial drives, steel gears and housings, pitch-line velocities below
+        15 m/s).  138 um for the Table 2 pair."""
+        return 2.0 / 3.0 * (0.06 + 0.0005 * abs(self.a) + 0.03 * self.mn) * 1000.0
+
     def pitch_line_velocity(self, rpm: float) -> float:
         """Pitch-line velocity ``pi d1 n1 / 60000`` [m/s] at pinion speed ``rpm``."""
         return math.pi * self.d1 * rpm / 60000.0

@@ -282,8 +282,25 @@ class Scaling:
 
     @property
     def rpm_resonance(self) -> float:
-        """Pinion speed of the primary mesh resonance ``Omega = 1`` [rpm]."""
+        """Pinion speed at ``Omega = 1`` [rpm]: mesh frequency = ``omega_n = sqrt(Km / me)``.
+
+        This is the speed scale of the nondimensionalisation, not the resonance: the model's
+        contact stiffness is ``Km cos``, so its linear resonance is at ``Omega = sqrt(cos)``
+        (``rpm_linear_resonance``, 3.4 % lower for beta = 21 deg).  It depends on the torque
+        through ISO's low-load correction of ``Km`` (for Table 2: 12110 rpm only at line loads
+        >= 100 N/mm, i.e. torques above 120.5 N m; 9481 rpm at 17 N m)."""
         return float(self.rpm_of_omega(1.0))
+
+    @property
+    def omega_linear_resonance(self) -> float:
+        """``Omega`` of the primary linear resonance (undamped, mean stiffness, in contact):
+        ``sqrt(cos)`` (the contact region's eigenvalues are ``+-i sqrt(cos)``)."""
+        return math.sqrt(self.cos)
+
+    @property
+    def rpm_linear_resonance(self) -> float:
+        """Pinion speed [rpm] of the primary linear mesh resonance, ``Omega = sqrt(cos)``."""
+        return float(self.rpm_of_omega(self.omega_linear_resonance))
 
     def _check_rpm(self, rpm: float, omega: float):
         if not self.conventions.check_ranges:
@@ -382,7 +399,8 @@ class Scaling:
                 "Km": self.Km, "me": self.me, "omega_n": self.omega_n, "Fm": self.Fm,
                 "line_load": self.line_load, "load_factor": self.load_factor,
                 "mesh_frequency_hz": float(self.mesh_frequency_hz(rpm)),
-                "rpm_resonance": self.rpm_resonance}
+                "rpm_resonance": self.rpm_resonance,
+                "rpm_linear_resonance": self.rpm_linear_resonance}
 
 
 def torque_of_Wm(pair: HelicalPair, Wm: float, bc_um: float,

@@ -9,7 +9,10 @@ times and crossing velocities, velocity turning points).
 Dimensionless outputs (``Response``), with ``f`` the dead zone and ``kappa = 1 + chi cos(Omega
 tau)``:
 
-* dynamic transmission error ``y1`` (physically ``x = bc y1``);
+* relative displacement ``y1`` along the transverse line of action (physically ``x = bc y1``,
+  from the middle of the backlash; the seed's "DTE"); the mesh (tooth) deflection is
+  ``x - B/2`` (``mesh_deflection_mean_um``) and the TE an encoder measures is ``x - B/2 + e``
+  (``measured_te``);
 * dynamic mesh force ``Fd / (Km bc) = kappa f(y1) + 2 zeta y2`` (physically
   ``Fd = Km kappa f(x) + Cm x'``; the seed's bracket, i.e. the force before the projection by
   ``cos``), its elastic part ``kappa f(y1)``, the static value ``Wm / cos`` (the mesh force at
@@ -27,6 +30,7 @@ With a ``Scaling`` the same quantities are available in physical units (``*_um``
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -41,8 +45,8 @@ from ..trajectory import simulate as dense_trajectory
 from .geometry import HelicalPair
 from .operating import Conventions, OperatingPoint, Scaling
 
-__all__ = ["Response", "SpeedSweep", "Trajectory", "response", "run_up_down", "simulate",
-           "speed_sweep", "static_state", "sweep_models"]
+__all__ = ["Response", "SpeedSweep", "Trajectory", "measured_te", "response", "run_up_down",
+           "simulate", "speed_sweep", "static_state", "sweep_models"]
 
 DEFAULT_STEPS = 256
 MAX_DETECTED_PERIOD = 8
@@ -133,8 +137,17 @@ class Response:
 
     @property
     def dte_mean_um(self) -> float:
-        """Mean dynamic transmission error ``bc mean(y1)`` [um]."""
+        """``bc mean(y1)`` [um]: the mean relative displacement ``x`` along the line of action,
+        measured from the middle of the backlash (so it includes half the backlash ``B / 2``).
+        Kept under its old name; the tooth deflection is ``mesh_deflection_mean_um`` and the TE
+        an encoder measures is ``measured_te`` (``x - B/2 + e``)."""
         return self._need().bc_um * self.y_mean
+
+    @property
+    def mesh_deflection_mean_um(self) -> float:
+        """Mean mesh (tooth) deflection on the drive flank ``bc (mean(y1) - b)`` [um] (the
+        displacement minus half the backlash; negative while the mean is in separation)."""
+        return self._need().bc_um * (self.y_mean - self.model.b)
 
     @property
     def dte_pp_um(self) -> float:
@@ -154,9 +167,24 @@ class Response:
 
     @property
     def force_static_N(self) -> float:
-        """Static mesh force ``Fm / cos`` [N]."""
+        """The seed's static mesh force ``Fm / cos`` [N], the reference of ``Kv``: with the
+        default conventions ``T1 / (rb1 cos^2 beta)``, neither the transverse force
+        (``transverse_force_static_N``) nor the normal force (``normal_force_static_N``)."""
         s = self._need()
         return s.Km * s.bc * self.force_static
+
+    @property
+    def transverse_force_static_N(self) -> float:
+        """Transverse mesh force along the line of action ``F_bt = T1 / rb1`` [N]."""
+        s = self._need()
+        return s.torque_Nm / (s.pair.db1 / 2000.0)
+
+    @property
+    def normal_force_static_N(self) -> float:
+        """Normal mesh force ``F_bn = T1 / (rb1 cos beta_b)`` [N] (ISO 6336-1's ``F_bn =
+        F_t / (cos alpha_n cos beta)``)."""
+        s = self._need()
+        return self.transverse_force_static_N / math.cos(s.pair.beta_b_rad)
 
     @property
     def impact_velocity_max_m_s(self) -> float:
@@ -168,6 +196,24 @@ class Response:
     def back_impact_velocity_max_m_s(self) -> float:
         s = self._need()
         return s.bc * s.omega_n * self.back_impact_velocity_max
+
+
+def _error(model, tau):
+    """The transmission error ``e(tau)`` of the model (its kinematic excitation)."""
+    tau = np.asarray(tau, dtype=float)
+    if hasattr(model, "error"):  # MultiHarmonicGear
+        return sum(we * np.cos(j * model.Omega * tau + ph)
+                   for j, (we, ph) in enumerate(model.error, start=1)) + 0.0 * tau
+    return model.We * np.cos(model.Omega * tau + model.phi)
+
+
+def measured_te(traj: Trajectory, scaling: Scaling):
+    """The transmission error an encoder measures [um] at the trajectory's samples:
+    ``bc (y1 - b + e(tau))``, the mesh deflection plus the kinematic error ``e = sum We_j
+    cos(j Omega tau + phi_j)`` (the model's forcing ``We (j Omega)^2 cos`` is ``-e''``), zero
+    for perfect, rigid teeth in drive-flank contact."""
+    m = traj.model
+    return scaling.bc_um * (traj.y[:, 0] - m.b + _error(m, traj.tau))
 
 
 def response(traj: Trajectory, scaling: Scaling | None = None) -> Response:
