@@ -26,6 +26,7 @@ from ..shooting import ModelOrbit, PeriodicOrbit, shoot
 from . import study as study
 from .algorithm import continue_problem
 from .branch import Branch, BranchPoint, SpecialPoint
+from .curves import Curve, CurveOptions, CurveSpecialPoint, load_curve
 from .options import ContinuationOptions
 from .problem import (
     FixedPoint,
@@ -44,6 +45,9 @@ __all__ = [
     "Branch",
     "BranchPoint",
     "CascadeResult",
+    "Curve",
+    "CurveOptions",
+    "CurveSpecialPoint",
     "ContinuationOptions",
     "EventSensitivity",
     "FixedPoint",
@@ -59,15 +63,23 @@ __all__ = [
     "follow_cascade",
     "format_table",
     "load_branch",
+    "load_curve",
     "save_table",
     "sensitivities",
     "switch_at_pd",
 ]
 
 
-def continuation(model, param: str | None, start, stop, *, period: int | None = None,
-                 direction: int | None = None, bounds=None, options=None, **overrides) -> Branch:
+def continuation(model, param, start, stop=None, *, period: int | None = None,
+                 direction: int | None = None, bounds=None, options=None, kind=None,
+                 **overrides):
     """Follow a branch of n-periodic orbits in the parameter ``param`` from ``start`` to ``stop``.
+
+    With ``param`` a pair ``(p1, p2)`` (``start`` a located SN / PD / GR / GR-SN
+    ``SpecialPoint`` of a branch in ``p1``; ``bounds`` a dict of both parameters' intervals;
+    ``kind`` picks "SN" or "GR" at a GR-SN start; ``options`` a ``CurveOptions``) it follows the
+    codimension-1 curve of ``start.kind`` in both directions and returns a ``Curve``
+    (``geardyn.continuation.curves``).
 
     Parameters
     ----------
@@ -85,6 +97,13 @@ def continuation(model, param: str | None, start, stop, *, period: int | None = 
     direction : +1 / -1 (default: towards ``stop``; an inconsistent one is an error).
     options : ``ContinuationOptions``; keywords override single fields (``step=1e-3``, ...).
     """
+    if isinstance(param, tuple | list):
+        return _curve(model, param, start, stop, period, direction, bounds, options, kind,
+                      overrides)
+    if kind is not None:
+        raise ValueError("kind is only for a two-parameter continuation (param a pair)")
+    if stop is None:
+        raise TypeError("continuation in one parameter needs stop (the final parameter value)")
     if isinstance(model, MapProblem):
         problem = model
         if param is not None and param != problem.param:
@@ -151,6 +170,34 @@ def continuation(model, param: str | None, start, stop, *, period: int | None = 
     return continue_problem(problem.at(start.value) if isinstance(start, BranchPoint) else
                             problem, start, stop, direction=direction, bounds=bounds,
                             options=options, **overrides)
+
+
+def _curve(model, params, start, stop, period, direction, bounds, options, kind, overrides):
+    """The two-parameter front end (see ``continuation``)."""
+    from .curves import curve_from_special_point
+
+    params = tuple(params)
+    if len(params) != 2 or not all(isinstance(p, str) for p in params):
+        raise ValueError(f"param must be one name or a pair of two parameter names, got "
+                         f"{params!r}")
+    if params[0] == params[1]:
+        raise ValueError(f"the two parameters of a curve must differ, got {params!r}")
+    for name, v in (("stop", stop), ("period", period), ("direction", direction)):
+        if v is not None:
+            raise ValueError(f"{name} does not apply to a two-parameter continuation (the curve "
+                             f"is followed both ways to the edge of bounds)")
+    if overrides:
+        raise TypeError(f"unknown keyword(s) {sorted(overrides)} for a two-parameter "
+                        f"continuation; pass options=CurveOptions(...)")
+    if not isinstance(model, MapProblem | PiecewiseLinearModel):
+        raise TypeError(f"model must be a geardyn.models.PiecewiseLinearModel or a "
+                        f"MapProblem, got {type(model).__name__}")
+    if not isinstance(start, SpecialPoint):
+        raise TypeError(f"start of a two-parameter continuation must be a located "
+                        f"SpecialPoint of a one-parameter branch, got {type(start).__name__}")
+    problem = model if isinstance(model, MapProblem) else problem_for(model, params[0],
+                                                                      start.period)
+    return curve_from_special_point(problem, params, start, bounds, kind=kind, options=options)
 
 
 def _check_resources(problem, value, stop) -> None:

@@ -1,0 +1,260 @@
+"""Two-parameter continuation of SN / PD / GR curves and their codimension-2 points (issue 13).
+
+The seed's b = 0.6 branch (GearModel.seed_study, Omega from 0.2) provides the start events:
+GR2-SN2 (fold 0.511990, grazing of y1 = -b at 0.512030), GR3 (0.566938, y1 = -b), SN1, PD1.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import geardyn
+from geardyn.continuation import Curve, CurveOptions, GearProblem, load_curve
+
+pytestmark = pytest.mark.filterwarnings("ignore::RuntimeWarning")
+
+BOX = {"Omega": (0.2, 2.0), "b": (0.05, 1.0)}
+
+
+def _branch(b, stop, chi=None):
+    kw = {} if chi is None else {"chi": chi}
+    m = geardyn.GearModel.seed_study(Omega=0.2, b=b, **kw)
+    return geardyn.continuation(m, "Omega", [m.b + m.Wm / m.cos_beta, 0.0], stop)
+
+
+def _sp(branch, name):
+    return next(s for s in branch.special_points if s.name == name)
+
+
+@pytest.fixture(scope="module")
+def b06():
+    return _branch(0.6, 1.2)
+
+
+@pytest.fixture(scope="module")
+def sn_curve(b06):
+    """The SN curve through the seed's GR2-SN2 fold, b in [0.55, 0.72]."""
+    return geardyn.continuation(b06.problem.model, ("Omega", "b"), _sp(b06, "GR2-SN2"),
+                                bounds={"Omega": (0.2, 2.0), "b": (0.55, 0.72)})
+
+
+@pytest.fixture(scope="module")
+def gr_curve(b06):
+    """The grazing curve of y1 = -b through GR3 (it also carries the GR2 grazing)."""
+    return geardyn.continuation(b06.problem.model, ("Omega", "b"), _sp(b06, "GR3"),
+                                bounds={"Omega": (0.45, 0.65), "b": (0.55, 0.72)})
+
+
+@pytest.fixture(scope="module")
+def pd_curve(b06):
+    return geardyn.continuation(b06.problem.model, ("Omega", "b"), _sp(b06, "PD1"),
+                                bounds={"Omega": (0.2, 2.0), "b": (0.05, 0.65)})
+
+
+def _check_point(model, y0, omega, b):
+    """Independent evaluation of a curve point: fixed-point residual, multipliers, the
+    smallest distance of a velocity turning point to y1 = -b and to y1 = +b."""
+    pr = GearProblem(model.replace(b=b), "Omega")
+    ev = pr.evaluate(np.asarray(y0), omega)
+    gz = pr.grazing_distances(ev, omega)
+    lam = np.linalg.eigvals(ev.jac)
+    return (float(np.max(np.abs(ev.y_end - y0))), lam,
+            float(np.min(np.abs(gz))) if gz.size else math.inf)
+
+
+# -- defining conditions on every point ----------------------------------------------------------
+def test_sn_curve_every_point_has_a_multiplier_at_plus_one(sn_curve, b06):
+    assert isinstance(sn_curve, Curve) and sn_curve.kind == "SN" and len(sn_curve) > 5
+    for i in range(len(sn_curve)):
+        res, lam, _ = _check_point(b06.problem.model, sn_curve.y0[i],
+                                   sn_curve.values["Omega"][i], sn_curve.values["b"][i])
+        assert res < 1e-9
+        assert np.min(np.abs(lam - 1.0)) < 1e-8, (i, lam)
+    # the curve is a true two-parameter curve (both parameters vary)
+    assert np.ptp(sn_curve.values["b"]) > 0.1 and np.ptp(sn_curve.values["Omega"]) > 1e-3
+
+
+def test_pd_curve_every_point_has_a_multiplier_at_minus_one(pd_curve, b06):
+    assert pd_curve.kind == "PD"
+    for i in range(len(pd_curve)):
+        res, lam, _ = _check_point(b06.problem.model, pd_curve.y0[i],
+                                   pd_curve.values["Omega"][i], pd_curve.values["b"][i])
+        assert res < 1e-9
+        assert np.min(np.abs(lam + 1.0)) < 1e-8, (i, lam)
+
+
+def test_gr_curve_every_point_grazes(gr_curve, b06):
+    assert gr_curve.kind == "GR"
+    for i in range(len(gr_curve)):
+        res, _, g = _check_point(b06.problem.model, gr_curve.y0[i],
+                                 gr_curve.values["Omega"][i], gr_curve.values["b"][i])
+        assert res < 1e-9
+        assert g < 1e-9, (i, g)
+    assert np.all(np.abs(gr_curve.test) < 1e-9)
+
+
+# -- through the one-parameter events ------------------------------------------------------------
+def test_curves_pass_through_the_events_they_started_from(sn_curve, gr_curve, pd_curve, b06):
+    for curve, sp_value in ((sn_curve, _sp(b06, "GR2-SN2").value),
+                            (gr_curve, _sp(b06, "GR3").value),
+                            (pd_curve, _sp(b06, "PD1").value)):
+        i = curve.start_index
+        assert abs(curve.values["Omega"][i] - sp_value) < 1e-8
+        assert abs(curve.values["b"][i] - 0.6) < 1e-8
+        hits = [p["values"]["Omega"] for p in curve.solve_at("b", 0.6)]
+        assert min(abs(h - sp_value) for h in hits) < 1e-8
+    # the GR curve through GR3 also carries the grazing of GR2-SN2 (located at 0.512030)
+    grazing = float(_sp(b06, "GR2-SN2").note.split("grazing located at ")[1].split(";")[0])
+    hits = [p["values"]["Omega"] for p in gr_curve.solve_at("b", 0.6)]
+    assert min(abs(h - grazing) for h in hits) < 1e-8
+
+
+def test_curves_pass_through_independent_one_parameter_events_at_other_b(sn_curve, gr_curve):
+    br = _branch(0.66, 0.8)
+    grsn = _sp(br, "GR2-SN2")
+    fold = grsn.value
+    grazing = float(grsn.note.split("grazing located at ")[1].split(";")[0])
+    sn_hits = [p["values"]["Omega"] for p in sn_curve.solve_at("b", 0.66)]
+    assert min(abs(h - fold) for h in sn_hits) < 1e-7
+    gr_hits = [p["values"]["Omega"] for p in gr_curve.solve_at("b", 0.66)]
+    assert min(abs(h - grazing) for h in gr_hits) < 1e-7
+    assert min(abs(h - _sp(br, "GR3").value) for h in gr_hits) < 1e-7
+
+
+# -- the GR-SN point -----------------------------------------------------------------------------
+def test_grsn_point_satisfies_both_conditions(sn_curve, gr_curve, b06):
+    ends = sn_curve.special("GR-SN")
+    assert len(ends) == 1, sn_curve.summary()
+    p = ends[0]
+    res, lam, g = _check_point(b06.problem.model, p.y0, p.values["Omega"], p.values["b"])
+    assert res < 1e-9
+    assert np.min(np.abs(lam - 1.0)) < 1e-8
+    assert g < 1e-8
+    # the same point is found as a sign change of det(M - I) along the GR curve
+    on_gr = gr_curve.special("GR-SN")
+    assert len(on_gr) == 1
+    assert abs(on_gr[0].values["b"] - p.values["b"]) < 1e-7
+    assert abs(on_gr[0].values["Omega"] - p.values["Omega"]) < 1e-7
+
+
+def test_unfolding_order_on_either_side_of_grsn(sn_curve):
+    """The SN curve runs through the GR-SN point (b*, Omega*): below b* the fold orbit dips
+    below y1 = -b and the branch folds just before it grazes, with a gap that closes
+    quadratically (the SN curve touches the GR curve); above b* the fold orbit is free of the
+    back flank, the fold sits at Omega* for every b, and the grazing follows it at a gap that
+    grows linearly."""
+    p = sn_curve.special("GR-SN")[0]
+    b_star, om_star = p.values["b"], p.values["Omega"]
+    k = p.index
+    assert sn_curve.values["b"][k] < b_star < sn_curve.values["b"][k + 1] or \
+        sn_curve.values["b"][k + 1] < b_star < sn_curve.values["b"][k]
+    # the fold orbit's grazing distance changes sign along the SN curve there
+    assert sn_curve.grazing[k] * sn_curve.grazing[k + 1] < 0
+    gaps, folds = {}, {}
+    for b in (0.62, 0.66, 0.69):
+        br = _branch(b, 0.8)
+        fold = min((s for s in br.special_points if s.kind in ("SN", "GR-SN")),
+                   key=lambda s: abs(s.value - om_star))
+        gr_values = [float(s.note.split("grazing located at ")[1].split(";")[0])
+                     for s in br.special_points if s.kind == "GR-SN" and s is fold]
+        gr_values += [s.value for s in br.special_points if s.kind == "GR"
+                      and abs(s.boundary + b) < 1e-12 and abs(s.value - om_star) < 5e-3]
+        grazing = min(gr_values, key=lambda v: abs(v - fold.value))
+        assert np.min(np.abs(fold.multipliers - 1.0)) < 1e-8
+        assert fold.value < grazing           # SN first, then GR, along increasing Omega
+        hit = min((q["values"]["Omega"] for q in sn_curve.solve_at("b", b)),
+                  key=lambda v: abs(v - fold.value))
+        assert abs(hit - fold.value) < 1e-7
+        gaps[b] = grazing - fold.value
+        folds[b] = fold.value
+    assert gaps[0.66] < gaps[0.62]
+    r = (gaps[0.62] / (b_star - 0.62) ** 2) / (gaps[0.66] / (b_star - 0.66) ** 2)
+    assert 0.2 < r < 5.0
+    assert gaps[0.69] > 10 * gaps[0.66]
+    assert abs(folds[0.69] - om_star) < 1e-7     # above b* the fold does not move with b
+
+
+# -- closed form ---------------------------------------------------------------------------------
+def test_chi0_permanent_contact_grazing_curve_matches_closed_form():
+    br = _branch(0.6, 0.75, chi=0.0)
+    m = br.problem.model
+    gr = _sp(br, "GR1")
+    assert gr.boundary == pytest.approx(m.b)
+    curve = geardyn.continuation(m, ("Omega", "b"), gr,
+                                 bounds={"Omega": (0.2, 2.0), "b": (0.3, 0.9)})
+    cb, z = m.cos_beta, m.zeta
+
+    def amp(om):
+        return m.We * om**2 / math.sqrt((cb - om**2) ** 2 + (2 * z * cb * om) ** 2)
+
+    om_g = brentq(lambda om: amp(om) - m.Wm / cb, 0.3, 0.95)
+    assert np.all(np.abs(curve.values["Omega"] - om_g) < 1e-8)
+    assert curve.values["b"].min() == pytest.approx(0.3) and \
+        curve.values["b"].max() == pytest.approx(0.9)
+    assert [s.kind for s in curve.special_points] == ["EP", "EP"]
+    # permanent contact: the mean is b + Wm / cos(beta) at every point
+    for i in (0, len(curve) - 1):
+        orb = GearProblem(m.replace(b=curve.values["b"][i]), "Omega").orbit(
+            curve.y0[i], curve.values["Omega"][i])
+        mean = 0.5 * (orb.y1_max + orb.y1_min) if hasattr(orb, "y1_max") else None
+        if mean is not None:
+            assert mean == pytest.approx(curve.values["b"][i] + m.Wm / cb, abs=1e-6)
+
+
+# -- codimension-2 points on the PD curve, ends, storage ---------------------------------------
+def test_pd_curve_ends_at_pd_grazing_point(pd_curve, b06):
+    pg = pd_curve.special("PD-GR")
+    assert len(pg) == 1
+    p = pg[0]
+    res, lam, g = _check_point(b06.problem.model, p.y0, p.values["Omega"], p.values["b"])
+    assert res < 1e-9 and g < 1e-8 and np.min(np.abs(lam + 1.0)) < 1e-7
+    ep = pd_curve.special("EP")
+    assert len(ep) == 1 and ep[0].values["b"] == pytest.approx(0.65, abs=1e-12)
+
+
+def test_save_load_restart_roundtrip(sn_curve, tmp_path):
+    path = sn_curve.save(tmp_path / "sn.zarr")
+    back = load_curve(path)
+    assert back.kind == "SN" and back.params == ("Omega", "b")
+    np.testing.assert_array_equal(back.values["b"], sn_curve.values["b"])
+    assert [s.name for s in back.special_points] == [s.name for s in sn_curve.special_points]
+    assert back.special_points[0].values == sn_curve.special_points[0].values
+    again = back.restart(back.start_index, bounds={"Omega": (0.2, 2.0), "b": (0.58, 0.62)})
+    assert again.values["b"].min() == pytest.approx(0.58)
+    assert again.values["b"].max() == pytest.approx(0.62)
+    hit = again.solve_at("b", 0.6)[0]["values"]["Omega"]
+    assert hit == pytest.approx(sn_curve.values["Omega"][sn_curve.start_index], abs=1e-9)
+
+
+# -- bad input -----------------------------------------------------------------------------------
+def test_identical_parameters_are_refused(b06):
+    with pytest.raises(ValueError, match="must differ"):
+        geardyn.continuation(b06.problem.model, ("Omega", "Omega"), _sp(b06, "SN1"),
+                             bounds=BOX)
+
+
+def test_start_must_be_a_located_special_point_of_the_kind(b06):
+    m = b06.problem.model
+    with pytest.raises(TypeError, match="SpecialPoint"):
+        geardyn.continuation(m, ("Omega", "b"), b06.point(3), bounds=BOX)
+    with pytest.raises(ValueError, match="not a special point of the requested kind 'PD'"):
+        geardyn.continuation(m, ("Omega", "b"), _sp(b06, "SN1"), bounds=BOX, kind="PD")
+    sp = _sp(b06, "SN1")
+    import dataclasses
+
+    unlocated = dataclasses.replace(sp, located=False, note="location stopped")
+    with pytest.raises(ValueError, match="not located"):
+        geardyn.continuation(m, ("Omega", "b"), unlocated, bounds=BOX)
+    with pytest.raises(ValueError, match="bounds must name exactly"):
+        geardyn.continuation(m, ("Omega", "b"), sp, bounds={"Omega": (0.2, 2.0)})
+    with pytest.raises(ValueError, match="outside bounds"):
+        geardyn.continuation(m, ("Omega", "b"), sp, bounds={"Omega": (0.2, 2.0),
+                                                            "b": (0.7, 1.0)})
+    with pytest.raises(TypeError, match="CurveOptions"):
+        geardyn.continuation(m, ("Omega", "b"), sp, bounds=BOX, options={"step": 0.1})
+    with pytest.raises(ValueError, match="CurveOptions.step"):
+        CurveOptions(step=1.0)
