@@ -18,6 +18,7 @@ from .diagram import bifurcation_diagram, parameter_plane
 from .floquet import escape_type, flip_test, fold_test, is_stable, multipliers, ns_test
 from .flow import FlowResult, FlowStats
 from .flow import lyapunov_flow as lyapunov_spectrum
+from .identify import Identification, identify  # the function shadows the submodule name
 from .lyapunov import LyapunovResult, lyapunov  # the function shadows the submodule name
 from .model import PARAMETERS, GearModel
 from .reference import reference_flow, reference_map
@@ -42,6 +43,8 @@ __all__ = [
     "diagram",
     "bifurcation_diagram",
     "parameter_plane",
+    "Identification",
+    "identify",
     "LyapunovResult",
     "lyapunov",
     "follow_cascade",

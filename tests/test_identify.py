@@ -1,0 +1,132 @@
+"""geardyn.identify: backlash and stiffness fluctuation from measured jump speeds."""
+
+import math
+
+import numpy as np
+import pytest
+
+import geardyn
+from geardyn.identify import Identification
+
+TRUE = {"b": 0.6, "chi": 0.1}
+GUESS = {"b": 0.57, "chi": 0.115}
+RANGE = (0.45, 0.8)   # short continuations: the jumps of the seed lie in [0.5, 0.75]
+
+
+@pytest.fixture(scope="module")
+def true_jumps():
+    """Jump speeds of the model at the true parameters, from an independent continuation:
+    up sweeps jump at SN1 (low branch) and SN3 (middle branch), down sweeps at SN4."""
+    m = geardyn.GearModel.seed_study(Omega=RANGE[0]).replace(**TRUE)
+    br = geardyn.continuation(m, "Omega", [m.b + m.Wm / m.cos_beta, 0.0], RANGE[1])
+    sn = {sp.name: sp.value for sp in br.special_points}
+    return {"up": [sn["SN1"], sn["SN3"]], "down": [sn["SN4"]]}
+
+
+def _guess_model():
+    return geardyn.GearModel.seed_study().replace(**GUESS)
+
+
+def _noisy(jumps, rng, rel=0.01, sweeps=3):
+    """Each jump measured in ``sweeps`` sweeps with ``rel`` relative Gaussian noise.  (With one
+    sweep per jump chi is known to about 20 %, where its linearised interval under-covers: about
+    85 % of 150 trials; with three, about 97 %.)"""
+    return {k: [v * (1 + rel * rng.standard_normal()) for v in vals * sweeps]
+            for k, vals in jumps.items()}
+
+
+def test_exact_data_recovers_the_parameters(true_jumps):
+    res = geardyn.identify(_guess_model(), true_jumps, rel_sigma=0.01, omega_range=RANGE)
+    assert isinstance(res, Identification)
+    assert res.status == "ok" and res.identifiable, res.message
+    assert res.estimate["b"] == pytest.approx(TRUE["b"], abs=1e-6)
+    assert res.estimate["chi"] == pytest.approx(TRUE["chi"], abs=1e-6)
+    assert [m.event for m in res.matches] == ["SN1", "SN3", "SN4"]
+    lo, hi = res.ci95["b"]
+    assert lo < TRUE["b"] < hi and hi - lo > 0
+
+
+def _coverage(true_jumps, trials, seed):
+    rng = np.random.default_rng(seed)
+    inside = 0
+    for _ in range(trials):
+        res = geardyn.identify(_guess_model(), _noisy(true_jumps, rng), rel_sigma=0.01,
+                               omega_range=RANGE)
+        assert res.status == "ok", res.message
+        inside += all(res.ci95[p][0] <= TRUE[p] <= res.ci95[p][1] for p in ("b", "chi"))
+    return inside
+
+
+def test_noisy_data_inside_the_95_percent_intervals_3_trials(true_jumps):
+    assert _coverage(true_jumps, 3, seed=7) >= 2
+
+
+def test_noisy_data_inside_the_95_percent_intervals_20_trials(true_jumps):
+    assert _coverage(true_jumps, 20, seed=2026) >= 18
+
+
+def test_one_jump_cannot_separate(true_jumps):
+    res = geardyn.identify(_guess_model(), {"up": true_jumps["up"][:1]}, rel_sigma=0.01,
+                           omega_range=RANGE)
+    assert not res.identifiable and res.status == "not_separable"
+    assert "cannot separate" in res.message and "1 measurement" in res.message
+    assert any(math.isinf(res.ci95[p][1] - res.ci95[p][0]) for p in ("b", "chi"))
+
+
+def test_low_branch_jumps_do_not_see_backlash(true_jumps):
+    """The low branch never reaches the back flank (y1 > -b): its jump SN1 is independent of b,
+    so repeated up sweeps on it cannot give b however many there are."""
+    up = true_jumps["up"][0]
+    res = geardyn.identify(_guess_model(), {"up": [up, up * 1.001, up * 0.999]},
+                           rel_sigma=0.01, omega_range=RANGE)
+    assert res.status == "not_separable" and "b" in res.message
+
+
+def test_estimated_variance_without_sigma(true_jumps):
+    rng = np.random.default_rng(3)
+    data = _noisy(true_jumps, rng, sweeps=2)
+    res = geardyn.identify(_guess_model(), data, omega_range=RANGE)
+    assert res.status == "ok" and res.dof == 4 and res.sigma_source == "residuals"
+    two = {"up": true_jumps["up"][1:], "down": true_jumps["down"]}     # SN3 and SN4: m = n
+    exact = geardyn.identify(_guess_model(), two, omega_range=RANGE)
+    assert exact.status == "no_variance" and "sigma" in exact.message
+    assert exact.estimate["b"] == pytest.approx(TRUE["b"], abs=1e-6)
+
+
+def test_sequence_of_pairs_and_rpm_with_a_scaling(true_jumps):
+    class Scale:                     # any object with omega_of_rpm (geardyn.gears.Scaling)
+        def omega_of_rpm(self, rpm):
+            return np.asarray(rpm) / 1000.0
+    pairs = [("up", 1000 * true_jumps["up"][0]), ("down", 1000 * true_jumps["down"][0]),
+             ("up", 1000 * true_jumps["up"][1])]
+    res = geardyn.identify(_guess_model(), pairs, units="rpm", scaling=Scale(), rel_sigma=0.01,
+                           omega_range=RANGE)
+    assert res.estimate["b"] == pytest.approx(TRUE["b"], abs=1e-6)
+
+
+def test_bad_input(true_jumps):
+    m = _guess_model()
+    with pytest.raises(ValueError, match="empty"):
+        geardyn.identify(m, {"up": [], "down": []})
+    with pytest.raises(ValueError, match="empty"):
+        geardyn.identify(m, [])
+    with pytest.raises(ValueError, match="direction 'sideways'.*'up' or 'down'"):
+        geardyn.identify(m, [("sideways", 0.6)])
+    with pytest.raises(ValueError, match="Omega = 4100.*outside.*rpm"):
+        geardyn.identify(m, {"up": [4100.0]})
+    with pytest.raises(ValueError, match="units='rpm' needs scaling"):
+        geardyn.identify(m, {"up": [4100.0]}, units="rpm")
+    with pytest.raises(ValueError, match="units"):
+        geardyn.identify(m, {"up": [0.6]}, units="Hz")
+    with pytest.raises(ValueError, match="not finite"):
+        geardyn.identify(m, {"up": [math.nan]})
+    with pytest.raises(ValueError, match="'Omega'"):
+        geardyn.identify(m, {"up": [0.6]}, params=("Omega",))
+    with pytest.raises(ValueError, match="sigma"):
+        geardyn.identify(m, {"up": [0.6]}, sigma=-1.0)
+    with pytest.raises(ValueError, match="no 'down' jump"):
+        geardyn.identify(m, {"down": [0.6]}, omega_range=(0.45, 0.6))
+    with pytest.raises(ValueError, match="jumps or amplitude"):
+        geardyn.identify(m)
+    with pytest.raises(TypeError, match="GearModel"):
+        geardyn.identify("seed", {"up": [0.6]})
