@@ -49,6 +49,8 @@ RANK_TOL = 1e-8
 #: condition number of the weighted Jacobian above which the estimates are flagged
 COND_LIMIT = 1e6
 UNITS = ("Omega", "rpm")
+#: the reference continuation stops at REACH x the highest measured jump (or omega_range's end)
+REACH = 1.25
 
 _BRANCH_CACHE: dict = {}
 
@@ -172,7 +174,7 @@ def _reference_branch(model: GearModel, omega_range):
     br = _BRANCH_CACHE.get(key)
     if br is None:
         m = model.replace(Omega=omega_range[0])
-        br = _continuation(m, "Omega", [m.b + m.Wm / m.cos_beta, 0.0], omega_range[1])
+        br = _continuation(m, "Omega", list(m.static_equilibrium), omega_range[1])
         if len(_BRANCH_CACHE) > 16:
             _BRANCH_CACHE.clear()
         _BRANCH_CACHE[key] = br
@@ -290,9 +292,9 @@ def identify(model, jumps=None, *, amplitude=None, params=("b", "chi"), sigma=No
         the same relative to each measurement; neither: estimated from the residuals.
     units : ``"Omega"`` (dimensionless) or ``"rpm"`` (pinion speed; ``scaling`` is then a
         ``geardyn.gears.Scaling``, e.g. ``OperatingPoint(...).scaling(pair)``).
-    omega_range : the Omega interval the reference branch covers (a continuation from its
-        lower end, on the permanent-contact orbit, to its upper end); measurements outside it
-        are an error.
+    omega_range : the admissible Omega interval: measurements outside it are an error; the
+        reference branch is continued from its lower end (static equilibrium, permanent
+        contact) to ``REACH`` times the highest jump (at most its upper end).
     amplitude : reserved for run-up amplitude curves (not implemented: an error).
 
     Returns an ``Identification`` (estimates, 95 % intervals, a status saying whether the data
@@ -342,7 +344,8 @@ def identify(model, jumps=None, *, amplitude=None, params=("b", "chi"), sigma=No
         raise ValueError(f"sigma must be finite and > 0, got {given!r}")
     known = sigma is not None or rel_sigma is not None
 
-    branch = _reference_branch(model, (lo, hi))
+    # the reference branch needs to reach just beyond the highest jump (its folds lie below)
+    branch = _reference_branch(model, (lo, min(hi, REACH * float(np.max(omega)))))
     events = jump_events(branch)
     for d, w in zip(directions, omega, strict=True):
         if not events[d]:
