@@ -4,7 +4,9 @@ The whole default call is timed (cells, attractors, sample check, saddles, manif
 check), best of ``repeat`` calls, after a warm-up call of the whole default pipeline on a small
 grid (so that every kernel is compiled or loaded from the cache before timing).  Targets
 (issue 11): SCM <= 2 s and recurrence <= 6 s wall on the 2-core machine.  The machine's load
-average is printed with the figures (the machine is shared; timings scale with the load).
+average is printed with the figures (the machine is shared; wall times scale with the load),
+and so is the process CPU time of the call, which the load barely changes (CPU / threads is
+about the wall time on idle cores).
 The share of time in the map kernel is measured two ways: the wall time of the compiled
 mapping calls themselves, and (number of one-period maps) x (calibrated cost of one
 ``advance_period`` per core) / (cores x wall).
@@ -54,11 +56,12 @@ def main(resolution=(1000, 1000), omega=0.61, repeat=3):
     print(f"  one-period map: {1e6 * per_map:.2f} us wall per state with {threads} threads "
           f"({1e6 * per_map * threads:.2f} us per core)")
     for method, target in (("scm", 2.0), ("recurrence", 6.0)):
-        wall, r = np.inf, None
+        wall, cpu, r = np.inf, np.inf, None
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             res = gb.basins(model, gb.DEFAULT_WINDOW, resolution, method)
-            w = time.perf_counter() - t0
+            w, c = time.perf_counter() - t0, time.process_time() - c0
+            cpu = min(cpu, c)
             if w < wall:
                 wall, r = w, res
         maps = r.stats["kernel_maps"] + r.stats["identify_maps"]
@@ -70,6 +73,8 @@ def main(resolution=(1000, 1000), omega=0.61, repeat=3):
               f"{'met' if wall <= target else 'NOT met'}); {maps / r.grid.n_cells:.2f} "
               f"period maps per cell; map-kernel share {100 * share_calls:.0f}% of wall "
               f"(compiled calls), {100 * share_model:.0f}% (maps x calibrated cost)")
+        print(f"              process CPU time {cpu:.2f} s (/ {threads} threads = "
+              f"{cpu / threads:.2f} s: about the wall time on {threads} idle cores)")
         print(f"              stages {', '.join(f'{k} {v:.2f}s' for k, v in r.timings.items())}")
         print(f"              census: {census}")
     print(f"  ({_load()} after the runs)")
