@@ -104,6 +104,21 @@ def test_sequence_of_pairs_and_rpm_with_a_scaling(true_jumps):
     assert res.estimate["b"] == pytest.approx(TRUE["b"], abs=1e-6)
 
 
+def test_rpm_through_a_physical_operating_point(true_jumps):
+    from geardyn.gears import HelicalPair, OperatingPoint
+    sc = OperatingPoint(torque_Nm=28.0, speed_rpm=9000.0, backlash_um=12.0).scaling(
+        HelicalPair.seed_table2())
+    rpm = {k: [float(sc.rpm_of_omega(w)) for w in v] for k, v in true_jumps.items()}
+    res = geardyn.identify(_guess_model(), rpm, units="rpm", scaling=sc, rel_sigma=0.01,
+                           omega_range=RANGE)
+    assert res.status == "ok"
+    assert res.estimate["chi"] == pytest.approx(TRUE["chi"], abs=1e-6)
+    assert res.matches[0].measured == pytest.approx(true_jumps["up"][0], rel=1e-12)
+    with pytest.raises(ValueError, match="outside.*omega_range"):
+        geardyn.identify(_guess_model(), {"up": [w / 1000 for w in rpm["up"]]}, units="rpm",
+                         scaling=sc, omega_range=RANGE)
+
+
 def test_bad_input(true_jumps):
     m = _guess_model()
     with pytest.raises(ValueError, match="empty"):
@@ -126,7 +141,7 @@ def test_bad_input(true_jumps):
         geardyn.identify(m, {"up": [0.6]}, sigma=-1.0)
     with pytest.raises(ValueError, match="no 'down' jump"):
         geardyn.identify(m, {"down": [0.6]}, omega_range=(0.45, 0.6))
-    with pytest.raises(ValueError, match="jumps or amplitude"):
+    with pytest.raises(ValueError, match="give the measurements: jumps"):
         geardyn.identify(m)
     with pytest.raises(TypeError, match="GearModel"):
         geardyn.identify("seed", {"up": [0.6]})

@@ -277,7 +277,7 @@ class _Forward:
             return math.nan
 
 
-def identify(model, jumps=None, *, amplitude=None, params=("b", "chi"), sigma=None,
+def identify(model, jumps=None, *, params=("b", "chi"), sigma=None,
              rel_sigma=None, units: str = "Omega", scaling=None, omega_range=(0.2, 2.0),
              max_nfev: int = 50) -> Identification:
     """Estimate ``params`` of ``model`` from measured jump speeds of up and down sweeps.
@@ -295,7 +295,6 @@ def identify(model, jumps=None, *, amplitude=None, params=("b", "chi"), sigma=No
     omega_range : the admissible Omega interval: measurements outside it are an error; the
         reference branch is continued from its lower end (static equilibrium, permanent
         contact) to ``REACH`` times the highest jump (at most its upper end).
-    amplitude : reserved for run-up amplitude curves (not implemented: an error).
 
     Returns an ``Identification`` (estimates, 95 % intervals, a status saying whether the data
     separate the parameters).
@@ -303,11 +302,8 @@ def identify(model, jumps=None, *, amplitude=None, params=("b", "chi"), sigma=No
     if not isinstance(model, GearModel):
         raise TypeError(f"model must be a geardyn.GearModel (the initial guess), got "
                         f"{type(model).__name__}")
-    if amplitude is not None:
-        raise NotImplementedError("identification from a run-up amplitude curve is not "
-                                  "implemented; give the jump speeds (jumps=)")
     if jumps is None:
-        raise ValueError("give the measurements: jumps or amplitude")
+        raise ValueError("give the measurements: jumps (the jump speeds of up and down sweeps)")
     names = _check_params(params, model, "Omega")
     for p in names:
         if p not in BOUNDS:
