@@ -1,0 +1,156 @@
+"""The seed's one-harmonic model next to the model built from the geometry, in rpm.
+
+``compare_with_seed(pair, op, rpm)`` runs the same multi-initial-condition bifurcation diagram
+(``geardyn.bifurcation_diagram`` over ``Omega``, run-up and run-down sweeps) for
+
+* the seed's ``GearModel`` (``op.to_model``: ``chi`` the first harmonic of ``L(s)`` without
+  phase, ``We`` from ``op.te_amplitude_um`` with ``Conventions.phi``), and
+* ``geometric_model`` (``order`` harmonics of the loaded stiffness and of the kinematic TE from
+  the thin-slice model with the given modifications and deviations),
+
+on the same ``Scaling`` (same ``Wm``, ``b``, ``Omega(rpm)``), and reports for each the events of
+both sweeps (jumps, period changes, grazing; ``geardyn.diagram.events.sweep_events``), the
+chaotic intervals and the hysteresis intervals (run-up and run-down on different attractors),
+all in rpm, and the shift of each seed event to the nearest geometric event of the same kind and
+sweep.  ``plot_comparison`` draws the two diagrams side by side against rpm.
+
+The geometric model runs through the generic piecewise-linear kernels (one field per
+harmonic), about two orders of magnitude slower than the seed's hand-unrolled fast path: keep
+the grids small.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from .te import geometric_model
+
+__all__ = ["compare_with_seed", "plot_comparison"]
+
+DEFAULT_DIAGRAM = {"grid": (2, 2), "transient": 200, "record": 32, "lle_periods": 100,
+                   "max_period": 16}
+
+
+def _summary(ds, sc):
+    from ..diagram.events import chaos_intervals, sweep_events
+
+    def rpm(v):
+        return float(sc.rpm_of_omega(v))
+
+    if "y2" not in ds and "poincare" in ds:  # a generic model's diagram: state as a dimension
+        ds = ds.assign(y2=ds["poincare"].sel(state="y2", drop=True))
+
+    events = []
+    for sweep in ("up", "down"):
+        ev = sweep_events(ds, sweep)
+        for r in ev.to_dict("records"):
+            events.append({"sweep": sweep, "kind": str(r["kind"]),
+                           "rpm": rpm(0.5 * (r["at"] + r["next"])), "from": str(r["from"]),
+                           "to": str(r["to"]), "jump": bool(r["jump"])})
+    chaos = [{"lo_rpm": rpm(r.lo), "hi_rpm": rpm(r.hi)}
+             for r in chaos_intervals(ds, "any", merge_gap=0.005).itertuples()]
+    hyst = [{"lo_rpm": rpm(lo), "hi_rpm": rpm(hi)} for lo, hi in _hysteresis(ds)]
+    return {"events": events, "chaos": chaos, "hysteresis": hyst}
+
+
+def _hysteresis(ds, tol: float = 1e-4):
+    """Intervals where run-up and run-down end on different attractors: other labels, or
+    Poincare point sets (sorted ``y1``) further apart than ``tol (1 + |y1|)``."""
+    kinds = list(ds["kind"].values)
+    if "up" not in kinds or "down" not in kinds:
+        return []
+    iu, idn = kinds.index("up"), kinds.index("down")
+    lab = ds["label"].values
+    y1 = ds["y1"].values
+    vals = ds[ds.attrs["param"]].values
+    diff = np.zeros(vals.size, dtype=bool)
+    for i in range(vals.size):
+        a, b = np.sort(y1[i, iu]), np.sort(y1[i, idn])
+        ok = np.isfinite(a).all() and np.isfinite(b).all()
+        far = ok and np.max(np.abs(a - b)) > tol * (1.0 + np.max(np.abs(a)))
+        diff[i] = lab[i, iu] != lab[i, idn] or bool(far)
+    out, i = [], 0
+    while i < vals.size:
+        if diff[i]:
+            j = i
+            while j + 1 < vals.size and diff[j + 1]:
+                j += 1
+            out.append((float(vals[i]), float(vals[j])))
+            i = j + 1
+        else:
+            i += 1
+    return out
+
+
+def _shifts(seed_events, geo_events):
+    out = []
+    for e in seed_events:
+        cands = [g for g in geo_events if g["sweep"] == e["sweep"] and g["kind"] == e["kind"]]
+        if not cands:
+            out.append({**e, "geometric_rpm": None, "shift_rpm": None})
+            continue
+        g = min(cands, key=lambda g: abs(g["rpm"] - e["rpm"]))
+        out.append({**e, "geometric_rpm": g["rpm"], "shift_rpm": g["rpm"] - e["rpm"]})
+    return out
+
+
+def compare_with_seed(pair, op, rpm, *, order: int = 5, modifications=None, deviations=None,
+                      conventions=None, diagram: dict | None = None,
+                      n_roll: int = 128, n_slices: int = 40) -> dict:
+    """Both models' diagrams over the pinion speeds ``rpm`` (increasing) and their events in
+    rpm (module docstring).  Returns ``{"seed": summary, "geometric": summary, "shifts":
+    [...], "models": {"seed": GearModel, "geometric": MultiHarmonicGear}, "datasets": {...},
+    "rpm": array}``."""
+    from ..diagram.sweep import bifurcation_diagram
+
+    rpm = np.asarray(rpm, dtype=float)
+    if rpm.ndim != 1 or rpm.size < 2 or np.any(np.diff(rpm) <= 0):
+        raise ValueError(f"rpm must be at least two strictly increasing speeds, got {rpm!r}")
+    sc = op.scaling(pair, conventions)
+    seed = op.to_model(pair, conventions, rpm=float(rpm[0]))
+    geo = geometric_model(pair, op, rpm=float(rpm[0]), order=order,
+                          modifications=modifications, deviations=deviations,
+                          conventions=conventions, n_roll=n_roll, n_slices=n_slices)
+    omega = np.asarray(sc.omega_of_rpm(rpm), dtype=float)
+    settings = {**DEFAULT_DIAGRAM, **(diagram or {})}
+    datasets, summaries = {}, {}
+    for name, model in (("seed", seed), ("geometric", geo)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ds = bifurcation_diagram(model, "Omega", omega, **settings)
+        datasets[name] = ds
+        summaries[name] = _summary(ds, sc)
+    return {"seed": summaries["seed"], "geometric": summaries["geometric"],
+            "shifts": _shifts(summaries["seed"]["events"], summaries["geometric"]["events"]),
+            "models": {"seed": seed, "geometric": geo}, "datasets": datasets, "rpm": rpm}
+
+
+def plot_comparison(result: dict, *, path=None):
+    """The seed's and the geometric model's diagrams (Poincare ``y1`` of all runs) side by side
+    against rpm.  Returns the figure; saves it to ``path`` when given."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rpm = result["rpm"]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    for ax, name in zip(axes, ("seed", "geometric"), strict=True):
+        ds = result["datasets"][name]
+        pts = np.asarray(ds["y1"].values)  # (values, runs, record)
+        x = np.broadcast_to(rpm[:, None, None], pts.shape)
+        ax.plot(x.ravel(), pts.ravel(), ",", color="k", alpha=0.6)
+        for e in result[name]["events"]:
+            if e["jump"]:
+                ax.axvline(e["rpm"], color="C3" if e["sweep"] == "up" else "C0", lw=0.6,
+                           ls="--")
+        ax.set_xlabel("pinion speed [rpm]")
+        ax.set_title("seed one-harmonic model" if name == "seed"
+                     else "stiffness and TE from the geometry")
+    axes[0].set_ylabel("Poincare y1")
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=120)
+    return fig
