@@ -97,3 +97,14 @@ def test_iso1328_deviations_and_bad_grade():
             iso1328_deviations(PAIR, bad)
     with pytest.raises(ValueError, match="grade"):
         iso_kv(PAIR, torque_Nm=150.0, rpm=4000.0, grade=14)
+
+
+def test_plot_kv_next_to_model(tmp_path):
+    from geardyn.gears.iso import plot_kv
+
+    rpm = np.linspace(3000.0, 20000.0, 12)
+    r = iso_kv(PAIR, torque_Nm=150.0, rpm=rpm, grade=6)
+    fig = plot_kv(rpm, r, 1.0 + 0.1 * np.ones_like(rpm), 1.0 + 0.2 * np.ones_like(rpm),
+                  path=tmp_path / "kv.png")
+    assert len(fig.axes[0].lines) == 4
+    assert (tmp_path / "kv.png").stat().st_size > 1000

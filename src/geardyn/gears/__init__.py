@@ -15,10 +15,12 @@ inertias), ``fluctuation`` (contact-line length and ``chi``), ``operating`` (``O
 ``Conventions``, ``Scaling``, ``from_model``), ``outputs`` (trajectories, ``Response``, speed
 sweeps), ``te`` (thin-slice loaded TE, tip relief, crowning, deviations; ``geometric_model``: the
 ``MultiHarmonicGear`` from the geometry), ``iso`` (ISO 1328-1 deviations, ISO 6336-1 method B
-``iso_kv``), ``design`` (design maps over speed x backlash, danger zones in rpm, bifurcation curves,
+``iso_kv``), ``compare`` (seed model next to the geometric one, events in rpm), ``design``
+(design maps over speed x backlash, danger zones in rpm, bifurcation curves,
 basin robustness; ``docs/design.md``).  See ``docs/gears.md``.
 """
 
+from . import compare as compare  # seed vs geometric model, events in rpm
 from . import design as design  # design maps, danger zones, curves, basin robustness
 from .design import (
     DangerZone,
@@ -53,6 +55,7 @@ __all__ = [
     "Modifications",
     "TipRelief",
     "basin_robustness",
+    "compare",
     "bifurcation_curves",
     "danger_zones",
     "design",
