@@ -20,7 +20,14 @@ import xarray as xr
 
 from .. import _checks
 from ..floquet import is_stable, multipliers
-from ..flow import DEFAULT_BOUND, as_model_states, lyapunov_flow, orbit_flow, strobe_flow
+from ..flow import (
+    DEFAULT_BOUND,
+    as_model_states,
+    lyapunov_flow,
+    orbit_flow,
+    require_pwl_model,
+    strobe_flow,
+)
 from ..shooting import model_label
 from .classify import CHAOS_MARGIN, PERIOD_TOL, detect_period, motion_codes, motion_names
 from .sweep import check_values
@@ -55,6 +62,7 @@ def model_diagram(model, param: str = "Omega", values=None, *, ics=None,
     its name, ``period``, ``label``, ``lle`` (sweeps; NaN for grid runs), ``status``, ``motion``
     and the ``kind`` of each run (grid / up / down).
     """
+    require_pwl_model(model)
     if values is None:
         raise ValueError("values must be given (the parameter values of the diagram)")
     if param not in model.parameters:
