@@ -89,3 +89,15 @@ def test_c_gamma_alpha_reduced_below_eps_alpha_1_2():
                                               rel=1e-15)
     assert PAIR.c_gamma_alpha == pytest.approx(PAIR.c_prime * (0.75 * PAIR.eps_alpha + 0.25),
                                                rel=1e-15)
+
+
+def test_iso_convention_combination_gives_the_normal_approach():
+    from geardyn.gears import Conventions
+
+    c = Conventions(projection="base", stiffness="projected", load="seed")
+    sc = OperatingPoint(torque_Nm=150.0, speed_rpm=9000.0, backlash_um=100.0).scaling(PAIR, c)
+    f_bn = 150.0 / (PAIR.db1 / 2000.0) / math.cos(PAIR.beta_b_rad)
+    assert sc.Fm / (sc.Km * sc.cos) == pytest.approx(f_bn / PAIR.mesh_stiffness, rel=1e-14)
+    seed = OperatingPoint(torque_Nm=150.0, speed_rpm=9000.0, backlash_um=100.0).scaling(PAIR)
+    ratio = (seed.Fm / (seed.Km * seed.cos)) / (150.0 / (PAIR.db1 / 2000.0) / PAIR.mesh_stiffness)
+    assert ratio == pytest.approx(1 / math.cos(math.radians(21.0)) ** 2, rel=1e-14)

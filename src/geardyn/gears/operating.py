@@ -30,6 +30,15 @@ Conventions the seed leaves open (``Conventions``; defaults are the seed's):
 ``phi``
     phase of the transmission-error forcing; ``pi``, the foundation's ``seed_study`` preset.
 
+ISO alternatives.  With the defaults the model's static deflection ``x = Fm / (Km cos) = T1 /
+(rb1 k cos^2 beta)`` is ``1 / cos^2 beta`` (14.7 % for beta = 21 deg) above ``T1 / (rb1 k)`` and
+``cos(beta_b) / cos^2 beta`` (8.0 %) above ISO 6336-1's normal approach ``F_bn / k``, ``F_bn =
+T1 / (rb1 cos beta_b)``; ``projection="base", stiffness="projected"`` (with ``load="seed"``)
+gives exactly ISO's ``F_bn / k``.  ``Omega = 1`` (``Scaling.rpm_resonance``) is the speed
+scale; the linear resonance is at ``Omega = sqrt(cos)`` (``Scaling.rpm_linear_resonance``).
+The thin-slice TE (``geardyn.gears.te``) uses ISO's normal force and stiffness, reported along
+the transverse line of action.
+
 Backlash.  ``backlash_kind`` says what ``backlash_um`` is: ``"normal"`` (``jn``, normal to the
 flanks, the usual measured value; default), ``"transverse"`` (``jbt``, along the transverse line
 of action, the model's coordinate) or ``"circumferential"`` (``jt``, arc on the reference
