@@ -258,3 +258,56 @@ def test_start_must_be_a_located_special_point_of_the_kind(b06):
         geardyn.continuation(m, ("Omega", "b"), sp, bounds=BOX, options={"step": 0.1})
     with pytest.raises(ValueError, match="CurveOptions.step"):
         CurveOptions(step=1.0)
+
+
+def test_cusp_on_the_closed_sn_curve():
+    """The SN3/SN4 pair of the seed (0.915 / 0.876 at b = 0.2) merges at a cusp: just above
+    its b two folds lie next to it, separated by the cusp's semicubic law (gap ~ db^1.5),
+    just below none is left near it."""
+    br = _branch(0.2, 1.0)
+    c = geardyn.continuation(br.problem.model, ("Omega", "b"), _sp(br, "SN3"), bounds=BOX)
+    assert c.end_reasons[0].startswith("closed") or c.end_reasons[1].startswith("closed")
+    cps = c.special("CP")
+    assert len(cps) == 2
+    cp = min(cps, key=lambda s: s.values["b"])
+    om, b = cp.values["Omega"], cp.values["b"]
+    gaps = []
+    for db in (2e-3, 5e-4):
+        above = [q["values"]["Omega"] for q in c.solve_at("b", b + db)]
+        near = sorted(v for v in above if abs(v - om) < 0.02)
+        assert len(near) == 2
+        gaps.append(near[1] - near[0])
+    assert 5.0 < gaps[0] / gaps[1] < 12.0      # (2e-3 / 5e-4)^1.5 = 8
+    below = [q["values"]["Omega"] for q in c.solve_at("b", b - 2e-3)]
+    assert not [v for v in below if abs(v - om) < 0.02]
+    assert np.min(np.abs(cp.multipliers - 1.0)) < 1e-8
+
+
+def test_generic_model_problem_gives_the_same_curve(b06):
+    from geardyn.continuation import ModelProblem
+
+    m = b06.problem.model
+    sp = _sp(b06, "SN1")
+    box = {"Omega": (0.2, 2.0), "b": (0.5, 0.7)}
+    fast = geardyn.continuation(m, ("Omega", "b"), sp, bounds=box)
+    generic = geardyn.continuation(ModelProblem(m, "Omega"), ("Omega", "b"), sp, bounds=box)
+    assert type(generic.problem).__name__ == "ModelProblem"
+    for b in (0.52, 0.68):
+        a = fast.solve_at("b", b)[0]["values"]["Omega"]
+        g = generic.solve_at("b", b)[0]["values"]["Omega"]
+        assert abs(a - g) < 1e-8
+
+
+def test_plot_curves_draws_curves_and_codim2_markers(sn_curve, gr_curve, tmp_path):
+    from geardyn.plots import save_figure
+    from geardyn.plots.curves import plot_curves
+
+    fig = plot_curves([sn_curve, gr_curve])
+    ax = fig.axes[0]
+    assert len(ax.lines) >= 3          # two curves and at least the GR-SN marker
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "SN curve" in labels and "GR curve" in labels and "grazing-saddle-node" in labels
+    paths = save_figure(fig, tmp_path / "set", formats=("png",), dpi=60)
+    assert paths[0].stat().st_size > 0
+    with pytest.raises(ValueError, match="at least one curve"):
+        plot_curves([])

@@ -195,8 +195,13 @@ def _curve(model, params, start, stop, period, direction, bounds, options, kind,
     if not isinstance(start, SpecialPoint):
         raise TypeError(f"start of a two-parameter continuation must be a located "
                         f"SpecialPoint of a one-parameter branch, got {type(start).__name__}")
-    problem = model if isinstance(model, MapProblem) else problem_for(model, params[0],
-                                                                      start.period)
+    if isinstance(model, MapProblem):
+        problem = model
+    elif isinstance(start.problem, MapProblem) and getattr(start.problem, "model", None) \
+            is not None and type(start.problem.model) is type(model):
+        problem = start.problem      # the branch's own problem (its model at the start)
+    else:
+        problem = problem_for(model, params[0], start.period)
     return curve_from_special_point(problem, params, start, bounds, kind=kind, options=options)
 
 

@@ -640,7 +640,7 @@ def curve_from_special_point(problem: MapProblem, params, start: SpecialPoint, b
     opts = CurveOptions() if options is None else options
     if not isinstance(opts, CurveOptions):
         raise TypeError(f"options of a curve must be a CurveOptions, got {type(opts).__name__}")
-    base = (start.problem or problem).with_period(start.period).at(start.value)
+    base = problem.with_period(start.period).at(start.value)
     tp = TwoParameterMap(base, p2)
     b = _check_bounds(bounds, params, tp)
     v2 = tp.value2()
@@ -679,7 +679,12 @@ def follow_curve(tp: TwoParameterMap, kind: str, u0, bounds: dict, opts: CurveOp
         sys_.phase = p0.phase
     t0 = sys_.tangent(p0)
     halves, ends, events = [], [], []
-    for sgn in (-1.0, 1.0):
+    for sgn in (1.0, -1.0):
+        if ends and ends[0].startswith("closed"):
+            halves.append([p0])
+            ends.append("closed curve")
+            events.append([])
+            break
         sys_.phase = p0.phase
         pts, reason, evs = _march(sys_, p0, sgn * t0, bounds)
         for _ in range(4):   # at most 4 codimension-2 grazing junctions crossed per direction
@@ -694,22 +699,25 @@ def follow_curve(tp: TwoParameterMap, kind: str, u0, bounds: dict, opts: CurveOp
             nxt = _cross(sys_, end, pts[-1])
             if nxt is None:
                 break
+            end.note = end.note.replace(" ends here on ", " meets ") + (
+                "; followed on through it, with the orbit on the other side of the surface")
             more, reason, evs2 = _march(sys_, nxt[0], nxt[1], bounds)
             evs += [(len(pts) + i, e) for i, e in evs2]
             pts = pts + more
         halves.append(pts)
         ends.append(reason)
         events.append(evs)
-    back, fwd = halves
+    fwd, back = halves
     pts = back[::-1] + fwd[1:]
     nb = len(back) - 1
     sps = []
-    for idx, ev in events[0][::-1]:
+    for idx, ev in events[1][::-1]:
         ev.index = nb - idx - 1
         sps.append(ev)
-    for idx, ev in events[1]:
+    for idx, ev in events[0]:
         ev.index = nb + idx
         sps.append(ev)
+    ends = ends[::-1]
     _name(sps)
     arrays = _arrays(tp, pts)
     stats = {"points": len(pts), "map_evaluations": sys_.n_evals,
@@ -800,8 +808,9 @@ def _march(sys_: ExtendedSystem, p0: _Pt, t: np.ndarray, bounds: dict):
         pts.append(new)
         if new.iterations <= 3:
             h = min(h * opts.grow, opts.max_step)
-        if len(pts) > 10 and np.linalg.norm(new.u - p0.u) < 0.5 * h and \
+        if len(pts) > 10 and _passes_near(p0.u, cur.u, new.u, 1e-6) and \
                 float(new.tangent @ p0.tangent) > 0.9:
+            pts[-1] = p0
             return pts, "closed curve: back at the start point", events
 
 
@@ -873,6 +882,15 @@ class _Others:
 
     def __init__(self, pt: _Pt):
         self.ev, self.graze = pt.ev, pt.others
+
+
+def _passes_near(x, a, b, tol) -> bool:
+    """Whether the segment ``a -> b`` passes within ``tol + 0.1 |b - a|`` of ``x`` (the
+    chord of a curve through ``x`` misses it by about ``|b - a|^2`` times the curvature)."""
+    ab = b - a
+    n2 = float(ab @ ab)
+    w = 0.0 if n2 == 0 else min(1.0, max(0.0, float((x - a) @ ab) / n2))
+    return 0.0 < w < 1.0 and float(np.linalg.norm(a + w * ab - x)) <= tol + 0.1 * math.sqrt(n2)
 
 
 def _special(sys_, pt: _Pt, kind, note="", boundary=math.nan, located=True):
@@ -1014,3 +1032,42 @@ def _arrays(tp: TwoParameterMap, pts: list[_Pt]) -> dict:
         "iterations": np.array([p.iterations for p in pts], dtype=np.int64),
         "residual": np.array([p.residual for p in pts]),
     }
+
+
+def bifurcation_set(model, params, bounds: dict, seeds, start_state, *, period: int = 1,
+                    kinds=CURVE_KINDS, options: CurveOptions | None = None,
+                    tol: float = 1e-6) -> list[Curve]:
+    """The codimension-1 curves of the ``period``-periodic orbits in the plane ``params``.
+
+    One-parameter branches in ``params[0]`` (over its whole bound) are computed at each value
+    ``params[1] = seed`` from ``start_state(model_at_seed)`` (a state guess at the lower bound);
+    every located SN / PD / GR / GR-SN point on them that no curve computed so far passes
+    through (within ``tol`` in ``params[0]`` at that seed) starts a new curve.  Returns the
+    curves in the order found; each knows its codimension-2 points.
+    """
+    from . import continuation as _cont
+
+    p1, p2 = params
+    lo1, hi1 = bounds[p1]
+    curves: list[Curve] = []
+    for seed in seeds:
+        m = model.replace(**{p2: float(seed), p1: float(lo1)})
+        br = _cont(m, p1, start_state(m), float(hi1), period=period)
+        for sp in br.special_points:
+            if not sp.located:
+                continue
+            for kind in (("SN", "GR") if sp.kind == "GR-SN" else (sp.kind,)):
+                if kind not in kinds:
+                    continue
+                # a GR-SN point's value is its fold's; its grazing lies `separation` away
+                near = tol + (2.0 * sp.separation if math.isfinite(sp.separation) else 0.0)
+                if any(c.kind == kind and any(abs(q["values"][p1] - sp.value) < near
+                                              for q in c.solve_at(p2, float(seed)))
+                       for c in curves):
+                    continue
+                try:
+                    curves.append(_cont(m, params, sp, bounds=bounds, kind=kind,
+                                        options=options))
+                except ValueError:
+                    continue
+    return curves
