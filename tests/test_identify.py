@@ -69,7 +69,7 @@ def test_one_jump_cannot_separate(true_jumps):
     res = geardyn.identify(_guess_model(), {"up": true_jumps["up"][:1]}, rel_sigma=0.01,
                            omega_range=RANGE)
     assert not res.identifiable and res.status == "not_separable"
-    assert "cannot separate" in res.message and "1 measurement" in res.message
+    assert "cannot separate" in res.message and "1 measurement of 1 distinct" in res.message
     assert any(math.isinf(res.ci95[p][1] - res.ci95[p][0]) for p in ("b", "chi"))
 
 
@@ -145,3 +145,55 @@ def test_bad_input(true_jumps):
         geardyn.identify(m)
     with pytest.raises(TypeError, match="GearModel"):
         geardyn.identify("seed", {"up": [0.6]})
+
+
+# -- run-up amplitude curves -----------------------------------------------------------------
+RUNUP = np.linspace(0.50, 0.68, 10)   # below the first up jump (SN1 0.689): low branch
+
+
+def _brute_runup(model, omegas, periods=400):
+    """Half peak-to-peak of y1 of a quasi-static run-up, by long simulation (independent of
+    identify's shooting): the last of ``periods`` periods at each speed."""
+    y = np.array(model.replace(Omega=omegas[0]).static_equilibrium)
+    out = []
+    for w in omegas:
+        mw = model.replace(Omega=w)
+        y = geardyn.strobe(mw, y, periods=periods).y
+        last = geardyn.strobe(mw, y, periods=1)
+        out.append(0.5 * (last.y1_max - last.y1_min))
+    return out
+
+
+@pytest.fixture(scope="module")
+def true_runup():
+    m = geardyn.GearModel.seed_study().replace(b=0.6, chi=0.1)
+    return list(zip(RUNUP.tolist(), _brute_runup(m, RUNUP), strict=True))
+
+
+def test_runup_amplitude_recovers_chi(true_runup):
+    rng = np.random.default_rng(5)
+    data = [(w, a * (1 + 0.01 * rng.standard_normal())) for w, a in true_runup]
+    res = geardyn.identify(_guess_model(), amplitude=data, params=("chi",), rel_sigma=0.01)
+    assert res.status == "ok", res.message
+    lo, hi = res.ci95["chi"]
+    assert lo <= TRUE["chi"] <= hi and hi - lo < 0.05
+    exact = geardyn.identify(_guess_model(), amplitude=true_runup, params=("chi",),
+                             rel_sigma=0.01)
+    assert exact.estimate["chi"] == pytest.approx(TRUE["chi"], abs=1e-5)
+
+
+def test_runup_of_the_low_branch_cannot_give_backlash(true_runup):
+    res = geardyn.identify(_guess_model(), amplitude=true_runup, rel_sigma=0.01)
+    assert res.status == "not_separable" and "b" in res.message
+
+
+def test_runup_bad_input(true_runup):
+    m = _guess_model()
+    with pytest.raises(ValueError, match="empty"):
+        geardyn.identify(m, amplitude=[])
+    with pytest.raises(ValueError, match="increasing"):
+        geardyn.identify(m, amplitude=[(0.6, 0.1), (0.55, 0.1)])
+    with pytest.raises(ValueError, match="amplitude .* > 0"):
+        geardyn.identify(m, amplitude=[(0.6, -0.1)])
+    with pytest.raises(ValueError, match="pair"):
+        geardyn.identify(m, amplitude=[0.6, 0.7])

@@ -36,8 +36,11 @@ import scipy.optimize
 import scipy.stats
 
 from . import continuation as _continuation
+from .continuation.problem import GearProblem
 from .continuation.sensitivity import EventSolveError, _check_params, event_system
 from .model import GearModel
+from .shooting import shoot
+from .stroboscopic import strobe
 
 __all__ = ["Identification", "Match", "identify"]
 
@@ -77,7 +80,8 @@ class Identification:
     "forward_failed"; identifiable : status is "ok" or "no_variance" with a regular Jacobian;
     message : what went wrong, in words; matches : per measurement, the matched event and its
     prediction; residuals : weighted; dof : m - n; sigma_source : "given" or "residuals";
-    singular_values : of the weighted Jacobian; condition; nfev; initial : the initial guess.
+    singular_values : of the weighted Jacobian; condition; nfev; initial : the initial guess;
+    amplitude_predicted : the model's run-up amplitudes at the measured speeds (at the estimate).
     """
 
     params: tuple
@@ -97,6 +101,7 @@ class Identification:
     condition: float
     nfev: int
     initial: dict = field(default_factory=dict)
+    amplitude_predicted: np.ndarray = field(default_factory=lambda: np.empty(0))
 
     def summary(self) -> str:
         lines = [f"identification: {self.status} ({self.message})" if self.message
@@ -167,6 +172,84 @@ def _to_omega(values, units, scaling, omega_range) -> np.ndarray:
             raise ValueError(f"Omega = {x:g} lies outside the model's range [{lo:g}, {hi:g}] "
                              f"(omega_range){hint}")
     return v
+
+
+def _parse_amplitude(amplitude, units, scaling, omega_range):
+    if isinstance(amplitude, str | bytes):
+        raise TypeError(f"amplitude must be a sequence of (Omega, amplitude) pairs, got "
+                        f"{amplitude!r}")
+    pairs = list(amplitude)
+    if not pairs:
+        raise ValueError("the amplitude curve is empty: give (Omega, amplitude) pairs")
+    for item in pairs:
+        if isinstance(item, str | bytes) or not hasattr(item, "__len__") or len(item) != 2:
+            raise ValueError(f"an amplitude measurement must be an (Omega, amplitude) pair, got "
+                             f"{item!r}")
+    arr = np.asarray(pairs, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"the amplitude curve has a non-finite value: {pairs!r}")
+    bad = np.flatnonzero(np.diff(arr[:, 0]) <= 0)
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"a run-up amplitude curve must be strictly increasing in speed: "
+                         f"{arr[i + 1, 0]:g} follows {arr[i, 0]:g}")
+    if np.any(arr[:, 1] <= 0):
+        raise ValueError(f"amplitude {float(arr[arr[:, 1] <= 0][0, 1]):g} must be > 0 (half the "
+                         f"peak-to-peak of y1)")
+    return _to_omega(arr[:, 0], units, scaling, omega_range), arr[:, 1].copy()
+
+
+#: periods of transient at each speed of a model run-up
+RUNUP_TRANSIENT = 150
+
+
+class _RunUp:
+    """Half peak-to-peak of y1 of the quasi-static run-up at the measured speeds."""
+
+    def __init__(self, model, names, omegas):
+        self.model, self.names, self.omegas = model, names, np.asarray(omegas, dtype=float)
+        self.cache: dict = {}
+
+    @staticmethod
+    def _amp(model, y, w) -> float:
+        ev = GearProblem(model, "Omega").evaluate(y, w, jacobian=False, details=True)
+        if not ev.ok:
+            raise EventSolveError(f"the map failed at Omega = {w:g}: {ev.message}")
+        return 0.5 * (ev.y1_max - ev.y1_min)
+
+    def __call__(self, theta):
+        key = tuple(np.asarray(theta, dtype=float).tolist())
+        hit = self.cache.get(key)
+        if hit is not None:
+            return hit
+        values = dict(zip(self.names, key, strict=True))
+        model = self.model.replace(**values)
+        y = np.array(model.replace(Omega=float(self.omegas[0])).static_equilibrium)
+        vals, rows = [], []
+        for w in self.omegas:
+            mw = model.replace(Omega=float(w))
+            y = strobe(mw, y, periods=RUNUP_TRANSIENT).y
+            orb = shoot(mw, y)
+            if not (orb.converged and orb.stable):
+                raise EventSolveError(f"the run-up at {values} has no stable period-1 orbit at "
+                                      f"Omega = {w:g} ({orb.message or 'unstable'})")
+            y = orb.y0
+            jac = GearProblem(mw, "Omega").evaluate(y, float(w), details=False).jac
+            row = []
+            for p in self.names:
+                v = float(values[p])
+                dy = -np.linalg.solve(jac - np.eye(2), GearProblem(mw, p).dG_dmu(y, v))
+                h = 1e-6 * max(1.0, abs(v))
+                up = self._amp(mw.replace(**{p: v + h}), y + h * dy, float(w))
+                dn = self._amp(mw.replace(**{p: v - h}), y - h * dy, float(w))
+                row.append((up - dn) / (2 * h))
+            vals.append(self._amp(mw, y, float(w)))
+            rows.append(row)
+        out = (np.array(vals), np.array(rows).reshape(len(self.omegas), len(self.names)))
+        if len(self.cache) > 64:
+            self.cache.clear()
+        self.cache[key] = out
+        return out
 
 
 def _reference_branch(model: GearModel, omega_range):
@@ -277,9 +360,9 @@ class _Forward:
             return math.nan
 
 
-def identify(model, jumps=None, *, params=("b", "chi"), sigma=None,
-             rel_sigma=None, units: str = "Omega", scaling=None, omega_range=(0.2, 2.0),
-             max_nfev: int = 50) -> Identification:
+def identify(model, jumps=None, *, amplitude=None, params=("b", "chi"), sigma=None,
+             rel_sigma=None, amplitude_sigma=None, units: str = "Omega", scaling=None,
+             omega_range=(0.2, 2.0), max_nfev: int = 50) -> Identification:
     """Estimate ``params`` of ``model`` from measured jump speeds of up and down sweeps.
 
     model : the ``GearModel`` with every parameter known except ``params``, whose values are
@@ -287,9 +370,18 @@ def identify(model, jumps=None, *, params=("b", "chi"), sigma=None,
     jumps : ``{"up": [...], "down": [...]}`` or a sequence of ``(direction, speed)`` pairs: the
         speeds where the response jumps in an up (run-up) or down (run-down) sweep.  Each is
         matched to the nearest fold of its direction of the period-1 branch at the guess.
+    amplitude : a measured run-up amplitude curve, ``(Omega, amplitude)`` pairs with Omega
+        strictly increasing; amplitude = half the peak-to-peak of y1 over one period.  The model
+        response is a quasi-static run-up: from the static equilibrium at the first speed, at
+        each speed a transient of ``RUNUP_TRANSIENT`` periods from the previous state, then the
+        period-1 orbit by shooting (it must be a stable period-1 orbit); its parameter
+        derivatives by the implicit function theorem on ``P(y) = y``.  Jumps and amplitudes
+        may be given together (one residual vector).
     params : the names to estimate (of ``b``, ``chi``, ``zeta``, ``Wm``, ``We``, ...).
     sigma : measurement standard deviation(s) in Omega (scalar or one per jump); rel_sigma :
-        the same relative to each measurement; neither: estimated from the residuals.
+        the same relative to each measurement (jumps and amplitudes); amplitude_sigma : of the
+        amplitudes (absolute; default rel_sigma x amplitude); none: one common sigma estimated
+        from the residuals.
     units : ``"Omega"`` (dimensionless) or ``"rpm"`` (pinion speed; ``scaling`` is then a
         ``geardyn.gears.Scaling``, e.g. ``OperatingPoint(...).scaling(pair)``).
     omega_range : the admissible Omega interval: measurements outside it are an error; the
@@ -302,8 +394,9 @@ def identify(model, jumps=None, *, params=("b", "chi"), sigma=None,
     if not isinstance(model, GearModel):
         raise TypeError(f"model must be a geardyn.GearModel (the initial guess), got "
                         f"{type(model).__name__}")
-    if jumps is None:
-        raise ValueError("give the measurements: jumps (the jump speeds of up and down sweeps)")
+    if jumps is None and amplitude is None:
+        raise ValueError("give the measurements: jumps (the jump speeds of up and down sweeps) "
+                         "or amplitude (a run-up amplitude curve)")
     names = _check_params(params, model, "Omega")
     for p in names:
         if p not in BOUNDS:
@@ -316,13 +409,18 @@ def identify(model, jumps=None, *, params=("b", "chi"), sigma=None,
             from None
     if not 0 < lo < hi:
         raise ValueError(f"omega_range must satisfy 0 < lo < hi, got {omega_range!r}")
-    items = _parse_jumps(jumps)
+    items = _parse_jumps(jumps) if jumps is not None else []
     omega = _to_omega([v for _, v in items], units, scaling, (lo, hi))
     directions = [d for d, _ in items]
+    curve = _parse_amplitude(amplitude, units, scaling, (lo, hi)) if amplitude is not None \
+        else None
     m, n = len(items), len(names)
 
     if sigma is not None and rel_sigma is not None:
         raise ValueError("give sigma or rel_sigma, not both")
+    if sigma is not None and not items:
+        raise ValueError("sigma is the jumps' measurement error; for amplitudes give "
+                         "amplitude_sigma (or rel_sigma)")
     if sigma is not None:
         s = np.broadcast_to(np.asarray(sigma, dtype=float), (m,)).copy() if np.ndim(sigma) == 0 \
             else np.asarray(sigma, dtype=float)
@@ -339,17 +437,36 @@ def identify(model, jumps=None, *, params=("b", "chi"), sigma=None,
         given = sigma if sigma is not None else rel_sigma
         raise ValueError(f"sigma must be finite and > 0, got {given!r}")
     known = sigma is not None or rel_sigma is not None
+    if curve is not None:
+        ma = len(curve[0])
+        if amplitude_sigma is not None:
+            sa = np.broadcast_to(np.asarray(amplitude_sigma, dtype=float), (ma,)).copy()
+        elif rel_sigma is not None:
+            sa = float(rel_sigma) * curve[1]
+        else:
+            sa = np.ones(ma)
+        if not np.all(np.isfinite(sa) & (sa > 0)):
+            raise ValueError(f"amplitude_sigma must be finite and > 0, got {amplitude_sigma!r}")
+        if (amplitude_sigma is not None) != known and items:
+            raise ValueError("give the errors of both jumps and amplitudes (sigma or rel_sigma, "
+                             "and amplitude_sigma), or of neither")
+        known = known or amplitude_sigma is not None
+        s = np.concatenate([s, sa])
+        obs = np.concatenate([omega, curve[1]])
+    else:
+        obs = omega
 
+    theta0 = np.array([float(getattr(model, p)) for p in names])
+    runup = _RunUp(model, names, curve[0]) if curve is not None else None
     # the reference branch needs to reach just beyond the highest jump (its folds lie below)
-    branch = _reference_branch(model, (lo, min(hi, REACH * float(np.max(omega)))))
-    events = jump_events(branch)
+    events = (jump_events(_reference_branch(model, (lo, min(hi, REACH * float(np.max(omega))))))
+              if items else {"up": [], "down": []})
     for d, w in zip(directions, omega, strict=True):
         if not events[d]:
             raise ValueError(f"the model at the initial guess has no {d!r} jump (no fold with a "
                              f"stable side {'below' if d == 'up' else 'above'} it) in Omega "
                              f"[{lo:g}, {hi:g}]; the {d} jump at Omega = {w:g} cannot be matched")
     cands = [(d, sp) for d in ("up", "down") if d in directions for sp in events[d]]
-    theta0 = np.array([float(getattr(model, p)) for p in names])
     fwd = _Forward([sp for _, sp in cands], names, theta0)
 
     def match(theta) -> tuple:
@@ -364,6 +481,15 @@ def identify(model, jumps=None, *, params=("b", "chi"), sigma=None,
             out.append(min(ks, key=lambda k, w=w: abs(pred[k] - w)))
         return tuple(out)
 
+    def forward(th, index):
+        """Model values and derivatives of all measurements (jumps, then amplitudes)."""
+        vals, rows = fwd(th, index) if index else (np.empty(0), np.empty((0, n)))
+        if runup is not None:
+            va, ra = runup(th)
+            vals, rows = np.concatenate([vals, va]), np.vstack([rows, ra])
+        return vals, rows
+
+    m = len(obs)
     lb = np.array([BOUNDS[p][0] for p in names])
     ub = np.array([BOUNDS[p][1] for p in names])
     theta = np.clip(theta0, lb, ub)
@@ -373,14 +499,14 @@ def identify(model, jumps=None, *, params=("b", "chi"), sigma=None,
     for _ in range(5):
         def fun(th, index=index):
             try:
-                vals, _ = fwd(th, index)
+                vals, _ = forward(th, index)
             except EventSolveError:
                 return np.full(m, 1e3)
-            return (vals - omega) / s
+            return (vals - obs) / s
 
         def jac(th, index=index):
             try:
-                _, rows = fwd(th, index)
+                _, rows = forward(th, index)
             except EventSolveError:
                 return np.zeros((m, n))
             return rows / s[:, None]
@@ -396,13 +522,13 @@ def identify(model, jumps=None, *, params=("b", "chi"), sigma=None,
         index = new
     status, message = "ok", ""
     try:
-        vals, rows = fwd(theta, index)
+        vals, rows = forward(theta, index)
     except EventSolveError as exc:
         vals, rows = np.full(m, math.nan), np.full((m, n), math.nan)
         status, message = "forward_failed", f"the model events could not be solved: {exc}"
-    r = (vals - omega) / s
+    r = (vals - obs) / s
     jw = rows / s[:, None]
-    n_events = len(set(index))
+    n_events = len(set(index)) + (0 if curve is None else len(curve[0]))
     dof = m - n
     sv = np.linalg.svd(jw, compute_uv=False) if np.all(np.isfinite(jw)) else np.full(n, np.nan)
     full_sv = np.concatenate([sv, np.zeros(max(0, n - len(sv)))])
@@ -419,8 +545,8 @@ def identify(model, jumps=None, *, params=("b", "chi"), sigma=None,
             combo = ", ".join(sorted(inf_params))
             status = "not_separable"
             message = (f"the data cannot separate the parameters: {m} measurement"
-                       f"{'s' if m != 1 else ''} of {n_events} distinct event"
-                       f"{'s' if n_events != 1 else ''} for {n} parameters "
+                       f"{'s' if m != 1 else ''} of {n_events} distinct quantit"
+                       f"{'ies' if n_events != 1 else 'y'} for {n} parameters "
                        f"({', '.join(names)}); not determined: {combo} (rank "
                        f"{int(np.sum(full_sv > RANK_TOL * full_sv[0]))} < {n})")
         elif cond > COND_LIMIT:
@@ -454,8 +580,10 @@ def identify(model, jumps=None, *, params=("b", "chi"), sigma=None,
           for k, p in enumerate(names)}
     matches = [Match(d, float(w), cands[index[i]][1].name, float(vals[i]), float(s[i]))
                for i, (d, w) in enumerate(zip(directions, omega, strict=True))]
+    amp_pred = vals[len(items):] if curve is not None else np.empty(0)
     identifiable = status in ("ok", "no_variance")
     return Identification(names, est, {p: float(se[k]) for k, p in enumerate(names)}, ci, cov,
                           corr, status, identifiable, message, matches, r, dof, sigma_source,
                           full_sv, cond, nfev,
-                          {p: float(theta0[k]) for k, p in enumerate(names)})
+                          {p: float(theta0[k]) for k, p in enumerate(names)},
+                          np.asarray(amp_pred, dtype=float))
