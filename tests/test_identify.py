@@ -197,3 +197,16 @@ def test_runup_bad_input(true_runup):
         geardyn.identify(m, amplitude=[(0.6, -0.1)])
     with pytest.raises(ValueError, match="pair"):
         geardyn.identify(m, amplitude=[0.6, 0.7])
+    with pytest.raises(ValueError, match="amplitude_sigma must be one number or one per"):
+        geardyn.identify(m, amplitude=true_runup, amplitude_sigma=[0.1, 0.2])
+    with pytest.raises(ValueError, match="errors of both jumps and amplitudes"):
+        geardyn.identify(m, {"up": [0.69]}, amplitude=true_runup, sigma=0.01)
+
+
+def test_jumps_and_runup_together(true_jumps, true_runup):
+    res = geardyn.identify(_guess_model(), true_jumps, amplitude=true_runup, rel_sigma=0.01,
+                           omega_range=RANGE)
+    assert res.status == "ok", res.message
+    assert res.estimate["b"] == pytest.approx(TRUE["b"], abs=1e-5)
+    assert res.estimate["chi"] == pytest.approx(TRUE["chi"], abs=1e-5)
+    assert res.amplitude_predicted.shape == (len(true_runup),)

@@ -440,17 +440,22 @@ def identify(model, jumps=None, *, amplitude=None, params=("b", "chi"), sigma=No
     if curve is not None:
         ma = len(curve[0])
         if amplitude_sigma is not None:
-            sa = np.broadcast_to(np.asarray(amplitude_sigma, dtype=float), (ma,)).copy()
+            sa = np.asarray(amplitude_sigma, dtype=float)
+            sa = np.full(ma, float(sa)) if sa.ndim == 0 else sa
+            if sa.shape != (ma,):
+                raise ValueError(f"amplitude_sigma must be one number or one per amplitude "
+                                 f"({ma}), got shape {sa.shape}")
         elif rel_sigma is not None:
             sa = float(rel_sigma) * curve[1]
         else:
             sa = np.ones(ma)
         if not np.all(np.isfinite(sa) & (sa > 0)):
             raise ValueError(f"amplitude_sigma must be finite and > 0, got {amplitude_sigma!r}")
-        if (amplitude_sigma is not None) != known and items:
+        amp_known = amplitude_sigma is not None or rel_sigma is not None
+        if items and amp_known != known:
             raise ValueError("give the errors of both jumps and amplitudes (sigma or rel_sigma, "
                              "and amplitude_sigma), or of neither")
-        known = known or amplitude_sigma is not None
+        known = known or amp_known
         s = np.concatenate([s, sa])
         obs = np.concatenate([omega, curve[1]])
     else:
