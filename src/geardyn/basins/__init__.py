@@ -25,8 +25,11 @@ from .mappers import AttractorMapper, RecurrenceMapper, SCMMapper, make_mapper
 from .measures import UncertaintyResult, basin_entropy, fractions, uncertainty_exponent
 from .result import BasinResult
 from .saddles import Saddle, find_saddles
+from .slice import SliceBasins, slice_basins
 
 __all__ = [
+    "SliceBasins",
+    "slice_basins",
     "DEFAULT_WINDOW",
     "DIVERGED",
     "SINK",

@@ -64,7 +64,9 @@ def basins(model: GearModel, window=DEFAULT_WINDOW, resolution=(200, 200), metho
 
     Parameters
     ----------
-    model : the ``GearModel``.
+    model : the ``GearModel``; any other ``PiecewiseLinearModel`` is labelled on a 2-D slice by
+        ``geardyn.basins.slice_basins`` (``mapper_options`` go there: ``axes``, ``fixed``,
+        ``transient``, ``record``, ``max_periods``, ``tol``) and gives a ``SliceBasins``.
     window : ``((y1_min, y1_max), (y2_min, y2_max))`` on the section tau = 0.
     resolution : ``(n1, n2)`` cells (an int for a square grid), each >= 2; grids that would
         not fit in memory are refused before anything is allocated.
@@ -84,6 +86,10 @@ def basins(model: GearModel, window=DEFAULT_WINDOW, resolution=(200, 200), metho
         parameter value's attractors); ``registry`` shares attractors between calls.
     entropy_box : box side (cells) of the basin entropy.
     """
+    if not isinstance(model, GearModel):
+        from .slice import slice_basins  # slice_basins uses this package's grid checks
+
+        return slice_basins(model, window, resolution, **(mapper_options or {}))
     _checks.require_model(model)
     method = check_method(method)
     window = check_window(window)
