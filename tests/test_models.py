@@ -5,6 +5,7 @@ model descriptions."""
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -291,3 +292,52 @@ def test_resources_are_checked_for_any_model():
         geardyn.lyapunov_spectrum(TwoClearance(), [0.0, 0.0, 0.0, 0.0], periods=10**12)
     with pytest.raises(ValueError, match="max_memory"):
         geardyn.simulate(OneSidedStop(), [0.0, 0.0], 10**6, samples_per_period=8192)
+
+
+# -- the optimised generic kernels against stored outputs of the plain ones ----------------------
+#: outputs of the generic flow as committed in 39a8a45..501d8ce (before the workspace / surface
+#: table rewrite of kernels/pwl/flow.py), written by ``python tests/test_models.py``
+STORED_FLOW = Path(__file__).parent / "data" / "pwl_flow_outputs.npz"
+STORED_MODELS = ("gear_seed", "multi_harmonic_gear", "one_sided_stop", "impact_pair",
+                 "two_clearance")
+
+
+def _flow_outputs(model, y0):
+    """Batch map over 2 periods with monodromies and statistics, and the event logs (kind,
+    surface, tau, state) of 8 single trajectories over 2 periods."""
+    res = strobe_flow(model, y0, 2, monodromy=True, record=2)
+    st = np.concatenate([res.stats.crossings.reshape(len(y0), -1), res.stats.s_min,
+                         res.stats.s_max, res.stats.grazing, res.stats.status[:, None]], axis=1)
+    logs = np.concatenate([orbit_flow(model, y, 2)[3] for y in y0[:8]])
+    return {"y": res.y, "poincare": res.poincare, "monodromy": res.monodromy, "stats": st,
+            "logs": logs}
+
+
+def _stored_states(name):
+    model, y0 = MODELS[name]
+    rng = np.random.default_rng(sum(map(ord, name)))
+    return model, np.asarray(y0) + rng.uniform(-0.6, 0.6, size=(200, model.dimension))
+
+
+@pytest.mark.parametrize("name", STORED_MODELS)
+def test_generic_flow_equals_stored_outputs(name):
+    """200 random states of every shipped model (single-, multi-surface, impacts, sticking,
+    undeclared regions): states, monodromies, statistics and event logs as the generic kernels
+    gave them before their optimisation, to 1e-13 (they are in fact bitwise equal)."""
+    model, y0 = _stored_states(name)
+    got = _flow_outputs(model, y0)
+    with np.load(STORED_FLOW) as stored:
+        for key, value in got.items():
+            want = stored[f"{name}/{key}"]
+            assert value.shape == want.shape, key
+            scale = np.maximum(1.0, np.abs(np.nan_to_num(want, posinf=0.0, neginf=0.0)))
+            diff = np.abs(value - want) / scale
+            assert np.array_equal(np.isnan(value), np.isnan(want)), key
+            assert np.nanmax(diff, initial=0.0) <= 1e-13, key
+
+
+if __name__ == "__main__":  # rewrite the stored outputs (only for a deliberate change of results)
+    STORED_FLOW.parent.mkdir(exist_ok=True)
+    outputs = {name: _flow_outputs(*_stored_states(name)) for name in STORED_MODELS}
+    np.savez_compressed(STORED_FLOW, **{f"{name}/{key}": value for name, out in outputs.items()
+                                        for key, value in out.items()})

@@ -17,7 +17,12 @@ import numpy as np
 
 from . import _checks, limits
 from .kernels.pwl import flow as K
-from .kernels.pwl.tables import build_rates, build_tables
+from .kernels.pwl.tables import (
+    build_rates,
+    build_surface_tables,
+    build_tables,
+    surface_normal_classes,
+)
 from .models.base import Description, PiecewiseLinearModel
 
 #: largest grid step (in tau: keeps crossing detection local), fewest steps per period, Taylor
@@ -98,9 +103,12 @@ def flow_tables(model: PiecewiseLinearModel, n_steps: int | None = None) -> Flow
                          "are not finite (coefficients or Omega too large)")
     rates = build_rates(harm, desc.normals, desc.Omega, n)
     signs_all = np.ascontiguousarray(desc.signs[desc.stick_of[:, 2]])
+    normals = np.ascontiguousarray(desc.normals)
+    first, unique = surface_normal_classes(normals)
+    stab = build_surface_tables(coef, normals, first, unique)
     P = (coef, endmap, rates, desc.normals, desc.offsets, desc.lookup, signs_all, harm,
          desc.resets, desc.reset_velocity, desc.sticking, desc.stick_of,
-         np.array([h, desc.Omega]))
+         np.array([h, desc.Omega]), stab, first, unique)
     return FlowTables(model, desc, P, n, degree, float(tail))
 
 

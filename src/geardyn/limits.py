@@ -218,14 +218,15 @@ def propagator_bytes(n_steps: int, degree: int = _FIRST_DEGREE) -> int:
 def table_bytes(model, n_steps: int) -> int:
     """Bytes of ``model``'s propagator tables on ``n_steps`` steps per period: the gear pair's
     (``propagator_bytes``), or for any model R regions x (degree + 2) x d x (d + 1) floats per
-    step plus the surface rates (``geardyn.kernels.pwl.tables``)."""
+    step plus the surface rates and the surface tables, at most m x (degree + 1) x (d + 1)
+    (``geardyn.kernels.pwl.tables``)."""
     from .model import GearModel
 
     if isinstance(model, GearModel):
         return propagator_bytes(n_steps)
     desc = model.description
     regions, d, m = desc.harmonics.shape[0], desc.d, desc.n_surfaces
-    return int(n_steps) * regions * (d + 1) * (d * (_FIRST_DEGREE + 2) + m) * _F8
+    return int(n_steps) * regions * (d + 1) * (d + m) * (_FIRST_DEGREE + 2) * _F8
 
 
 def steps_per_period(model, n_steps: int | None = None) -> int:

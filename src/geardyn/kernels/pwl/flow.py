@@ -1,9 +1,9 @@
 """The exact flow of a forced piecewise-linear model: steps, events, periods, batches.
 
-Kernel tuple ``P`` (built by ``geardyn.flow.kernel_tuple``)::
+Kernel tuple ``P`` (built by ``geardyn.flow.flow_tables``)::
 
     P = (coef, endmap, rates, normals, offsets, lookup, signs, harm, resets, rvel,
-         stick_map, stick_of, hw)
+         stick_map, stick_of, hw, stab, first, unique)
 
 ``coef``/``endmap`` are the step propagators of every region (``tables.build_tables``), ``rates``
 the surface rates at the grid points, ``normals`` (m, d) / ``offsets`` (m,) the surfaces
@@ -13,7 +13,10 @@ vectors (sticking regions carry their base region's); ``harm`` the fields' harmo
 -1 where none; ``rvel`` (m,) the velocity coordinate ``n_i . x'``; ``stick_map`` (m, 2, R_free)
 the sticking region entered from a base region (-1: no sticking); ``stick_of`` (R, 3) for each
 region (surface, column, base region) of its stop, surface -1 for a free region; ``hw`` = (h,
-Omega).
+Omega); ``stab`` (n_steps, R, U, nc, d + 1) the theta-polynomials of ``n . x`` for the U distinct
+normals (``tables.build_surface_tables``), ``first`` / ``unique`` (m,) for each surface the first
+surface with the same normal and the index of its normal among the distinct ones
+(``tables.surface_normal_classes``).
 
 A step that stays in its region, keeps the sign of every surface rate ``n_i . x'`` and whose
 cubic Hermite interpolant of ``n_i . x`` hides no pair of turning points is one exact affine
@@ -32,6 +35,16 @@ pressing into the stop) is below ``CHATTER_TIME``: the state then sticks on the 
 constrained region whose stop position and normal velocity stay fixed) until the normal
 acceleration of the free field, ``a(tau)``, turns away from the stop; that release time is a
 root of ``a`` located by bracketing on 8 sub-intervals per step and the Illinois method.
+
+Cost.  A resolved step allocates nothing: every scratch array lives in the trajectory's workspace
+(``make_workspace``, allocated once per trajectory by the batch and orbit kernels;
+``resolve_step`` / ``run_period`` are the same kernels with a fresh workspace).  The surface
+polynomials come from the precomputed surface tables (one small dot product per coefficient and
+distinct normal; surfaces with the same normal, such as ``y = +-b``, share every coefficient but
+the constant one and their turning-point roots), their values at theta = 1 are computed once per
+polynomial, and the state at a turning point is evaluated only when the event log has room.
+These change no arithmetic: results are bitwise those of the plain formulation
+(``tests/test_models.py::test_generic_flow_equals_stored_outputs``).
 """
 
 import math
@@ -147,16 +160,18 @@ def field_value(harm, r, omega, tau, x, out):
 
 @njit(cache=True)
 def affine_at(coef, k, r, th, out):
-    """``out`` (d, d + 1) = ``[Phi_r(th) | c_r(th)]`` of step ``k``."""
+    """``out`` (d, d + 1) = ``[Phi_r(th) | c_r(th)]`` of step ``k`` (Horner in ``th``, all
+    entries at once)."""
     nc = coef.shape[2]
     d = coef.shape[3]
     D = d + 1
     for i in range(d):
         for j in range(D):
-            acc = 0.0
-            for n in range(nc - 1, -1, -1):
-                acc = acc * th + coef[k, r, n, i, j]
-            out[i, j] = acc
+            out[i, j] = 0.0
+    for n in range(nc - 1, -1, -1):
+        for i in range(d):
+            for j in range(D):
+                out[i, j] = out[i, j] * th + coef[k, r, n, i, j]
 
 
 @njit(cache=True)
@@ -203,42 +218,76 @@ def solve_in_place(a, b):
 
 # -- polynomials of the surface functions ---------------------------------------------------------
 @njit(cache=True)
-def surface_coefs(coef, k, r, w, normals, offsets, sc):
-    """``sc[i, n]``: theta^n coefficient of ``s_i(theta) = n_i . x(theta) - c_i``."""
-    nc = coef.shape[2]
+def surface_coefs(stab, k, r, w, offsets, first, unique, sc, dsc, ends):
+    """``sc[i, n]``: theta^n coefficient of ``s_i(theta) = n_i . x(theta) - c_i`` from the
+    surface tables ``stab`` (``tables.build_surface_tables``); ``dsc[i, n]`` = (n + 1)
+    ``sc[i, n + 1]`` (the theta-derivative); ``ends[0, i]``, ``ends[1, i]``: value and
+    theta-derivative of ``s_i`` at theta = 1, ``ends[2, i]`` the offset-free constant term.  A
+    surface whose normal equals that of an earlier one (``first``) copies its coefficients and
+    differs only in the offset."""
+    nc = stab.shape[3]
     d = w.shape[0]
-    m = normals.shape[0]
+    m = offsets.shape[0]
     for i in range(m):
+        j0 = first[i]
+        if j0 < i:
+            for n in range(1, nc):
+                sc[i, n] = sc[j0, n]
+            for n in range(nc - 1):
+                dsc[i, n] = dsc[j0, n]
+            ends[2, i] = ends[2, j0]
+            sc[i, 0] = ends[2, i] - offsets[i]
+            continue
+        u = unique[i]
         for n in range(nc):
-            acc = 0.0
-            for p in range(d):
-                np_ = normals[i, p]
-                if np_ != 0.0:
-                    row = coef[k, r, n, p, d]
-                    for j in range(d):
-                        row += coef[k, r, n, p, j] * w[j]
-                    acc += np_ * row
-            sc[i, n] = acc
+            row = stab[k, r, u, n, d]
+            for j in range(d):
+                row += stab[k, r, u, n, j] * w[j]
+            sc[i, n] = row
+        ends[2, i] = sc[i, 0]
         sc[i, 0] -= offsets[i]
+        for n in range(nc - 1):
+            dsc[i, n] = sc[i, n + 1] * (n + 1)
+    # s_i and s_i' at theta = 1, all surfaces together (the same Horner steps as peval)
+    for i in range(m):
+        ends[0, i] = 0.0
+        ends[1, i] = 0.0
+    for j in range(nc - 1, -1, -1):
+        for i in range(m):
+            ends[1, i] = ends[1, i] + ends[0, i]
+            ends[0, i] = ends[0, i] + sc[i, j]
 
 
 @njit(cache=True)
-def peval(sc, i, q, t):
-    """Value and derivative at ``t`` of the q-th theta-derivative (q = 0 or 1) of ``s_i``."""
-    nc = sc.shape[1]
+def peval_all(sc, nc, t, fv, dv):
+    """``fv[i], dv[i]`` = value and derivative at ``t`` of every ``s_i`` (the same Horner steps
+    as ``peval``, interleaved over the surfaces)."""
+    m = sc.shape[0]
+    for i in range(m):
+        fv[i] = 0.0
+        dv[i] = 0.0
+    for j in range(nc - 1, -1, -1):
+        for i in range(m):
+            dv[i] = dv[i] * t + fv[i]
+            fv[i] = fv[i] * t + sc[i, j]
+
+
+@njit(cache=True)
+def peval(a, i, n, t):
+    """Value and derivative at ``t`` of the polynomial ``sum_{j < n} a[i, j] t^j`` (Horner)."""
     v = 0.0
     dv = 0.0
-    for j in range(nc - 1 - q, -1, -1):
-        b = sc[i, j + q] * (j + 1 if q == 1 else 1)
+    for j in range(n - 1, -1, -1):
         dv = dv * t + v
-        v = v * t + b
+        v = v * t + a[i, j]
     return v, dv
 
 
 @njit(cache=True)
-def proot(sc, i, q, ta, tb, fa, fb):
-    """Root in [ta, tb] of the q-th derivative of ``s_i`` given bracketing values ``fa``, ``fb``
-    of opposite signs: Newton from the secant estimate, safeguarded by bisection."""
+def proot(a, i, n, ta, tb, fa, fb):
+    """Root in [ta, tb] of the polynomial ``sum_{j < n} a[i, j] t^j`` given bracketing values
+    ``fa``, ``fb`` of opposite signs: Newton from the secant estimate, safeguarded by
+    bisection."""
     if fb == 0.0:
         return tb
     lo = ta
@@ -246,7 +295,7 @@ def proot(sc, i, q, ta, tb, fa, fb):
     flo = fa
     t = ta + (tb - ta) * fa / (fa - fb)
     for _ in range(80):
-        f, df = peval(sc, i, q, t)
+        f, df = peval(a, i, n, t)
         if f == 0.0:
             return t
         if (f < 0.0) == (flo < 0.0):
@@ -370,13 +419,45 @@ def log_event(st, log, m, tau, kind, surface, rate, x):
     st[st_nlog(m)] = n + 1
 
 
+# -- scratch space of one trajectory --------------------------------------------------------------
+@njit(cache=True)
+def make_workspace(P, d):
+    """Scratch arrays of one trajectory for ``resolve_step_ws`` and ``run_period_ws``, allocated
+    once per trajectory (resolving a step allocates nothing):
+
+    ``(w, jw, sc, dsc, phi, phin, xm, xp, fm, fp, salt, tmp, lu, rhs, sv, pa, xn, jt, pv,
+    no_trace)``: the virtual state and its state-transition matrix, the surface polynomials and
+    their derivatives (m, nc), affine maps, states and fields at an event, saltation and
+    elimination scratch; ``sv`` (8, m) holds per surface the theta of its last turning point,
+    its crossing candidate, ``s_i`` and ``s_i'`` at theta = 1, its offset-free constant term and
+    the (start, root, method) of its turning-point search in the current event iteration;
+    ``pa`` (2, m) the surface values and derivatives at the current theta; ``pv`` (4, m) the
+    surface values and rates at the current and next grid point in ``run_period_ws``;
+    ``no_trace`` an empty trace."""
+    m = P[3].shape[0]
+    nc = P[0].shape[2]
+    return (np.empty(d), np.empty((d, d)), np.empty((m, nc)), np.empty((m, nc)),
+            np.empty((d, d + 1)), np.empty((d, d + 1)), np.empty(d), np.empty(d), np.empty(d),
+            np.empty(d), np.empty((d, d)), np.empty((d, d)), np.empty((d, d)), np.empty((d, 1)),
+            np.empty((8, m)), np.empty((2, m)), np.empty(d), np.empty((d, d)), np.empty((4, m)),
+            np.empty((0, d)))
+
+
 # -- one step with events -------------------------------------------------------------------------
 @njit(cache=True)
 def resolve_step(P, k, x, r, jac, want_stm, st, log, tau0):
+    """``resolve_step_ws`` with a fresh workspace."""
+    return resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0,
+                           make_workspace(P, x.shape[0]))
+
+
+@njit(cache=True, inline="always")
+def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
     """Advance ``x`` (in place) exactly over grid step ``k`` from region ``r`` through every
     turning point, crossing, impact, sticking and release (see the module docstring); ``jac`` is
-    left-multiplied by the step's state-transition matrix when ``want_stm``.  Returns the region
-    at the step end, or -1 (event overflow) / -3 (an undeclared region was reached)."""
+    left-multiplied by the step's state-transition matrix when ``want_stm``; ``W`` is the
+    trajectory's workspace (``make_workspace``).  Returns the region at the step end, or -1
+    (event overflow) / -3 (an undeclared region was reached)."""
     coef = P[0]
     endmap = P[1]
     normals = P[3]
@@ -393,21 +474,35 @@ def resolve_step(P, k, x, r, jac, want_stm, st, log, tau0):
     d = x.shape[0]
     m = normals.shape[0]
     nc = coef.shape[2]
-    w = x.copy()
-    jw = jac.copy()
-    sc = np.empty((m, nc))
-    phi = np.empty((d, d + 1))
-    phin = np.empty((d, d + 1))
-    xm = np.empty(d)
-    xp = np.empty(d)
-    fm = np.empty(d)
-    fp = np.empty(d)
-    salt = np.empty((d, d))
-    tmp = np.empty((d, d))
-    rhs = np.empty((d, 1))
-    last_tp = np.full(m, -1.0)
-    cross_t = np.empty(m)
-    surface_coefs(coef, k, r, w, normals, offsets, sc)
+    w = W[0]
+    jw = W[1]
+    sc = W[2]
+    dsc = W[3]
+    phi = W[4]
+    phin = W[5]
+    xm = W[6]
+    xp = W[7]
+    fm = W[8]
+    fp = W[9]
+    salt = W[10]
+    tmp = W[11]
+    lu = W[12]
+    rhs = W[13]
+    sv = W[14]
+    twin = P[14]
+    logging = log.shape[0] > 0
+    for a in range(d):
+        w[a] = x[a]
+    if want_stm:
+        for a in range(d):
+            for b in range(d):
+                jw[a, b] = jac[a, b]
+    ends = sv[2:5]
+    pfa = W[15][0]
+    pda = W[15][1]
+    for i in range(m):
+        sv[0, i] = -1.0  # theta of the last turning point
+    surface_coefs(P[13], k, r, w, offsets, twin, P[15], sc, dsc, ends)
     tc = 0.0
     nev = 0
     while True:
@@ -418,37 +513,53 @@ def resolve_step(P, k, x, r, jac, want_stm, st, log, tau0):
         best_kind = -1
         best_i = -1
         stuck_on = stick_of[r, 0]
-        cross_t[:] = 2.0
+        peval_all(sc, nc, tc, pfa, pda)
+        for i in range(m):
+            sv[1, i] = 2.0
+            sv[7, i] = 0.0
         for i in range(m):
             if i == stuck_on:
                 continue
             sg = signs[r, i]
-            fa, da = peval(sc, i, 0, tc)
-            fb, db = peval(sc, i, 0, 1.0)
+            fa = pfa[i]
+            da = pda[i]
+            fb = sv[2, i]
+            db = sv[3, i]
+            ya = fa
             if outside(sg, fa):
                 fa = 1e-300 if sg > 0 else -1e-300
             # just after this surface's own turning point, look for the next one from slightly
             # later (the rate there has its new sign)
             ta = tc
-            if tc - last_tp[i] <= 1e-12:
+            method = 1.0
+            if tc - sv[0, i] <= 1e-12:
                 ta = tc + TURNING_GAP * (1.0 - tc)
-                da = peval(sc, i, 1, ta)[0]
+                da = peval(dsc, i, nc - 1, ta)[0]
+                method = 2.0
             t_tp = -1.0
             if (da > 0.0 and db < 0.0) or (da < 0.0 and db > 0.0):
-                t_tp = proot(sc, i, 1, ta, 1.0, da, db)
+                j = twin[i]
+                if j < i and sv[7, j] == method and sv[5, j] == ta:
+                    t_tp = sv[6, j]
+                else:
+                    t_tp = proot(dsc, i, nc - 1, ta, 1.0, da, db)
+                sv[5, i] = ta
+                sv[6, i] = t_tp
+                sv[7, i] = method
             elif da != 0.0:
-                ya = peval(sc, i, 0, ta)[0]
+                if method == 2.0:
+                    ya = peval(sc, i, nc, ta)[0]
                 tv = hermite_vertex(ya, da, fb, db, 1.0 - ta)
                 if tv > 0.0:
                     tv = ta + (1.0 - ta) * tv
-                    dv = peval(sc, i, 1, tv)[0]
+                    dv = peval(dsc, i, nc - 1, tv)[0]
                     if (dv < 0.0) != (da < 0.0):
-                        t_tp = proot(sc, i, 1, ta, tv, da, dv)
+                        t_tp = proot(dsc, i, nc - 1, ta, tv, da, dv)
             if t_tp >= 0.0:
-                ftp = peval(sc, i, 0, t_tp)[0]
+                ftp = peval(sc, i, nc, t_tp)[0]
                 if outside(sg, ftp):
-                    tcr = proot(sc, i, 0, tc, t_tp, fa, ftp)
-                    cross_t[i] = tcr
+                    tcr = proot(sc, i, nc, tc, t_tp, fa, ftp)
+                    sv[1, i] = tcr
                     if tcr < best_t:
                         best_t = tcr
                         best_kind = EV_CROSSING
@@ -458,8 +569,8 @@ def resolve_step(P, k, x, r, jac, want_stm, st, log, tau0):
                     best_kind = EV_TURNING
                     best_i = i
             elif outside(sg, fb):
-                tcr = proot(sc, i, 0, tc, 1.0, fa, fb)
-                cross_t[i] = tcr
+                tcr = proot(sc, i, nc, tc, 1.0, fa, fb)
+                sv[1, i] = tcr
                 if tcr < best_t:
                     best_t = tcr
                     best_kind = EV_CROSSING
@@ -474,14 +585,16 @@ def resolve_step(P, k, x, r, jac, want_stm, st, log, tau0):
             break
         t = best_t
         tau = tau0 + t * h
+        room = logging and int(st[st_nlog(m)]) < log.shape[0]
         if best_kind == EV_TURNING:
-            affine_at(coef, k, r, t, phi)
-            apply_affine(phi, w, xm)
+            if room:  # the state is needed for the log only
+                affine_at(coef, k, r, t, phi)
+                apply_affine(phi, w, xm)
             # the turning point is one of every surface parallel to this one (e.g. y1 = +-b)
             for j in range(m):
                 if j != best_i and (j == stuck_on or not parallel(normals, best_i, j)):
                     continue
-                f = peval(sc, j, 0, t)[0]
+                f = peval(sc, j, nc, t)[0]
                 if abs(f) < abs(st[st_graze(m, j)]):
                     st[st_graze(m, j)] = f
                 if f < st[st_smin(m, j)]:
@@ -489,7 +602,7 @@ def resolve_step(P, k, x, r, jac, want_stm, st, log, tau0):
                 if f > st[st_smax(m, j)]:
                     st[st_smax(m, j)] = f
                 log_event(st, log, m, tau, EV_TURNING, j, 0.0, xm)
-                last_tp[j] = t
+                sv[0, j] = t
             tc = t
             continue
         # a crossing, impact or release: the state at t and the new region
@@ -508,7 +621,8 @@ def resolve_step(P, k, x, r, jac, want_stm, st, log, tau0):
         else:
             sg = signs[r, i]
             col = 0 if sg < 0 else 1
-            field_value(harm, r, omega, tau, xm, fm)
+            if want_stm:
+                field_value(harm, r, omega, tau, xm, fm)
             st[st_cross(i, -sg)] += 1.0
             e = resets[i, col]
             if e >= 0.0:
@@ -537,7 +651,7 @@ def resolve_step(P, k, x, r, jac, want_stm, st, log, tau0):
                     # simultaneous crossings (coincident surfaces, e.g. b = 0): take first the
                     # one that leads into a declared region
                     for j in range(m):
-                        if j != i and abs(cross_t[j] - t) <= 1e-12 and resets[j, 0] < 0.0 \
+                        if j != i and abs(sv[1, j] - t) <= 1e-12 and resets[j, 0] < 0.0 \
                                 and resets[j, 1] < 0.0 and lookup[flipped_code(signs, r, j)] >= 0:
                             i = j
                             sg = signs[r, i]
@@ -551,7 +665,8 @@ def resolve_step(P, k, x, r, jac, want_stm, st, log, tau0):
                     for a in range(d):
                         x[a] = xm[a]
                     return -3
-                log_event(st, log, m, tau, EV_CROSSING, i, peval(sc, i, 0, t)[1] / h, xm)
+                rate = peval(sc, i, nc, t)[1] / h if room else 0.0
+                log_event(st, log, m, tau, EV_CROSSING, i, rate, xm)
             if want_stm:
                 # S = R + (f+ - R f-) n^T / (n . f-)
                 field_value(harm, rn, omega, tau, xp, fp)
@@ -578,17 +693,21 @@ def resolve_step(P, k, x, r, jac, want_stm, st, log, tau0):
                     for c in range(d):
                         acc += salt[a, c] * tmp[c, b]
                     jw[a, b] = acc
-            lu = phin[:, :d].copy()
+            for a in range(d):
+                for b in range(d):
+                    lu[a, b] = phin[a, b]
             solve_in_place(lu, jw)
         for a in range(d):
             rhs[a, 0] = xp[a] - phin[a, d]
-        lu = phin[:, :d].copy()
+        for a in range(d):
+            for b in range(d):
+                lu[a, b] = phin[a, b]
         solve_in_place(lu, rhs)
         for a in range(d):
             w[a] = rhs[a, 0]
         r = rn
         tc = t
-        surface_coefs(coef, k, r, w, normals, offsets, sc)
+        surface_coefs(P[13], k, r, w, offsets, twin, P[15], sc, dsc, ends)
     # end of the step
     for a in range(d):
         acc = endmap[k, r, a, d]
@@ -627,9 +746,17 @@ def reset_stats(P, st, x):
 
 @njit(cache=True)
 def run_period(P, x, r, jac, want_stm, st, log, tau0, bound, trace):
+    """``run_period_ws`` with a fresh workspace."""
+    return run_period_ws(P, x, r, jac, want_stm, st, log, tau0, bound, trace,
+                         make_workspace(P, x.shape[0]))
+
+
+@njit(cache=True)
+def run_period_ws(P, x, r, jac, want_stm, st, log, tau0, bound, trace, W):
     """Advance ``x`` (in place) over one period from region ``r``; returns the end region or -1
     with the status in the statistics (divergence beyond ``bound``, event overflow, an
-    undeclared region).  When ``trace`` has n_steps rows the state after each step goes there."""
+    undeclared region).  When ``trace`` has n_steps rows the state after each step goes there.
+    ``W`` is the trajectory's workspace (``make_workspace``)."""
     endmap = P[1]
     rates = P[2]
     normals = P[3]
@@ -641,12 +768,13 @@ def run_period(P, x, r, jac, want_stm, st, log, tau0, bound, trace):
     d = x.shape[0]
     m = normals.shape[0]
     tracing = trace.shape[0] == n_steps
-    xn = np.empty(d)
-    s0 = np.empty(m)
-    v0 = np.empty(m)
-    s1 = np.empty(m)
-    v1 = np.empty(m)
-    jt = np.empty((d, d))
+    xn = W[16]
+    jt = W[17]
+    pv = W[18]
+    s0 = pv[0]
+    v0 = pv[1]
+    s1 = pv[2]
+    v1 = pv[3]
     for i in range(m):
         s0[i] = surface_value(normals, offsets, i, x)
         acc = rates[0, r, i, d]
@@ -693,7 +821,7 @@ def run_period(P, x, r, jac, want_stm, st, log, tau0, bound, trace):
                 elif s1[i] > st[st_smax(m, i)]:
                     st[st_smax(m, i)] = s1[i]
         else:
-            r = resolve_step(P, k, x, r, jac, want_stm, st, log, tau0 + k * h)
+            r = resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0 + k * h, W)
             if r < 0:
                 st[st_status(m)] = STATUS_EVENT_OVERFLOW if r == -1 else STATUS_FORBIDDEN
                 return -1
@@ -733,11 +861,12 @@ def orbit_map(P, y0, n_periods, want_stm, bound, log_capacity):
     log = np.zeros((max(log_capacity, 1), 4 + d))
     poincare = np.full((n_periods, d), np.nan)
     period = P[12][0] * P[1].shape[0]
+    W = make_workspace(P, d)
     r = start_region(P, x, st)
     for j in range(n_periods):
         if r < 0:
             break
-        r = run_period(P, x, r, jac, want_stm, st, log, j * period, bound, np.empty((0, d)))
+        r = run_period_ws(P, x, r, jac, want_stm, st, log, j * period, bound, W[19], W)
         if r < 0:
             break
         for a in range(d):
@@ -765,11 +894,12 @@ def strobe_batch(P, y0, n_periods, n_record, want_stm, bound):
         st = np.empty(ns)
         reset_stats(P, st, x)
         log = np.empty((0, 4 + d))
+        W = make_workspace(P, d)
         r = start_region(P, x, st)
         for j in range(n_periods):
             if r < 0:
                 break
-            r = run_period(P, x, r, jac, want_stm, st, log, 0.0, bound, np.empty((0, d)))
+            r = run_period_ws(P, x, r, jac, want_stm, st, log, 0.0, bound, W[19], W)
             if r < 0:
                 break
             if j >= first:
@@ -799,13 +929,14 @@ def sample_trajectory(P, y0, n_periods, bound, log_capacity):
     for a in range(d):
         states[0, a] = x[a]
     period = P[12][0] * n_steps
+    W = make_workspace(P, d)
     r = start_region(P, x, st)
     n_done = 0
     for j in range(n_periods):
         if r < 0:
             break
         trace = states[1 + j * n_steps: 1 + (j + 1) * n_steps]
-        r = run_period(P, x, r, jac, False, st, log, j * period, bound, trace)
+        r = run_period_ws(P, x, r, jac, False, st, log, j * period, bound, trace, W)
         if r < 0:
             for i in range(n_steps):
                 if np.isnan(trace[i, 0]):
@@ -828,18 +959,19 @@ def lyapunov_spectrum(P, y0, transient, periods, bound):
     log = np.empty((0, 4 + d))
     period = P[12][0] * P[1].shape[0]
     jac = np.eye(d)
+    W = make_workspace(P, d)
     r = start_region(P, x, st)
     for _ in range(transient):
         if r < 0:
             break
-        r = run_period(P, x, r, jac, False, st, log, 0.0, bound, np.empty((0, d)))
+        r = run_period_ws(P, x, r, jac, False, st, log, 0.0, bound, W[19], W)
     sums = np.zeros(d)
     q = np.eye(d)
     for _ in range(periods):
         if r < 0:
             break
         jac = q.copy()
-        r = run_period(P, x, r, jac, True, st, log, 0.0, bound, np.empty((0, d)))
+        r = run_period_ws(P, x, r, jac, True, st, log, 0.0, bound, W[19], W)
         if r < 0:
             break
         q, rr = np.linalg.qr(jac)

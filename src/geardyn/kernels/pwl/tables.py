@@ -119,3 +119,60 @@ def build_rates(harm, normals, omega, n_steps):
                                                     + s * harm[r, q, 1, p, j])
                     out[k, r, i, j] = acc
     return out
+
+
+
+@njit(cache=True)
+def surface_normal_classes(normals):
+    """``(first, unique)``: ``first[i]`` the first surface whose normal equals that of surface i
+    (i itself if none), ``unique[i]`` the index of that normal among the distinct normals."""
+    m = normals.shape[0]
+    d = normals.shape[1]
+    first = np.empty(m, np.int64)
+    unique = np.empty(m, np.int64)
+    n_u = 0
+    for i in range(m):
+        first[i] = i
+        for j in range(i):
+            same = True
+            for p in range(d):
+                if normals[i, p] != normals[j, p]:
+                    same = False
+                    break
+            if same:
+                first[i] = j
+                break
+        if first[i] == i:
+            unique[i] = n_u
+            n_u += 1
+        else:
+            unique[i] = unique[first[i]]
+    return first, unique
+
+
+@njit(cache=True)
+def build_surface_tables(coef, normals, first, unique):
+    """``stab[k, r, u, n] = sum_p n_p coef[k, r, n, p]`` (n_steps, R, U, nc, d + 1) for each
+    distinct normal u: the theta^n coefficient of ``n . x(theta)`` is ``stab[k, r, u, n] . (w,
+    1)``; zero components of the normal are skipped (a unit axis normal copies its row)."""
+    n_steps, R, nc, d, D = coef.shape
+    m = normals.shape[0]
+    U = 0
+    for i in range(m):
+        U = max(U, unique[i] + 1)
+    out = np.zeros((n_steps, R, U, nc, D))
+    for i in range(m):
+        if first[i] != i:
+            continue
+        u = unique[i]
+        for k in range(n_steps):
+            for r in range(R):
+                for n in range(nc):
+                    for j in range(D):
+                        acc = 0.0
+                        for p in range(d):
+                            np_ = normals[i, p]
+                            if np_ != 0.0:
+                                acc += np_ * coef[k, r, n, p, j]
+                        out[k, r, u, n, j] = acc
+    return out
