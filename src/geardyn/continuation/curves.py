@@ -693,6 +693,14 @@ def follow_curve(tp: TwoParameterMap, kind: str, u0, bounds: dict, opts: CurveOp
             end = _end_on_grazing(tp, kind, pts[-1], bounds, opts)
             if end is None:
                 break
+            if any(abs(end.values[tp.p1] - e.values[tp.p1]) + abs(end.values[tp.p2] -
+                                                               e.values[tp.p2]) < 1e-5
+                   for _, e in evs if e.kind == end.kind):
+                # back at the junction just crossed: the curve runs alongside the grazing
+                # curve on this side, too close to it for Newton on a C^1 map
+                reason = (f"runs alongside the GR curve after the {end.kind} point (grazing "
+                          f"distance below end_grazing); stopped: {reason}")
+                break
             evs.append((len(pts) - 1, end))
             reason = (f"ends on the grazing curve at the {end.kind} point (the map is only "
                       f"C^1 at grazing); stopped: {reason}")
@@ -846,6 +854,9 @@ def _end_on_grazing(tp: TwoParameterMap, kind: str, last: _Pt, bounds: dict,
     best.note = (f"the {kind} curve ends here on the GR curve (located on the GR curve; the "
                  f"last {kind} point is {abs(best.values[tp.p2] - last.u[d + 1]):.2g} away in "
                  f"{tp.p2})")
+    ustar = np.concatenate((best.y0, [best.values[tp.p1], best.values[tp.p2]]))
+    u_gr = np.column_stack((gr.y0, gr.values[tp.p1], gr.values[tp.p2]))
+    best._gr_tangent = gr.tangent[int(np.argmin(np.linalg.norm(u_gr - ustar, axis=1)))]
     return best
 
 
@@ -862,17 +873,32 @@ def _cross(sys_: ExtendedSystem, junction, last: _Pt, steps=(2e-4, 5e-4, 1e-3, 3
         return None
     direc = direc / np.linalg.norm(direc)
     g_last = _nearest(last.graze)
-    for delta in steps:
+    d = sys_.d
+    k = int(np.argmax(np.abs(direc[d:])))
+    # predictors: straight through (a tangential junction, e.g. the fold at GR-SN) and along
+    # the GR curve (a corner: the curve turns to run alongside the grazing curve)
+    dirs = [direc]
+    t_gr = getattr(junction, "_gr_tangent", None)
+    if t_gr is not None and np.all(np.isfinite(t_gr)):
+        dirs.append(t_gr if float(t_gr @ direc) >= 0 else -t_gr)
+    tries = [(delta, None, v) for v in dirs for delta in steps] + \
+        [(delta, k, v) for v in dirs for delta in steps]
+    for delta, fixed, v in tries:
+        guess = ustar + delta * v
         try:
-            pt = sys_.solve(ustar + delta * direc)
+            if fixed is None:
+                pt = sys_.solve(guess)
+            else:   # step on in the parameter the curve moved in most
+                pt = sys_.solve(guess, fix=(d + fixed, float(guess[d + fixed])))
         except CurveFailure:
             continue
         g = _nearest(pt.graze)
         if not (math.isfinite(g) and _sgn(g) * _sgn(g_last) < 0):
             continue
-        if float((pt.u - ustar) @ direc) <= 0 or np.linalg.norm(pt.u - ustar) > 4 * delta:
+        if float((pt.u - ustar) @ direc) <= 0 or np.linalg.norm(pt.u - ustar) > (
+                4 * delta if fixed is None else 0.05):
             continue
-        t = sys_.tangent(pt, orient=direc)
+        t = sys_.tangent(pt, orient=v)
         return pt, t
     return None
 
