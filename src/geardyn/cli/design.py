@@ -130,15 +130,13 @@ def design(z1, z2, mn, alpha_n, beta, width, torque, te_um, zeta, bc_um, backlas
     for f in fmts:
         if f not in ("png", "svg", "pdf"):
             raise _Error(f"--formats: unknown format {f!r} (png, svg, pdf)")
+    iso_default = backlash_um is None
     try:
         sched = check_scheduler(scheduler)
         pair = HelicalPair.seed_table2(z1=z1, z2=z2, mn=mn, alpha_n_deg=alpha_n,
                                        beta_deg=beta, width=width)
-        if backlash_um is None:
+        if iso_default:
             backlash_um = _iso_min_backlash(pair, backlash_kind)
-            click.echo(f"design backlash {backlash_um:.4g} um ({backlash_kind}): the "
-                       f"recommended minimum of ISO/TR 10064-2 for this pair (jbn,min = "
-                       f"{pair.min_backlash_um:.4g} um normal)", err=True)
         if backlash_range is None:
             backlash_range = (0.5 * backlash_um, 1.5 * backlash_um)
         op = OperatingPoint(torque_Nm=torque, speed_rpm=float(speeds[0]) if speeds else
@@ -158,6 +156,10 @@ def design(z1, z2, mn, alpha_n, beta, width, torque, te_um, zeta, bc_um, backlas
                          **settings)
     except (ValueError, TypeError) as exc:
         _fail(exc)
+    if iso_default:  # after the checks: an error stays one line on stderr
+        click.echo(f"design backlash {backlash_um:.4g} um ({backlash_kind}): the recommended "
+                   f"minimum of ISO/TR 10064-2 for this pair (jbn,min = "
+                   f"{pair.min_backlash_um:.4g} um normal)", err=True)
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)
