@@ -6,26 +6,25 @@ holds the exact region propagators that every compiled consumer uses.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
 from . import _checks, limits
-from .flow import strobe_flow
+
+# the grid rules (largest step, Taylor degrees, tail tolerance) are the generic flow's
+from .flow import (
+    DEFAULT_BOUND,
+    TAIL_TOLERANCE,
+    TAYLOR_DEGREES,
+    default_steps,
+    strobe_flow,
+)
 from .kernels import layout as L
 from .kernels.periodmap import orbit_map, strobe_batch
 from .kernels.tables import build_tables
 from .model import GearModel
-
-#: largest step (in tau) of the default grid: keeps crossing detection local
-MAX_STEP = 0.25
-MIN_STEPS = 16
-#: Taylor degrees tried, lowest first; the first whose tail is below TAIL_TOLERANCE is used
-TAYLOR_DEGREES = (12, 14, 16, 18, 20, 24, 28)
-TAIL_TOLERANCE = 1e-16
-DEFAULT_BOUND = 1e6
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,10 +47,6 @@ class Propagators:
     def args(self):
         """The positional kernel arguments ``(coef, endmap, h, b)``."""
         return self.coef, self.endmap, self.h, self.model.b
-
-
-def default_steps(model: GearModel) -> int:
-    return max(MIN_STEPS, math.ceil(model.period / MAX_STEP))
 
 
 @lru_cache(maxsize=128)
