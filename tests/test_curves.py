@@ -311,3 +311,94 @@ def test_plot_curves_draws_curves_and_codim2_markers(sn_curve, gr_curve, tmp_pat
     assert paths[0].stat().st_size > 0
     with pytest.raises(ValueError, match="at least one curve"):
         plot_curves([])
+
+
+class _CuspFlip:
+    """A smooth test map with exact answers: ``y1 -> y1 + a + b y1 - y1^3`` (fixed points
+    ``a + b y - y^3 = 0``; SN curve ``b = 3 y^2, a = -2 y^3``, cusp at a = b = 0) and
+    ``y2 -> -(0.7 + b) y2`` (multiplier -1 at b = 0.3): SN-PD at b = 0.3, a = +-2 0.1^1.5."""
+
+    @staticmethod
+    def make(a=0.0, b=0.6, param="a"):
+        from geardyn.continuation import FixedPoint, MapEvaluation, MapProblem
+
+        class Toy(MapProblem):
+            boundaries = ()
+
+            def __init__(self, a, b, param):
+                self.a, self.b, self.param, self.period, self.dim = a, b, param, 1, 2
+
+            @property
+            def value(self):
+                return getattr(self, self.param)
+
+            def check_value(self, mu):
+                return None if math.isfinite(mu) else "finite"
+
+            def _ab(self, mu):
+                return (mu, self.b) if self.param == "a" else (self.a, mu)
+
+            def evaluate(self, y, mu, *, jacobian=True, details=True):
+                a, b = self._ab(mu)
+                y = np.asarray(y, dtype=float)
+                ye = np.array([y[0] + a + b * y[0] - y[0] ** 3, -(0.7 + b) * y[1]])
+                jac = np.diag([1 + b - 3 * y[0] ** 2, -(0.7 + b)])
+                return MapEvaluation(ye, jac, True, "", 0, 0, float(y[0]), float(y[0]),
+                                     y[None, :].copy())
+
+            def label(self, ev, stable):
+                return "1" if stable else "U1"
+
+            def with_period(self, period):
+                return self
+
+            def at(self, mu):
+                a, b = self._ab(mu)
+                return Toy(a, b, self.param)
+
+            def with_parameter(self, name, value):
+                if name not in ("a", "b"):
+                    raise ValueError(f"unknown parameter {name!r}")
+                kw = {"a": self.a, "b": self.b, name: float(value)}
+                return Toy(kw["a"], kw["b"], self.param)
+
+            def parameter_value(self, name):
+                if name not in ("a", "b"):
+                    raise ValueError(f"unknown parameter {name!r}")
+                return getattr(self, name)
+
+            def orbit(self, y, mu):
+                ev = self.evaluate(y, mu)
+                lam = np.linalg.eigvals(ev.jac)
+                return FixedPoint(np.asarray(y), 1, mu, ev.jac, lam, False, "U1")
+
+            def attrs(self):
+                return {"problem": "Toy"}
+
+        return Toy(a, b, param)
+
+
+def test_cusp_and_sn_pd_points_of_a_smooth_map_are_exact():
+    toy = _CuspFlip.make(a=-0.5, b=0.6)
+    y_start = brentq(lambda y: -0.5 + 0.6 * y - y**3, -2.0, 2.0)
+    br = geardyn.continuation(toy, "a", [y_start, 0.0], 0.5)
+    folds = br.special("SN")
+    assert len(folds) == 2
+    assert sorted(s.value for s in folds) == pytest.approx([-2 * 0.2**1.5, 2 * 0.2**1.5],
+                                                           abs=1e-9)
+    c = geardyn.continuation(toy, ("a", "b"), folds[0],
+                             bounds={"a": (-1.0, 1.0), "b": (-0.2, 0.8)})
+    y = c.y0[:, 0]
+    np.testing.assert_allclose(c.values["b"], 3 * y**2, atol=1e-9)
+    np.testing.assert_allclose(c.values["a"], -2 * y**3, atol=1e-9)
+    cp = c.special("CP")
+    assert len(cp) == 1
+    assert abs(cp[0].values["a"]) < 1e-9 and abs(cp[0].values["b"]) < 1e-8
+    snpd = c.special("SN-PD")
+    assert len(snpd) == 2
+    for s in snpd:
+        assert s.values["b"] == pytest.approx(0.3, abs=1e-10)
+        assert abs(s.values["a"]) == pytest.approx(2 * 0.1**1.5, abs=1e-9)
+        assert np.min(np.abs(s.multipliers - 1.0)) < 1e-9
+        assert np.min(np.abs(s.multipliers + 1.0)) < 1e-9
+    assert [s.kind for s in c.special_points].count("EP") == 2

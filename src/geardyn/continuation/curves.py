@@ -111,12 +111,17 @@ class TwoParameterMap:
             if p2 not in ("a", "omega"):
                 raise ValueError(f"unknown parameter name {p2!r}; LinearForcedProblem "
                                  f"parameters are ['a', 'omega']")
+        elif hasattr(problem, "with_parameter") and hasattr(problem, "parameter_value"):
+            problem.parameter_value(p2)   # a custom MapProblem validates the name itself
         else:
             raise TypeError(f"two-parameter continuation needs a problem whose second "
                             f"parameter can be set (GearProblem, ModelProblem, "
-                            f"LinearForcedProblem), got {type(problem).__name__}")
+                            f"LinearForcedProblem, or a MapProblem with with_parameter(name, "
+                            f"value) and parameter_value(name)), got {type(problem).__name__}")
 
     def value2(self) -> float:
+        if hasattr(self.base, "parameter_value") and not hasattr(self.base, "model"):
+            return float(self.base.parameter_value(self.p2))
         obj = self.base.model if hasattr(self.base, "model") else self.base
         return float(getattr(obj, self.p2))
 
@@ -129,6 +134,8 @@ class TwoParameterMap:
             if hasattr(b, "model"):
                 pr = type(b)(b.model.replace(**{self.p2: v2}), self.p1, self.period,
                              n_steps=b.n_steps, bound=b.bound)
+            elif hasattr(b, "with_parameter"):
+                pr = b.with_parameter(self.p2, v2)
             else:
                 kw = {"a": b.a, "omega": b.omega, self.p2: v2}
                 pr = LinearForcedProblem(kw["a"], kw["omega"], self.p1, self.period)
