@@ -23,6 +23,7 @@ SLOW_TESTS = (
     "tests/test_readme.py::test_readme_example_runs",
     "tests/test_diagram.py::test_figure_files",
     "tests/test_cli_errors.py::test_real_entry_point_one_line",
+    "tests/test_lateral_torsional.py::test_continuation_finds_a_bearing_grazing",
     "tests/test_diagram_resume.py::test_killed_subprocess_resumes_bit_identical",
     "tests/test_identify.py::test_noisy_data_inside_the_95_percent_intervals_20_trials",
 )

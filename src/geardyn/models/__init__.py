@@ -8,10 +8,12 @@ same interface.
 from .base import Description, LinearField, PiecewiseLinearModel, Reset, Surface, describe
 from .gear_pair import MultiHarmonicGear
 from .impact_pair import ImpactPair, impact_pair
+from .lateral_torsional import AxialLateralTorsionalGear, LateralTorsionalGear
 from .one_sided_stop import OneSidedStop, one_sided_stop
 from .two_clearance import TwoClearance
 
-__all__ = ["Description", "ImpactPair", "LinearField", "MultiHarmonicGear", "OneSidedStop",
+__all__ = ["AxialLateralTorsionalGear", "Description", "ImpactPair", "LateralTorsionalGear",
+           "LinearField", "MultiHarmonicGear", "OneSidedStop",
            "PiecewiseLinearModel", "Reset", "Surface", "TwoClearance", "describe",
            "impact_pair", "model_class", "one_sided_stop", "shipped_models"]
 
@@ -23,7 +25,8 @@ def shipped_models() -> dict:
 
     return {"gear_pair": GearModel, "multi_harmonic_gear": MultiHarmonicGear,
             "one_sided_stop": OneSidedStop, "impact_pair": ImpactPair,
-            "two_clearance": TwoClearance}
+            "two_clearance": TwoClearance, "lateral_torsional": LateralTorsionalGear,
+            "axial_lateral_torsional": AxialLateralTorsionalGear}
 
 
 def model_class(name: str):

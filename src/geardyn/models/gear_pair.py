@@ -58,16 +58,25 @@ def gear_surfaces(b):
             Surface((1.0, 0.0), -b, "back flank y1 = -b")]
 
 
-def _pairs(value, name):
+def _pairs(value, name, owner="MultiHarmonicGear"):
+    """``value`` as a tuple of finite ``(amplitude, phase)`` pairs (errors name ``owner.name``)."""
     try:
         pairs = tuple((float(a), float(p)) for a, p in value)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"MultiHarmonicGear.{name} must be a sequence of (amplitude, phase) "
+        raise TypeError(f"{owner}.{name} must be a sequence of (amplitude, phase) "
                         f"pairs, got {value!r}") from exc
     for j, (a, p) in enumerate(pairs):
         if not (math.isfinite(a) and math.isfinite(p)):
-            raise ValueError(f"MultiHarmonicGear.{name}[{j}] = {(a, p)} must be finite")
+            raise ValueError(f"{owner}.{name}[{j}] = {(a, p)} must be finite")
     return pairs
+
+
+def check_stiffness_positive(stiffness, owner="MultiHarmonicGear"):
+    """The rule ``sum |chi_j| < 1``: the mesh stiffness ``1 + sum chi_j cos(...)`` stays > 0."""
+    total = sum(abs(a) for a, _ in stiffness)
+    if total >= 1.0:
+        raise ValueError(f"{owner}.stiffness: sum of |chi_j| = {total} violates "
+                         "the rule sum |chi_j| < 1 (the mesh stiffness must stay positive)")
 
 
 @dataclass(frozen=True)
@@ -104,10 +113,7 @@ class MultiHarmonicGear(PiecewiseLinearModel):
         if not isinstance(self.contact_damping, bool | np.bool_):
             raise TypeError(f"MultiHarmonicGear.contact_damping must be a bool, got "
                             f"{self.contact_damping!r}")
-        total = sum(abs(a) for a, _ in self.stiffness)
-        if total >= 1.0:
-            raise ValueError(f"MultiHarmonicGear.stiffness: sum of |chi_j| = {total} violates "
-                             "the rule sum |chi_j| < 1 (the mesh stiffness must stay positive)")
+        check_stiffness_positive(self.stiffness)
         super().__post_init__()
 
     @property
