@@ -22,6 +22,7 @@ from .identify import Identification, identify  # the function shadows the submo
 from .lyapunov import LyapunovResult, lyapunov  # the function shadows the submodule name
 from .model import PARAMETERS, GearModel
 from .reference import reference_flow, reference_map
+from .runup import RunUp, SpeedRamp, run_up
 from .shooting import ModelOrbit, PeriodicOrbit, characterise, orbit_label, shoot
 from .stroboscopic import Propagators, StrobeResult, propagators, strobe
 from .trajectory import Trajectory, simulate
@@ -67,4 +68,7 @@ __all__ = [
     "strobe",
     "simulate",
     "Trajectory",
+    "RunUp",
+    "SpeedRamp",
+    "run_up",
 ]
