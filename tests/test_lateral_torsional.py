@@ -153,3 +153,11 @@ def test_axial_option_decouples_for_spur_gears():
 def test_bad_parameters_are_refused(cls, changes, match):
     with pytest.raises(ValueError, match=match):
         cls(**changes)
+
+
+def test_lyapunov_sum_rule(clearance_orbit):
+    """The six exponents sum to the constant tr A (Liouville per unit time)."""
+    m, orbit = clearance_orbit
+    ex, status = geardyn.lyapunov_spectrum(m, orbit.y0, periods=200, transient=20)
+    assert status == 0 and ex.shape == (6,)
+    assert abs(ex.sum() - m.trace) <= 1e-10
