@@ -118,3 +118,40 @@ def test_bad_ramps_are_refused(args, match):
         SpeedRamp(*args).schedule()
     with pytest.raises(TypeError, match="ramp must be a geardyn.SpeedRamp"):
         run_up(SEED, (0.5, 0.7, 1e-3))
+
+
+def test_run_up_of_the_lateral_torsional_pair_counts_bearing_impacts():
+    from geardyn.models import LateralTorsionalGear
+
+    m = LateralTorsionalGear(Omega=0.5, c1=0.05, c2=0.05)
+    orbit = geardyn.shoot(m, geardyn.flow.strobe_flow(m, m.static_equilibrium, 200).y)
+    assert orbit.label == "1-1-0-1-1-1-1"
+    r = run_up(m, SpeedRamp(0.5, 0.52, 1e-3), orbit.y0)
+    assert r.status == 0 and len(r) == 2 and r.states.shape == (3, 6)
+    # the label events of the six surfaces: drive-flank contact and both bearings' two walls,
+    # as on the steady orbit the ramp starts from
+    assert r.crossings.shape == (2, 6, 2) and list(r.impacts) == [5, 5]
+    assert list(r.separations) == [5, 5]
+    assert r.dynamic_factor is not None and np.all(r.dynamic_factor > 1.0)
+
+
+def test_a_model_without_a_surface_on_its_first_coordinate_is_refused():
+    from dataclasses import dataclass
+
+    from geardyn.models import LinearField, PiecewiseLinearModel, Surface
+
+    @dataclass(frozen=True)
+    class VelocityStop(PiecewiseLinearModel):
+        Omega: float = 1.0
+        dimension = 2
+        state_names = ("y", "v")
+
+        def surfaces(self):
+            return [Surface((0.0, 1.0), 0.5, "v = 0.5")]
+
+        def field(self, signs):
+            return LinearField(A=[np.array([[0.0, 1.0], [-1.0, -0.1]])],
+                               g=[None, np.array([0.0, 0.3])])
+
+    with pytest.raises(ValueError, match="switching surface on the first coordinate"):
+        run_up(VelocityStop(), SpeedRamp(0.5, 0.7, 1e-2))
