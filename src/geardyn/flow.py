@@ -77,6 +77,38 @@ def default_steps(model) -> int:
     return max(MIN_STEPS, math.ceil(model.period / MAX_STEP))
 
 
+#: the degree the last table of each model class needed: the search starts there
+_LAST_DEGREE: dict = {}
+
+
+def lowest_degree(harm, omega, n, hint=None):
+    """``(degree, tables)`` for the lowest of ``TAYLOR_DEGREES`` whose tail is below
+    ``TAIL_TOLERANCE`` on ``n`` steps per period, or None.  The search starts at ``hint`` (the
+    degree a similar model needed) and moves down while the next lower degree still passes, or
+    up while it fails, so it returns the same degree as scanning upwards from the lowest (the
+    passing degrees are the ones from some degree on) with about two builds instead of up to
+    seven for stiff models."""
+    degrees = TAYLOR_DEGREES
+    start = degrees.index(hint) if hint in degrees else 0
+    built = {}
+
+    def passes(j):
+        if j not in built:
+            built[j] = build_tables(harm, omega, n, degrees[j])
+        return built[j][3] <= TAIL_TOLERANCE
+
+    j = start
+    if passes(j):
+        while j > 0 and passes(j - 1):
+            j -= 1
+        return degrees[j], built[j]
+    while j + 1 < len(degrees):
+        j += 1
+        if passes(j):
+            return degrees[j], built[j]
+    return None
+
+
 @lru_cache(maxsize=64)
 def flow_tables(model: PiecewiseLinearModel, n_steps: int | None = None) -> FlowTables:
     """Build (and cache) the exact step propagators of every region of ``model``; the lowest
@@ -87,17 +119,16 @@ def flow_tables(model: PiecewiseLinearModel, n_steps: int | None = None) -> Flow
     limits.check_model(model, n)
     harm = np.ascontiguousarray(desc.harmonics)
     while True:
-        for degree in TAYLOR_DEGREES:
-            coef, endmap, h, tail = build_tables(harm, desc.Omega, n, degree)
-            if tail <= TAIL_TOLERANCE:
-                break
-        else:
-            if n > 1_000_000:
-                raise ValueError(f"cannot build accurate propagators for {model}: Taylor tail "
-                                 f"{tail:.2e} on {n} steps per period")
-            n *= 2
-            continue
-        break
+        found = lowest_degree(harm, desc.Omega, n, _LAST_DEGREE.get(type(model)))
+        if found is not None:
+            degree, (coef, endmap, h, tail) = found
+            _LAST_DEGREE[type(model)] = degree
+            break
+        if n > 1_000_000:
+            raise ValueError(f"cannot build accurate propagators for {model}: no Taylor degree "
+                             f"of {TAYLOR_DEGREES} reaches the tail tolerance on {n} steps per "
+                             "period")
+        n *= 2
     if not np.all(np.isfinite(endmap)):
         raise ValueError(f"the step maps of {type(model).__name__} at Omega = {model.Omega:g} "
                          "are not finite (coefficients or Omega too large)")
