@@ -190,3 +190,14 @@ def test_study_omega_range_is_checked_when_the_file_is_read():
     msg = str(info.value)
     assert "[figure1] omega_range" in msg and "Omega = 1e-06" in msg and "max_memory" in msg
     load_text("[figure1]\nb = [0.6]\nomega_range = [0.2, 2.0]\n")
+
+
+def test_basin_grid_memory_is_checked_against_the_user_limit():
+    """A basin grid above max_memory is refused before anything is allocated; raising the limit
+    lets the same grid through the check."""
+    from geardyn.basins import check_resolution
+
+    with limits.override(max_memory="64 MiB"), pytest.raises(ValueError, match="max_memory"):
+        check_resolution((1000, 1000))
+    with limits.override(max_memory="1 GiB"):
+        assert check_resolution((1000, 1000)) == (1000, 1000)

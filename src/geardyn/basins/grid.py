@@ -9,6 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import limits
+
 #: bytes per cell the basin computations hold at once (destinations, groups, steps, labels,
 #: initial conditions, per-cell outcomes), an upper estimate
 BYTES_PER_CELL = 96
@@ -96,6 +98,9 @@ def check_resolution(resolution, *, bytes_per_cell: int = BYTES_PER_CELL) -> tup
             f"({bytes_per_cell} bytes per cell) but only {MEMORY_SHARE * avail / 2**30:.2f} GiB "
             f"({MEMORY_SHARE:.0%} of the available memory) may be used (and at most "
             f"{MAX_CELLS:,} cells); choose a coarser resolution")
+    # the user-raisable limit of every entry point (geardyn.limits)
+    limits.check_memory(need, f"the basin grid {out[0]} x {out[1]} = {cells:,} cells "
+                              f"({bytes_per_cell} bytes per cell)")
     return out[0], out[1]
 
 
