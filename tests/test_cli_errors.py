@@ -136,7 +136,7 @@ def test_existing_run_dir_with_other_settings(capsys, tmp_path):
     capsys.readouterr()
     other = write(tmp_path / "other.toml", TINY)
     _check(capsys, ["study", str(other), "--out", str(out)], "holds a run of other settings",
-           "new: basins_A, continuation_b0.6", "--update")
+           "new: basins_A, bifurcation_set, continuation_b0.6", "--update")
     # the refused run left the directory as it was
     assert not (out / "parts").exists()
 

@@ -24,10 +24,20 @@ def test_markdown_sections_and_tables(ref):
                  "## Study settings", "## Seed claims vs this run",
                  "## Figure 1, b = 0.6", "## Figure 2, b = 0.6", "### Bifurcation table",
                  "## Basins of attraction", "Attractor census with basin fractions",
-                 "## Phase convention", "## Timings"):
+                 "## Phase convention", "## Timings",
+                 "## Two-parameter bifurcation set and fault fingerprints",
+                 "### Codimension-2 points", "### Fault fingerprints"):
         assert head in md, head
     for name in ("GR1", "SN1", "GR2-SN2", "SN3", "SN4"):
         assert f"| {name} |" in md, name
+    # the bifurcation set: the grazing-fold point on both its curves, the fingerprints
+    assert re.search(r"\| GR-SN1 \| GR-SN \| 0\.5054\d\d \| 0\.676\d\d\d \| "
+                     r"\d \(GR\)", md)
+    assert re.search(r"\| CP1 \| CP \| 0\.5137\d\d \| 0\.697\d\d\d \|", md)
+    assert re.search(r"\| SN3 \| 0\.719002 \| -0\.71\d\d \|", md)
+    assert "Events that move with b (backlash wear): GR2-SN2, SN3, SN4, GR3;" in md
+    assert "events that do not (|d/db| <= 0.0001: orbits that never reach the back flank): " \
+           "GR1, SN1." in md
     # every figure referenced by the markdown exists
     figs = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
     assert len(figs) >= 8

@@ -39,11 +39,14 @@ def test_profiles_cover_the_seed_study():
         st = load_profile(name)
         parts = [p.name for p in st.parts()]
         assert parts == ["continuation_b0.6", "continuation_b0.2", "figure1_b0.2",
-                         "figure1_b0.6", "basins_A", "basins_B", "phi_comparison"]
+                         "figure1_b0.6", "basins_A", "basins_B", "phi_comparison",
+                         "bifurcation_set"]
         s = st.settings
         assert s["model"]["phi"] == math.pi
         assert s["basins"]["intervals"] == {"A": [0.56, 0.61, 0.65], "B": [1.2, 1.22, 1.24]}
         assert s["phi_comparison"]["phi"] == 0.0
+        assert s["bifurcation_set"]["seeds"] == [0.2, 0.6, 0.95]
+        assert s["bifurcation_set"]["sensitivity_b"] == 0.6
     q, f = load_profile("quick").settings, load_profile("full").settings
     assert q["figure1"]["resolution"] < f["figure1"]["resolution"] == 1801
     assert q["basins"]["resolution"][0] < f["basins"]["resolution"][0] == 400
@@ -73,3 +76,18 @@ def test_errors_name_file_key_and_rule():
         load_text("[basins]\nuncertainty_samples = 5\n", "my.toml")
     msg = str(e.value)
     assert msg.startswith("my.toml: [basins] uncertainty_samples") and "10 <=" in msg
+
+
+def test_bifurcation_set_table_rules():
+    with pytest.raises(SpecError) as e:
+        load_text("[bifurcation_set]\nb_range = [0.5, 0.7]\nseeds = [0.6, 0.9]\n", "s.toml")
+    assert "[bifurcation_set] seeds value 0.9" in str(e.value) and "b_range" in str(e.value)
+    with pytest.raises(SpecError) as e:
+        load_text("[bifurcation_set]\nseed = [0.6]\n", "s.toml")
+    assert "did you mean 'seeds'" in str(e.value)
+    with pytest.raises(SpecError) as e:
+        load_text("[bifurcation_set]\nb_range = [0.7, 0.5]\n", "s.toml")
+    assert "[bifurcation_set] b_range must be two numbers lo < hi" in str(e.value)
+    st = load_text("[study]\nparts = [\"bifurcation_set\"]\n[bifurcation_set]\nseeds = [0.3]\n")
+    [p] = st.parts()
+    assert (p.name, p.kind, p.settings["seeds"]) == ("bifurcation_set", "bifurcation_set", [0.3])

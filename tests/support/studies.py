@@ -51,6 +51,12 @@ lle_periods = 20
 max_period = 8
 chunk = 4
 
+[bifurcation_set]
+omega_range = [0.45, 0.75]
+b_range = [0.55, 0.7]
+seeds = [0.6]
+sensitivity_b = 0.6
+
 [output]
 formats = ["png", "svg"]
 """

@@ -280,6 +280,8 @@ def build_report(run_dir) -> dict:
         _basins_section(doc, run, basin_parts, results)
     if "phi_comparison" in results:
         _phi_section(doc, run, results["phi_comparison"])
+    if "bifurcation_set" in results:
+        _bifurcation_set_section(doc, run, results["bifurcation_set"])
     _timings_section(doc, run, manifest, results)
 
     md = doc.markdown()
@@ -510,6 +512,68 @@ def _phi_section(doc: Doc, run: Path, res):
                      _f(d["first_pd_up"]["mid"]) if d["first_pd_up"] else "-"])
     doc.table(["phi", "PD on the period-1 branch", "folds", "chaotic bands (sweeps)",
                "chaotic on grid runs only", "first PD on the up sweep"], rows)
+
+
+#: |d Omega_event / d b| below this: the event does not move with backlash
+B_INVARIANT = 1e-4
+
+
+def moves_with_b(rows) -> tuple[list[str], list[str]]:
+    """The names of the differentiated events that move with ``b`` and those that do not
+    (``|d Omega / d b| <= B_INVARIANT``)."""
+    ok = [r for r in rows if r["status"] == "ok" and r["derivatives"].get("b") is not None]
+    move = [r["name"] for r in ok if abs(r["derivatives"]["b"]) > B_INVARIANT]
+    still = [r["name"] for r in ok if abs(r["derivatives"]["b"]) <= B_INVARIANT]
+    return move, still
+
+
+def _bifurcation_set_section(doc: Doc, run: Path, res):
+    doc.h(2, "Two-parameter bifurcation set and fault fingerprints")
+    (o0, o1), (b0, b1) = res["omega_range"], res["b_range"]
+    doc.p(f"The codimension-1 curves (SN, PD, GR) of the period-1 orbits in the (Omega, b) "
+          f"plane, Omega in [{o0:g}, {o1:g}], b in [{b0:g}, {b1:g}], {_phi(res)}, seeded from "
+          f"the located points of the period-1 branches at b = "
+          f"{', '.join(f'{v:g}' for v in res['seeds'])} "
+          f"(geardyn.continuation.curves.bifurcation_set): {len(res['curves'])} curves.")
+    for f in res["figures"]:
+        doc.fig(run / "parts" / "bifurcation_set" / f, f"parts/bifurcation_set/{f}",
+                f"Two-parameter bifurcation set of the period-1 orbits in (Omega, b), "
+                f"{_phi(res)}: SN, PD and GR curves with their codimension-2 points named.")
+    doc.table(["curve", "kind", "points", "Omega range", "b range", "ends"],
+              [[c["index"], c["kind"], c["points"], C.span(*c["omega"], 6),
+                C.span(*c["b"], 4), "; ".join(c["end_reasons"])] for c in res["curves"]])
+    cd = res["codim2"]
+    doc.h(3, "Codimension-2 points")
+    if cd:
+        doc.table(["name", "kind", "Omega", "b", "on curves", "note"],
+                  [[r["name"], r["kind"], _f(r["Omega"], 6), _f(r["b"], 6),
+                    ", ".join(r["curves"]), r["note"]] for r in cd])
+    names = {"GR-SN": "grazing-fold (GR-SN) points", "CP": "cusps",
+             "PD-GR": "flip-grazing (PD-GR) points"}
+    said = []
+    for kind, what in names.items():
+        pts = [r for r in cd if r["kind"] == kind]
+        said.append(f"{what}: " + ("; ".join(f"{r['name']} at Omega = {r['Omega']:.6f}, b = "
+                                               f"{r['b']:.6f}" for r in pts) or "none found"))
+    doc.p("In this domain: " + ". ".join(said) + ".")
+    bs = res["sensitivity_b"]
+    doc.h(3, f"Fault fingerprints: event sensitivities, b = {bs:g}")
+    ps = res["sensitivity_params"]
+    rows = []
+    for r in res["sensitivities"]:
+        if r["status"] == "ok":
+            rows.append([r["name"], _f(r["Omega"], 6)]
+                        + [f"{r['derivatives'][p]:+.4f}" if r["derivatives"][p] is not None
+                           else "-" for p in ps] + [""])
+        else:
+            rows.append([r["name"], _f(r["Omega"], 6)] + ["-"] * len(ps) + [r["note"]])
+    doc.table(["event", "Omega"] + [f"d/d{p}" for p in ps] + ["note"], rows)
+    move, still = moves_with_b(res["sensitivities"])
+    doc.p(f"dOmega_event / dp of the located events of the period-1 branch at b = {bs:g} "
+          f"(geardyn.continuation.sensitivities, implicit function theorem on each event's "
+          f"defining system). Events that move with b (backlash wear): "
+          f"{', '.join(move) or 'none'}; events that do not (|d/db| <= {B_INVARIANT:g}: orbits "
+          f"that never reach the back flank): {', '.join(still) or 'none'}.")
 
 
 def _timings_section(doc: Doc, run: Path, manifest, results):

@@ -12,7 +12,12 @@ wrote.  The drivers used:
   trend claims are checked here with ``geardyn.basins.study.check_trend`` for whatever Omega
   values the interval has (the driver checks them only at the seed's exact values);
 * ``phi_comparison``: the period-1 continuation and a coarse diagram for the alternative phase
-  and the model's phase (``geardyn.continuation`` and ``geardyn.bifurcation_diagram``).
+  and the model's phase (``geardyn.continuation`` and ``geardyn.bifurcation_diagram``);
+* ``bifurcation_set``: ``geardyn.continuation.curves.bifurcation_set`` in (Omega, b) (every
+  curve saved, its codimension-2 points tabulated, ``plot_curves`` drawn) and
+  ``geardyn.continuation.sensitivities`` of every located event of the period-1 branch at
+  ``sensitivity_b`` (the fault fingerprints; a point that cannot be differentiated, e.g. a
+  non-smooth fold, is recorded as refused with the reason).
 """
 
 from __future__ import annotations
@@ -380,5 +385,96 @@ def _pi_text(phi: float) -> str:
     return rf"{r:.4g}\pi"
 
 
+# -- the two-parameter bifurcation set and the fault fingerprints (issue 13) --------------------
+def _period_one_guess(m):
+    """A state guess of the period-1 orbit at the lowest Omega: the loaded static position."""
+    return [m.b + m.Wm / m.cos_beta, 0.0]
+
+
+def _finite(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def run_bifurcation_set_part(part, work: Path, progress):
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+    from ..continuation import continuation, sensitivities
+    from ..continuation.curves import bifurcation_set
+    from ..continuation.sensitivity import DEFAULT_PARAMS
+    from ..plots import save_figure
+    from ..plots.curves import plot_curves
+
+    s = part.settings
+    lo, hi = (float(v) for v in s["omega_range"])
+    bounds = {"Omega": (lo, hi), "b": tuple(float(v) for v in s["b_range"])}
+    seeds = [float(v) for v in s["seeds"]]
+    task = progress.task(f"bifurcation set (Omega, b), seeds b = "
+                         f"{', '.join(f'{v:g}' for v in seeds)}")
+    m0 = _model(s, Omega=lo, b=float(s["sensitivity_b"]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        curves = bifurcation_set(m0, ("Omega", "b"), bounds, seeds, _period_one_guess)
+    task.done()
+    files, info, codim2 = [], [], []
+    for k, c in enumerate(curves):
+        f = f"curve_{k:02d}_{c.kind}.zarr"
+        c.save(work / f)
+        files.append(f)
+        info.append({"index": k, "kind": c.kind, "points": len(c),
+                     "omega": [float(np.min(c.values["Omega"])),
+                               float(np.max(c.values["Omega"]))],
+                     "b": [float(np.min(c.values["b"])), float(np.max(c.values["b"]))],
+                     "end_reasons": [str(r) for r in c.end_reasons], "file": f})
+        for sp in c.special_points:
+            if sp.kind == "EP":
+                continue
+            om, b = float(sp.values["Omega"]), float(sp.values["b"])
+            same = next((r for r in codim2 if r["kind"] == sp.kind and
+                         abs(r["Omega"] - om) < 1e-6 and abs(r["b"] - b) < 1e-6), None)
+            if same is not None:  # a GR-SN or PD-GR point lies on both of its curves
+                same["curves"].append(f"{k} ({c.kind})")
+                same["note"] = same["note"] or sp.note
+                continue
+            codim2.append({"name": sp.name or sp.kind, "kind": sp.kind, "Omega": om, "b": b,
+                           "curves": [f"{k} ({c.kind})"], "located": bool(sp.located),
+                           "note": sp.note})
+    if curves:
+        fig = plot_curves(curves)
+        files += _rel(work, save_figure(fig, work / "bifurcation_set", formats=s["formats"],
+                                        dpi=150))
+    # the fingerprints: d(event)/dp of the located events of one period-1 branch
+    bs = float(s["sensitivity_b"])
+    task = progress.task(f"event sensitivities, b = {bs:g}")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        br = continuation(m0, "Omega", _period_one_guess(m0), hi)
+        sens = []
+        for sp in br.special_points:
+            if not sp.located:
+                continue
+            row = {"name": sp.name or sp.kind, "kind": sp.kind, "Omega": float(sp.value)}
+            try:
+                e = sensitivities(sp)
+            except ValueError as exc:
+                row.update({"status": "refused", "note": str(exc), "derivatives": None})
+            else:
+                row.update({"status": "ok", "note": "", "Omega": float(e.value),
+                            "derivatives": {p: _finite(e.derivatives[p])
+                                            for p in DEFAULT_PARAMS},
+                            "condition": _finite(e.condition)})
+            sens.append(row)
+    task.done()
+    results = {"model": s["model"], "omega_range": [lo, hi], "b_range": list(bounds["b"]),
+               "seeds": seeds, "curves": info, "codim2": codim2,
+               "sensitivity_b": bs, "sensitivity_params": list(DEFAULT_PARAMS),
+               "sensitivities": sens,
+               "figures": ["bifurcation_set.png"] if curves else []}
+    return results, files
+
+
 RUNNERS = {"figure1": run_figure1_part, "continuation": run_continuation_part,
-           "basins": run_basins_part, "phi_comparison": run_phi_part}
+           "basins": run_basins_part, "phi_comparison": run_phi_part,
+           "bifurcation_set": run_bifurcation_set_part}

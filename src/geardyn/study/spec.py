@@ -10,6 +10,9 @@ are the seed's full resolution, see ``geardyn/study/profiles/full.toml``)::
     [continuation]    periodic-orbit continuation with PD cascades (seed Figure 2)
     [basins]          basins of attraction along the seed's intervals A and B (section 3.3)
     [phi_comparison]  the phase convention: phi as written (0) against the model's phi
+    [bifurcation_set] the two-parameter (Omega, b) curves of the period-1 orbits with their
+                      codimension-2 points, and the fault-fingerprint sensitivities of the
+                      located events of one branch (issue 13)
     [output]          figure formats
 
 Every table but ``study``, ``model`` and ``output`` is a *part* of the study; a part runs
@@ -33,7 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 #: the study's parts (table names), in the order they run
-PART_TABLES = ("continuation", "figure1", "basins", "phi_comparison")
+PART_TABLES = ("continuation", "figure1", "basins", "phi_comparison", "bifurcation_set")
 META_TABLES = ("study", "model", "output")
 TABLES = META_TABLES + PART_TABLES
 
@@ -170,6 +173,16 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "b": _f(0.6, "a number, 0 <= b <= 10", lo=0.0, hi=10.0),
         "phi": Key("angle", 0.0, "a number or a multiple of pi such as \"pi/2\"", {}),
         **_diagram_keys(901, [5, 5], 500, 128, 1000),
+    },
+    "bifurcation_set": {
+        "enabled": Key("bool", True, "true or false", {}),
+        "omega_range": _RANGE,
+        "b_range": Key("range", [0.05, 1.0], "two numbers lo < hi with 0 < lo and hi <= 10",
+                       {"lo": 0.0, "hi": 10.0}),
+        "seeds": Key("floats", [0.2, 0.6, 0.95], "a list of 1..8 distinct numbers, each "
+                     "0 <= b <= 10, inside b_range",
+                     {"lo": 0.0, "hi": 10.0, "min_len": 1, "max_len": 8, "distinct": True}),
+        "sensitivity_b": _f(0.6, "a number, 0 <= b <= 10", lo=0.0, hi=10.0),
     },
     "output": {
         "formats": Key("choices", ["png", "svg", "pdf"],
@@ -375,6 +388,12 @@ def resolve(data: dict, source: str = "<study>") -> dict:
             abs(out["phi_comparison"]["phi"] - out["model"]["phi"]) < 1e-12:
         raise SpecError(f"{source}: [phi_comparison] phi = {out['phi_comparison']['phi']!r} must "
                         f"differ from [model] phi (the comparison needs two conventions)")
+    bs = out["bifurcation_set"]
+    lo_b, hi_b = bs["b_range"]
+    for v in bs["seeds"]:
+        if not lo_b <= v <= hi_b:
+            raise SpecError(f"{source}: [bifurcation_set] seeds value {v!r} must lie inside "
+                            f"b_range = {bs['b_range']!r}")
     c = out["continuation"]
     if c["step"] > c["max_step"]:
         raise SpecError(f"{source}: [continuation] step = {c['step']!r} must be <= max_step = "
@@ -435,6 +454,9 @@ class Study:
             if not t["enabled"]:
                 continue
             base = {k: v for k, v in t.items() if k not in ("enabled", "b", "intervals")}
+            if kind == "bifurcation_set":
+                out.append(PartSpec(kind, kind, {"model": model, **base, "formats": fmts}))
+                continue
             if kind in ("figure1", "continuation"):
                 for b in t["b"]:
                     out.append(PartSpec(f"{kind}_b{b:g}", kind,
