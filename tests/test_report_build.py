@@ -26,7 +26,8 @@ def test_markdown_sections_and_tables(ref):
                  "## Basins of attraction", "Attractor census with basin fractions",
                  "## Phase convention", "## Timings",
                  "## Two-parameter bifurcation set and fault fingerprints",
-                 "### Codimension-2 points", "### Fault fingerprints"):
+                 "### Codimension-2 points", "### Fault fingerprints",
+                 "## Table 2 pair: seed model vs stiffness and TE from the geometry"):
         assert head in md, head
     for name in ("GR1", "SN1", "GR2-SN2", "SN3", "SN4"):
         assert f"| {name} |" in md, name
@@ -38,6 +39,12 @@ def test_markdown_sections_and_tables(ref):
     assert "Events that move with b (backlash wear): GR2-SN2, SN3, SN4, GR3;" in md
     assert "events that do not (|d/db| <= 0.0001: orbits that never reach the back flank): " \
            "GR1, SN1." in md
+    # the Table 2 pair: which events move, and by how much in rpm (500 rpm steps)
+    assert "| seed one-harmonic | [5500, 6500] |" in md
+    assert "| down | jump | 1-1-1 -> 1-0-0 | 5250 | 5750 | +500 |" in md
+    assert re.search(r"Events that move: [^.]*down jump 1-1-1 -> 1-0-0: 5250 -> 5750 rpm "
+                     r"\(\+500 rpm\)", md)
+    assert re.search(r"Events that stay: [^.]*down jump 1-1-0 -> 1-1-1 at 6250 rpm", md)
     # every figure referenced by the markdown exists
     figs = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
     assert len(figs) >= 8

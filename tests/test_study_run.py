@@ -16,7 +16,8 @@ from geardyn.cli.main import run
 from geardyn.study.claims import CLAIMS, VERDICTS
 from support.studies import TINY, events, reference_output, reference_run, write
 
-PARTS = ["continuation_b0.6", "figure1_b0.6", "basins_A", "phi_comparison", "bifurcation_set"]
+PARTS = ["continuation_b0.6", "figure1_b0.6", "basins_A", "phi_comparison", "bifurcation_set",
+         "seed_vs_geometry"]
 
 
 @pytest.fixture(scope="module")
@@ -167,7 +168,7 @@ def test_update_recomputes_only_the_changed_part(ref, tmp_path, capsys):
     status = {p["name"]: p["status"] for p in info["parts"]}
     assert status == {"continuation_b0.6": "reused", "figure1_b0.6": "computed",
                       "basins_A": "reused", "phi_comparison": "reused",
-                      "bifurcation_set": "reused"}
+                      "bifurcation_set": "reused", "seed_vs_geometry": "reused"}
     ds = xr.open_zarr(out / "parts" / "figure1_b0.6" / "diagram_b0.6.zarr", consolidated=False)
     assert ds.sizes["Omega"] == 10
     assert json.loads((out / "run.json").read_text())["settings"]["figure1"]["resolution"] == 10

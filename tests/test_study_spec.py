@@ -40,16 +40,18 @@ def test_profiles_cover_the_seed_study():
         parts = [p.name for p in st.parts()]
         assert parts == ["continuation_b0.6", "continuation_b0.2", "figure1_b0.2",
                          "figure1_b0.6", "basins_A", "basins_B", "phi_comparison",
-                         "bifurcation_set"]
+                         "bifurcation_set", "seed_vs_geometry"]
         s = st.settings
         assert s["model"]["phi"] == math.pi
         assert s["basins"]["intervals"] == {"A": [0.56, 0.61, 0.65], "B": [1.2, 1.22, 1.24]}
         assert s["phi_comparison"]["phi"] == 0.0
         assert s["bifurcation_set"]["seeds"] == [0.2, 0.6, 0.95]
         assert s["bifurcation_set"]["sensitivity_b"] == 0.6
+        assert s["seed_vs_geometry"]["torque_Nm"] == 17.0
     q, f = load_profile("quick").settings, load_profile("full").settings
     assert q["figure1"]["resolution"] < f["figure1"]["resolution"] == 1801
     assert q["basins"]["resolution"][0] < f["basins"]["resolution"][0] == 400
+    assert q["seed_vs_geometry"]["rpm_points"] < f["seed_vs_geometry"]["rpm_points"] == 101
 
 
 def test_part_hashes_follow_their_settings_only():
@@ -91,3 +93,19 @@ def test_bifurcation_set_table_rules():
     st = load_text("[study]\nparts = [\"bifurcation_set\"]\n[bifurcation_set]\nseeds = [0.3]\n")
     [p] = st.parts()
     assert (p.name, p.kind, p.settings["seeds"]) == ("bifurcation_set", "bifurcation_set", [0.3])
+
+
+def test_seed_vs_geometry_table_rules():
+    with pytest.raises(SpecError) as e:
+        load_text("[seed_vs_geometry]\nrecord = 16\nmax_period = 9\n", "s.toml")
+    assert "[seed_vs_geometry] max_period = 9 needs record >= 2 * max_period = 18" in str(e.value)
+    with pytest.raises(SpecError) as e:
+        load_text("[seed_vs_geometry]\ngrade = 13\n", "s.toml")
+    assert "[seed_vs_geometry] grade must be an integer ISO 1328-1 accuracy grade" in str(e.value)
+    with pytest.raises(SpecError) as e:
+        load_text("[seed_vs_geometry]\nrpm_point = 20\n", "s.toml")
+    assert "did you mean 'rpm_points'" in str(e.value)
+    # the part does not depend on [model] (the pair's own model)
+    a = load_text("[study]\nparts = [\"seed_vs_geometry\"]\n").parts()
+    b = load_text("[study]\nparts = [\"seed_vs_geometry\"]\n[model]\nchi = 0.2\n").parts()
+    assert [p.settings for p in a] == [p.settings for p in b] and "model" not in a[0].settings

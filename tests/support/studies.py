@@ -57,6 +57,16 @@ b_range = [0.55, 0.7]
 seeds = [0.6]
 sensitivity_b = 0.6
 
+[seed_vs_geometry]
+rpm_range = [5000.0, 8000.0]
+rpm_points = 7
+order = 3
+grid = [1, 1]
+transient = 60
+record = 16
+lle_periods = 20
+max_period = 8
+
 [output]
 formats = ["png", "svg"]
 """

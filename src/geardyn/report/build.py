@@ -282,6 +282,8 @@ def build_report(run_dir) -> dict:
         _phi_section(doc, run, results["phi_comparison"])
     if "bifurcation_set" in results:
         _bifurcation_set_section(doc, run, results["bifurcation_set"])
+    if "seed_vs_geometry" in results:
+        _seed_vs_geometry_section(doc, run, results["seed_vs_geometry"])
     _timings_section(doc, run, manifest, results)
 
     md = doc.markdown()
@@ -574,6 +576,62 @@ def _bifurcation_set_section(doc: Doc, run: Path, res):
           f"defining system). Events that move with b (backlash wear): "
           f"{', '.join(move) or 'none'}; events that do not (|d/db| <= {B_INVARIANT:g}: orbits "
           f"that never reach the back flank): {', '.join(still) or 'none'}.")
+
+
+def event_moves(shifts, step: float) -> tuple[list[str], list[str], list[str]]:
+    """The seed's events that move (by more than half the speed ``step``), those that stay and
+    those without a geometric event of the same kind and sweep, as phrases in rpm."""
+    moved, stayed, lost = [], [], []
+    for e in shifts:
+        what = f"{e['sweep']} {e['kind']} {e['from']} -> {e['to']}"
+        if e["shift_rpm"] is None:
+            lost.append(f"{what} at {e['rpm']:.0f} rpm")
+        elif abs(e["shift_rpm"]) > 0.5 * step:
+            moved.append(f"{what}: {e['rpm']:.0f} -> {e['geometric_rpm']:.0f} rpm "
+                         f"({e['shift_rpm']:+.0f} rpm)")
+        else:
+            stayed.append(f"{what} at {e['rpm']:.0f} rpm")
+    return moved, stayed, lost
+
+
+def _seed_vs_geometry_section(doc: Doc, run: Path, res):
+    doc.h(2, "Table 2 pair: seed model vs stiffness and TE from the geometry")
+    op, sm = res["operating_point"], res["seed_model"]
+    lo, hi = res["rpm_range"]
+    step = res["rpm_step"]
+    doc.p(f"The seed's Table 2 pair ({res['pair']}) at {op['torque_Nm']:g} N m, normal backlash "
+          f"{op['backlash_um']:g} um, bc = {op['bc_um']:g} um, TE amplitude "
+          f"{op['te_amplitude_um']:g} um, zeta = {op['zeta']:g}, from {lo:.0f} to {hi:.0f} rpm in "
+          f"{res['rpm_points']} speeds ({step:.0f} rpm steps): the seed's one-harmonic model "
+          f"(chi = {sm['chi']:.4f}, We = {sm['We']:.4f}, Wm = {sm['Wm']:.4f}, b = {sm['b']:.4f}, "
+          f"{_phi(sm)}) next to the model with {res['order']} harmonics of the loaded stiffness "
+          f"and of the kinematic TE from the geometry (ISO 1328-1 grade-{res['grade']} "
+          f"deviations), same multi-IC diagram with run-up and run-down sweeps "
+          f"(geardyn.gears.compare.compare_with_seed).")
+    for f in res["figures"]:
+        doc.fig(run / "parts" / "seed_vs_geometry" / f, f"parts/seed_vs_geometry/{f}",
+                f"Poincare y1 against pinion speed: seed one-harmonic model ({_phi(sm)}) "
+                f"left, stiffness and TE from the geometry right; dashed lines are jumps "
+                f"(red run-up, blue run-down).")
+
+    def spans(rows):
+        return ", ".join(f"[{r['lo_rpm']:.0f}, {r['hi_rpm']:.0f}]" for r in rows) or "none"
+
+    doc.table(["model", "coexistence (run-up and run-down differ) [rpm]", "chaotic [rpm]"],
+              [[name, spans(res[key]["hysteresis"]), spans(res[key]["chaos"])]
+               for name, key in (("seed one-harmonic", "seed"),
+                                 ("geometric", "geometric"))])
+    doc.table(["sweep", "kind", "labels", "seed [rpm]", "geometric [rpm]", "shift [rpm]"],
+              [[e["sweep"], e["kind"], f"{e['from']} -> {e['to']}", f"{e['rpm']:.0f}",
+                "-" if e["geometric_rpm"] is None else f"{e['geometric_rpm']:.0f}",
+                "-" if e["shift_rpm"] is None else f"{e['shift_rpm']:+.0f}"]
+               for e in res["shifts"]])
+    moved, stayed, lost = event_moves(res["shifts"], step)
+    doc.p(f"Each seed event is matched to the nearest geometric event of the same kind and "
+          f"sweep (event positions are midpoints between speeds, +- {step / 2:.0f} rpm). "
+          f"Events that move: {'; '.join(moved) or 'none'}. Events that stay: "
+          f"{'; '.join(stayed) or 'none'}. Seed events with no geometric counterpart: "
+          f"{'; '.join(lost) or 'none'}.")
 
 
 def _timings_section(doc: Doc, run: Path, manifest, results):

@@ -17,7 +17,10 @@ wrote.  The drivers used:
   curve saved, its codimension-2 points tabulated, ``plot_curves`` drawn) and
   ``geardyn.continuation.sensitivities`` of every located event of the period-1 branch at
   ``sensitivity_b`` (the fault fingerprints; a point that cannot be differentiated, e.g. a
-  non-smooth fold, is recorded as refused with the reason).
+  non-smooth fold, is recorded as refused with the reason);
+* ``seed_vs_geometry``: ``geardyn.gears.compare.compare_with_seed`` for the seed's Table 2 pair
+  (``HelicalPair.seed_table2``, ISO 1328-1 deviations of ``grade``) over ``rpm_points`` speeds
+  (both diagrams stored, ``plot_comparison`` drawn in every format).
 """
 
 from __future__ import annotations
@@ -475,6 +478,56 @@ def run_bifurcation_set_part(part, work: Path, progress):
     return results, files
 
 
+# -- the seed's Table 2 pair: one-harmonic model vs stiffness and TE from the geometry (issue 12) --
+def run_seed_vs_geometry_part(part, work: Path, progress):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..gears import HelicalPair, OperatingPoint
+    from ..gears.compare import compare_with_seed, plot_comparison
+    from ..gears.te import Deviations
+    from ..plots import save_figure
+
+    s = part.settings
+    pair = HelicalPair.seed_table2()
+    rpm = np.linspace(float(s["rpm_range"][0]), float(s["rpm_range"][1]), s["rpm_points"])
+    op = OperatingPoint(torque_Nm=s["torque_Nm"], speed_rpm=float(rpm[0]),
+                        backlash_um=s["backlash_um"], te_amplitude_um=s["te_amplitude_um"],
+                        zeta=s["zeta"], bc_um=s["bc_um"])
+    task = progress.task(f"Table 2 pair, seed vs geometric model ({s['rpm_points']} speeds, "
+                         f"{s['order']} harmonics)")
+    diagram = {k: (tuple(s[k]) if k == "grid" else s[k])
+               for k in ("grid", "transient", "record", "lle_periods", "max_period")}
+    r = compare_with_seed(pair, op, rpm, order=s["order"],
+                          deviations=Deviations.from_grade(pair, s["grade"]), diagram=diagram)
+    task.done()
+    files = []
+    for name, ds in r["datasets"].items():
+        write_zarr(ds, work / f"diagram_{name}.zarr")
+        files.append(f"diagram_{name}.zarr")
+    fig = plot_comparison(r)
+    files += _rel(work, save_figure(fig, work / "seed_vs_geometry", formats=s["formats"],
+                                    dpi=120))
+    plt.close(fig)
+    seed, geo = r["models"]["seed"], r["models"]["geometric"]
+    results = {"pair": "HelicalPair.seed_table2()",
+               "operating_point": {k: s[k] for k in ("torque_Nm", "backlash_um",
+                                                     "te_amplitude_um", "bc_um", "zeta")},
+               "rpm_range": [float(rpm[0]), float(rpm[-1])], "rpm_points": int(rpm.size),
+               "rpm_step": float(rpm[1] - rpm[0]), "grade": s["grade"], "order": s["order"],
+               "seed_model": {"chi": float(seed.chi), "We": float(seed.We),
+                              "Wm": float(seed.Wm), "b": float(seed.b),
+                              "phi": float(seed.phi)},
+               "geometric_model": {"Wm": float(geo.Wm), "b": float(geo.b),
+                                   "harmonics": int(s["order"])},
+               "seed": r["seed"], "geometric": r["geometric"], "shifts": r["shifts"],
+               "figures": ["seed_vs_geometry.png"]}
+    return json.loads(json.dumps(results, default=float)), files
+
+
 RUNNERS = {"figure1": run_figure1_part, "continuation": run_continuation_part,
            "basins": run_basins_part, "phi_comparison": run_phi_part,
-           "bifurcation_set": run_bifurcation_set_part}
+           "bifurcation_set": run_bifurcation_set_part,
+           "seed_vs_geometry": run_seed_vs_geometry_part}

@@ -70,9 +70,9 @@ class RunDirError(ValueError):
 # -- environment ----------------------------------------------------------------------------------
 #: package paths (relative to ``geardyn/``) that cannot change a part's numbers or files: the
 #: command line, the report and claims (built from the stored results at report time), the
-#: study file schema (its settings are hashed themselves), the gear-geometry front end (no part
-#: uses it) and the demo.  Every other module of the package is numerics.
-PRESENTATION = ("cli/", "report/", "gears/", "plots/design.py", "demo.py", "study/runner.py",
+#: study file schema (its settings are hashed themselves) and the demo.  Every other module of
+#: the package is numerics (the gear-geometry front end too: the seed_vs_geometry part uses it).
+PRESENTATION = ("cli/", "report/", "plots/design.py", "demo.py", "study/runner.py",
                 "study/claims.py", "study/spec.py", "study/profiles.py", "study/__init__.py")
 
 

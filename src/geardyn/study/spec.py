@@ -13,6 +13,8 @@ are the seed's full resolution, see ``geardyn/study/profiles/full.toml``)::
     [bifurcation_set] the two-parameter (Omega, b) curves of the period-1 orbits with their
                       codimension-2 points, and the fault-fingerprint sensitivities of the
                       located events of one branch (issue 13)
+    [seed_vs_geometry] the seed's Table 2 pair: its one-harmonic model next to the model with
+                      the stiffness and TE from the geometry, events in rpm (issue 12)
     [output]          figure formats
 
 Every table but ``study``, ``model`` and ``output`` is a *part* of the study; a part runs
@@ -36,7 +38,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 #: the study's parts (table names), in the order they run
-PART_TABLES = ("continuation", "figure1", "basins", "phi_comparison", "bifurcation_set")
+PART_TABLES = ("continuation", "figure1", "basins", "phi_comparison", "bifurcation_set",
+               "seed_vs_geometry")
 META_TABLES = ("study", "model", "output")
 TABLES = META_TABLES + PART_TABLES
 
@@ -183,6 +186,27 @@ SCHEMA: dict[str, dict[str, Key]] = {
                      "0 <= b <= 10, inside b_range",
                      {"lo": 0.0, "hi": 10.0, "min_len": 1, "max_len": 8, "distinct": True}),
         "sensitivity_b": _f(0.6, "a number, 0 <= b <= 10", lo=0.0, hi=10.0),
+    },
+    "seed_vs_geometry": {
+        "enabled": Key("bool", True, "true or false", {}),
+        "torque_Nm": _f(17.0, "a number of N m, 0 < torque_Nm <= 10000", lo=0.0, lo_open=True,
+                        hi=10000.0),
+        "backlash_um": _f(8.0, "a number of um, 0 < backlash_um <= 1000", lo=0.0, lo_open=True,
+                          hi=1000.0),
+        "te_amplitude_um": _f(1.5, "a number of um, 0 <= te_amplitude_um <= 1000", lo=0.0,
+                              hi=1000.0),
+        "bc_um": _f(10.0, "a number of um, 0 < bc_um <= 1000", lo=0.0, lo_open=True, hi=1000.0),
+        "zeta": _f(0.04, "a number, 0 < zeta <= 1", lo=0.0, lo_open=True, hi=1.0),
+        "rpm_range": Key("range", [4000.0, 14000.0], "two numbers lo < hi with 0 < lo and "
+                         "hi <= 100000 (pinion speeds in rpm)", {"lo": 0.0, "hi": 100000.0}),
+        "rpm_points": _i(101, "an integer, 2 <= rpm_points <= 2001", 2, 2001),
+        "grade": _i(5, "an integer ISO 1328-1 accuracy grade, 0 <= grade <= 12", 0, 12),
+        "order": _i(5, "an integer, 1 <= order <= 20 (harmonics of stiffness and TE)", 1, 20),
+        "grid": Key("ipair", [3, 3], "two integers, each 1..50", {"lo": 1, "hi": 50}),
+        "transient": _i(200, "an integer, 0 <= transient <= 100000", 0, 100000),
+        "record": _i(32, "an integer, 2 <= record <= 10000", 2, 10000),
+        "lle_periods": _i(100, "an integer, 1 <= lle_periods <= 1000000", 1, 1000000),
+        "max_period": _i(16, "an integer, 1 <= max_period <= record / 2", 1, 5000),
     },
     "output": {
         "formats": Key("choices", ["png", "svg", "pdf"],
@@ -378,7 +402,7 @@ def resolve(data: dict, source: str = "<study>") -> dict:
             except _Bad as exc:
                 raise SpecError(f"{source}: [{table}] {key} {exc}") from None
     # rules that involve several keys
-    for t in ("figure1", "phi_comparison"):
+    for t in ("figure1", "phi_comparison", "seed_vs_geometry"):
         s = out[t]
         if 2 * s["max_period"] > s["record"]:
             raise SpecError(f"{source}: [{t}] max_period = {s['max_period']} needs record >= "
@@ -456,6 +480,9 @@ class Study:
             base = {k: v for k, v in t.items() if k not in ("enabled", "b", "intervals")}
             if kind == "bifurcation_set":
                 out.append(PartSpec(kind, kind, {"model": model, **base, "formats": fmts}))
+                continue
+            if kind == "seed_vs_geometry":  # the pair's own model: [model] does not apply
+                out.append(PartSpec(kind, kind, {**base, "formats": fmts}))
                 continue
             if kind in ("figure1", "continuation"):
                 for b in t["b"]:
