@@ -161,6 +161,36 @@ def atomic_dir(path) -> Iterator[Path]:
         shutil.rmtree(old, ignore_errors=True)
 
 
+def save_dataset(ds, path, what: str) -> str:
+    """Write ``ds`` to ``path``: a ``.zarr`` directory (``write_zarr``, atomic) or a ``.nc`` file
+    (h5netcdf; complex and bool columns need its ``invalid_netcdf`` mode).  ``what`` names the
+    object in errors ("branch", "curve")."""
+    path = os.fspath(path)
+    if path.endswith(".nc"):
+        try:
+            ds.to_netcdf(path, engine="h5netcdf", invalid_netcdf=True)
+        except ImportError as exc:
+            raise ImportError(f"saving {path!r} as netCDF needs h5py for the h5netcdf "
+                              f"engine ({exc}); save to a '.zarr' path instead") from exc
+    elif path.endswith(".zarr"):
+        write_zarr(ds, path)
+    else:
+        raise ValueError(f"{what} file {path!r} must end with '.zarr' or '.nc'")
+    return path
+
+
+def load_dataset(path, what: str):
+    """Read a Dataset written by ``save_dataset`` (fully loaded into memory)."""
+    import xarray as xr
+
+    path = os.fspath(path)
+    if path.endswith(".nc"):
+        return xr.open_dataset(path, engine="h5netcdf").load()
+    if path.endswith(".zarr"):
+        return xr.open_zarr(path, consolidated=False).load()
+    raise ValueError(f"{what} file {path!r} must end with '.zarr' or '.nc'")
+
+
 def write_zarr(ds, path) -> Path:
     """Write the xarray Dataset ``ds`` to the zarr store ``path`` (replacing it), atomically.
 

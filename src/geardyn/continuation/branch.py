@@ -11,12 +11,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..storage import write_zarr
+from ..storage import load_dataset, save_dataset
 from .problem import MapProblem, problem_from_attrs
 
 KINDS = ("SN", "PD", "NS", "GR", "GR-SN")
@@ -330,32 +329,12 @@ class Branch:
 
     def save(self, path) -> str:
         """Write the branch to ``path``: a ``.zarr`` directory or a ``.nc`` file (h5netcdf)."""
-        path = os.fspath(path)
-        ds = self.to_dataset()
-        if path.endswith(".nc"):
-            try:
-                ds.to_netcdf(path, engine="h5netcdf", invalid_netcdf=True)
-            except ImportError as exc:
-                raise ImportError(f"saving {path!r} as netCDF needs h5py for the h5netcdf "
-                                  f"engine ({exc}); save to a '.zarr' path instead") from exc
-        elif path.endswith(".zarr"):
-            write_zarr(ds, path)
-        else:
-            raise ValueError(f"branch file {path!r} must end with '.zarr' or '.nc'")
-        return path
+        return save_dataset(self.to_dataset(), path, "branch")
 
     @classmethod
     def load(cls, path) -> Branch:
         """Read a branch written by ``Branch.save``."""
-        import xarray as xr
-
-        path = os.fspath(path)
-        if path.endswith(".nc"):
-            ds = xr.open_dataset(path, engine="h5netcdf").load()
-        elif path.endswith(".zarr"):
-            ds = xr.open_zarr(path, consolidated=False).load()
-        else:
-            raise ValueError(f"branch file {path!r} must end with '.zarr' or '.nc'")
+        ds = load_dataset(path, "branch")
         return cls.from_dataset(ds)
 
     @classmethod

@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 from dataclasses import dataclass, field
 
@@ -44,6 +43,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..floquet import flip_test, fold_test, is_stable, multipliers
+from ..storage import load_dataset, save_dataset
 from .branch import SpecialPoint
 from .events import grazing_crossings
 from .problem import LinearForcedProblem, MapEvaluation, MapProblem, problem_from_attrs
@@ -538,29 +538,11 @@ class Curve:
 
     def save(self, path) -> str:
         """Write the curve to a ``.zarr`` directory or a ``.nc`` file."""
-        from ..storage import write_zarr
-
-        path = os.fspath(path)
-        ds = self.to_dataset()
-        if path.endswith(".nc"):
-            ds.to_netcdf(path, engine="h5netcdf", invalid_netcdf=True)
-        elif path.endswith(".zarr"):
-            write_zarr(ds, path)
-        else:
-            raise ValueError(f"curve file {path!r} must end with '.zarr' or '.nc'")
-        return path
+        return save_dataset(self.to_dataset(), path, "curve")
 
     @classmethod
     def load(cls, path) -> Curve:
-        import xarray as xr
-
-        path = os.fspath(path)
-        if path.endswith(".nc"):
-            ds = xr.open_dataset(path, engine="h5netcdf").load()
-        elif path.endswith(".zarr"):
-            ds = xr.open_zarr(path, consolidated=False).load()
-        else:
-            raise ValueError(f"curve file {path!r} must end with '.zarr' or '.nc'")
+        ds = load_dataset(path, "curve")
         attrs = dict(ds.attrs)
         if attrs.get("format") != "geardyn.Curve/1":
             raise ValueError(f"not a geardyn curve dataset (format {attrs.get('format')!r})")
