@@ -13,25 +13,10 @@ in parallel; this replaces one Python ``strobe`` call per Newton step (issue 11)
 import numpy as np
 from numba import njit, prange
 
+from .invariant import _map_n
 from .layout import N_STATS
 from .periodmap import advance_period, reset_stats
 from .stepper import region_of
-
-
-@njit(cache=True)
-def _map_with_jacobian(coef, endmap, h, b, x, periods, jac, st, log, bound):
-    """``x`` <- ``P^periods(x)`` and ``jac`` <- its Jacobian (in place); False if it failed."""
-    jac[0, 0] = 1.0
-    jac[0, 1] = 0.0
-    jac[1, 0] = 0.0
-    jac[1, 1] = 1.0
-    reset_stats(st, x[0])
-    r = region_of(x[0], b)
-    for _ in range(periods):
-        r = advance_period(coef, endmap, h, b, x, r, jac, True, st, log, 0.0, bound)
-        if r < 0:
-            return False
-    return True
 
 
 @njit(parallel=True, cache=True)
@@ -85,7 +70,7 @@ def project_to_stable_batch(coef, endmap, h, b, xs, normals, sp, u_left, k_max, 
         for _ in range(iterations):
             x[0] = xs[i, 0] + t * v0
             x[1] = xs[i, 1] + t * v1
-            if not _map_with_jacobian(coef, endmap, h, b, x, periods, jac, st, log, bound):
+            if not _map_n(coef, endmap, h, b, x, periods, bound, x, jac, st, log):
                 good = False
                 break
             g = u0 * (x[0] - p0) + u1 * (x[1] - p1)
