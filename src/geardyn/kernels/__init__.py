@@ -12,6 +12,14 @@ sources with the one stored beside the cache and drop the cached kernels when th
 import hashlib
 from pathlib import Path
 
+#: numba options of the kernels that run once per grid step or per period and take the model's
+#: tables and a trajectory's scratch arrays: compiled without numba's reference-counting runtime
+#: (``_nrt=False``).  They allocate nothing and return no arrays, and numba's refcount pruning
+#: cannot remove the atomic increments and decrements of the arrays they unpack from tuples or
+#: view (numba/numba#2350): those were a third of the generic flow's run time and a fifth of the
+#: seed map's.  Arithmetic is unchanged (results bitwise the same).
+STEP_KERNEL = {"cache": True, "_nrt": False}
+
 
 def _drop_stale_numba_cache(here: Path = Path(__file__).parent, extra=()) -> None:
     """Delete numba's cached kernels under ``here/__pycache__`` unless the stored digest of the

@@ -11,6 +11,7 @@ tests, no turning-point resolution and no extrema statistics (see ``run_steps_le
 import numpy as np
 from numba import njit, prange
 
+from . import STEP_KERNEL
 from .layout import (
     N_STATS,
     NO_TURNING_POINT,
@@ -39,7 +40,7 @@ from .stepper import (
 )
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def reset_stats(st, y1):
     """Initialise a statistics vector for a trajectory starting at displacement ``y1``."""
     st[ST_P] = 0.0
@@ -52,13 +53,13 @@ def reset_stats(st, y1):
     st[ST_STATUS] = STATUS_OK
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _load(x, jac, st):
     """The step loop's local scalars from the state, tangent-map and statistics arrays."""
     return x[0], x[1], jac[0, 0], jac[0, 1], jac[1, 0], jac[1, 1], st[ST_YMIN], st[ST_YMAX]
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _store(x, jac, st, x1, x2, j00, j01, j10, j11, ymin, ymax):
     """Write the step loop's local scalars back (inverse of ``_load``)."""
     x[0] = x1
@@ -71,7 +72,7 @@ def _store(x, jac, st, x1, x2, j00, j01, j10, j11, ymin, ymax):
     st[ST_YMAX] = ymax
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound, trace):
     """Advance ``x`` (in place) over the ``n_steps`` grid steps of one period from region ``r``.
 
@@ -134,7 +135,7 @@ def advance_period(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound
                      np.empty((0, 2)))
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def run_steps_lean(coef, endmap, bounds, h, b, x, r, jac, want_stm, st, log, tau0, bound):
     """The lean map mode of ``run_steps`` (no trace): bitwise the same states, tangent maps,
     impacts (``ST_P``, ``ST_Q``), status and end region.  ``bounds`` is

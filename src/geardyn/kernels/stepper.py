@@ -30,6 +30,7 @@ impacts are bitwise those of the full map.
 import numpy as np
 from numba import njit
 
+from . import STEP_KERNEL
 from .layout import (
     EV_ENTER_BACK,
     EV_ENTER_CONTACT,
@@ -50,7 +51,7 @@ from .layout import (
 )
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def region_of(y1, b):
     """Region index of displacement ``y1`` (contact strictly beyond +-b)."""
     if y1 > b:
@@ -60,7 +61,7 @@ def region_of(y1, b):
     return REGION_FREE
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def saltation_matrix(y1, y2, r_from, r_to):
     """Saltation matrix ``S = I + (f+ - f-) n^T / (n^T f-)`` at a crossing of ``y1 = +-b``.
 
@@ -71,7 +72,7 @@ def saltation_matrix(y1, y2, r_from, r_to):
     return 1.0, 0.0, 0.0, 1.0
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _row(coef, k, r, row, w1, w2, th):
     """Value and theta-derivative of component ``row`` of ``Phi_r(th) w + c_r(th)``."""
     nc = coef.shape[2]
@@ -84,7 +85,7 @@ def _row(coef, k, r, row, w1, w2, th):
     return v, d
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _state(coef, k, r, w1, w2, th):
     """State ``(y1, y2)`` at ``th`` in region ``r`` from the virtual initial state ``w``."""
     nc = coef.shape[2]
@@ -96,14 +97,14 @@ def _state(coef, k, r, w1, w2, th):
     return x1, x2
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _endpoint(endmap, k, r, w1, w2):
     """State at the step end (theta = 1) in region ``r`` from the virtual state ``w``."""
     return (endmap[k, r, 0, 0] * w1 + endmap[k, r, 0, 1] * w2 + endmap[k, r, 0, 2],
             endmap[k, r, 1, 0] * w1 + endmap[k, r, 1, 1] * w2 + endmap[k, r, 1, 2])
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _affine(coef, k, r, th):
     """Entries of ``Phi_r(th)`` and ``c_r(th)``: (p00, p01, p10, p11, c0, c1)."""
     nc = coef.shape[2]
@@ -123,7 +124,7 @@ def _affine(coef, k, r, th):
     return p00, p01, p10, p11, c0, c1
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _root(coef, k, r, row, w1, w2, target, ta, tb, fa, fb):
     """Root of ``component(row) - target`` in [ta, tb], given the bracketing values ``fa``,
     ``fb`` of opposite sign: Newton from the secant estimate, safeguarded by bisection."""
@@ -154,7 +155,7 @@ def _root(coef, k, r, row, w1, w2, target, ta, tb, fa, fb):
     return t
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def hermite_vertex(ya, da, yb, db, dt):
     """Fraction in (0, 1) of the interval where the cubic Hermite interpolant (values ``ya``,
     ``yb``, derivatives ``da``, ``db`` per unit time, interval length ``dt``) has its derivative
@@ -175,7 +176,7 @@ def hermite_vertex(ya, da, yb, db, dt):
     return -1.0
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def hermite_hides_turning(y1a, y2a, y1b, y2b, dt):
     """True if the cubic Hermite interpolant of y1 on an interval of length ``dt`` (in tau) has
     two interior extrema although the velocity has the same sign at both ends."""
@@ -187,7 +188,7 @@ def hermite_hides_turning(y1a, y2a, y1b, y2b, dt):
 RANGE_MARGIN = 1e-9
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def y1_step_range(coef, k, r, w1, w2, e1, e2, h):
     """Rigorous enclosure ``(lo, hi)`` of ``y1(theta)``, theta in [0, 1], on grid step ``k`` in
     region ``r`` from the state ``(w1, w2)`` whose step-end state is ``(e1, e2)``.
@@ -241,7 +242,7 @@ def y1_step_range(coef, k, r, w1, w2, e1, e2, h):
     return lo - err, hi + err
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def lean_stays(coef, k, r, w1, w2, e1, e2, h, b):
     """Lean-mode test for a step the fast path refused (a velocity sign change or hidden
     turning points) although it may stay in region ``r``: True when ``y1_step_range`` proves
@@ -285,7 +286,7 @@ def chord_bounds(coef):
     return out
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def chord_stays(bounds, k, r, x1, x2, n1, n2, b):
     """Lean-mode test of a step from ``(x1, x2)`` to ``(n1, n2)`` (both in region ``r``'s
     solution): True when the chord enclosure of ``chord_bounds`` proves that y1 stays inside
@@ -300,7 +301,7 @@ def chord_stays(bounds, k, r, x1, x2, n1, n2, b):
     return max(x1, n1) + dev < -b
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def lean_cross(coef, endmap, k, h, b, r, w1, w2, y1e, y2e, want_stm, j00, j01, j10, j11):
     """Lean-mode resolution of a step with exactly one crossing and no turning point, from
     ``(w1, w2)`` in region ``r`` whose step end in ``r`` is ``(y1e, y2e)``.
@@ -374,7 +375,7 @@ def lean_cross(coef, endmap, k, h, b, r, w1, w2, y1e, y2e, want_stm, j00, j01, j
     return True, r_new, z1, z2, j00, j01, j10, j11
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _log_event(st, log, tau, y1, y2, kind):
     n = int(st[ST_NLOG])
     if n < log.shape[0]:
@@ -385,7 +386,7 @@ def _log_event(st, log, tau, y1, y2, kind):
     st[ST_NLOG] = n + 1
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _turning_point(st, log, tau, y1, b):
     if y1 < st[ST_YMIN]:
         st[ST_YMIN] = y1
@@ -398,7 +399,7 @@ def _turning_point(st, log, tau, y1, b):
     _log_event(st, log, tau, y1, 0.0, EV_TURNING)
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def stays_in_region(x1, x2, n1, n2, r, b, h):
     """Fast-path test: the step from (x1, x2) to (n1, n2), both computed in region ``r``, ends
     in ``r``, keeps the sign of the velocity and hides no pair of turning points."""
@@ -409,7 +410,7 @@ def stays_in_region(x1, x2, n1, n2, r, b, h):
     )
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def resolve_step(coef, endmap, k, h, b, x, r, jac, want_stm, st, log, tau0):
     """Advance ``x`` (array of 2, in place) exactly over grid step ``k`` from region ``r``,
     through its turning points and crossings (see the module docstring).

@@ -53,7 +53,11 @@ over to it for anything else.  These change no arithmetic: results are bitwise t
 plain formulation (``tests/test_models.py::test_generic_flow_equals_stored_outputs``,
 ``test_batch_turning_steps_equal_resolved_steps``).  The kernels use numba's
 ``error_model="numpy"`` (IEEE division without ZeroDivisionError checks; the divisors that
-can vanish, a Newton derivative or a crossing rate, are tested before dividing).
+can vanish, a Newton derivative or a crossing rate, are tested before dividing).  The kernels
+that run per step or per period (``run_period_ws``, ``turning_step``, ``affine_at``, the release
+search, ``run_batch_row``) are compiled without numba's reference-counting runtime
+(``geardyn.kernels.STEP_KERNEL``): unpacking the kernel tuple and the workspace cost an atomic
+increment and decrement per array and call, a third of the run time.
 """
 
 import math
@@ -61,6 +65,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .. import STEP_KERNEL
 from ..stepper import hermite_vertex
 
 MAX_EVENTS_PER_STEP = 4096
@@ -170,7 +175,7 @@ def field_value(harm, r, omega, tau, x, out):
             out[i] += acc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(error_model="numpy", **STEP_KERNEL)
 def affine_at(coef, k, r, th, out):
     """``out`` (d, d + 1, C-contiguous) = ``[Phi_r(th) | c_r(th)]`` of step ``k`` (Horner in
     ``th`` for every entry)."""
@@ -413,7 +418,7 @@ def outside(sign, s):
 
 
 # -- release of a sticking phase ------------------------------------------------------------------
-@njit(cache=True, error_model="numpy")
+@njit(error_model="numpy", **STEP_KERNEL)
 def release_function(P, k, r, w, tau0, t, xs, fs):
     """``sigma a(tau)``: the free field's normal acceleration at the stuck state, signed so that
     it is positive when it pulls away from the stop (release)."""
@@ -435,7 +440,7 @@ def release_function(P, k, r, w, tau0, t, xs, fs):
     return sign * fs[P[9][i]]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(error_model="numpy", **STEP_KERNEL)
 def release_time(P, k, r, w, tau0, ta, tb, xs, fs):
     """First time in (ta, tb] where the release function turns positive, or -1."""
     ga = release_function(P, k, r, w, tau0, ta, xs, fs)
@@ -857,7 +862,7 @@ def class_coefs(stab, k, r, w, offsets, first, unique, u, sc, dsc, ends):
         ends[1, i] = dv
 
 
-@njit(cache=True, error_model="numpy")
+@njit(error_model="numpy", **STEP_KERNEL)
 def turning_step(P, k, x, r, u, st, W):
     """A step that stays in its free region ``r`` and where only the surfaces of the distinct
     normal ``u`` turn (their rate changes sign, no crossing at the step end, every other surface
@@ -953,7 +958,7 @@ def run_period(P, x, r, jac, want_stm, st, log, tau0, bound, trace):
                          make_workspace(P, x.shape[0]))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(error_model="numpy", **STEP_KERNEL)
 def run_period_ws(P, x, r, jac, want_stm, st, log, tau0, bound, trace, W):
     """Advance ``x`` (in place) over one period from region ``r``; returns the end region or -1
     with the status in the statistics (divergence beyond ``bound``, event overflow, an
@@ -1123,7 +1128,7 @@ def strobe_batch(P, y0, n_periods, n_record, want_stm, bound):
     return y_end, poincare, mono, stats
 
 
-@njit(cache=True, error_model="numpy")
+@njit(error_model="numpy", **STEP_KERNEL)
 def run_batch_row(P, y0, t, n_periods, first, want_stm, bound, x, jac, st, log, W, y_end,
                   poincare, mono, stats):
     """Row ``t`` of ``strobe_batch`` on the chunk's arrays ``x``, ``jac``, ``st``, ``W``."""
