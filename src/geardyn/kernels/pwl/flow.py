@@ -316,21 +316,28 @@ def surface_coefs(stab, k, r, w, offsets, first, unique, sc, dsc, ends):
         sc[i, 0] -= offsets[i]
         for n in range(nc - 1):
             dsc[i, n] = sc[i, n + 1] * (n + 1)
-    # s_i and s_i' at theta = 1, all surfaces together (the same Horner steps as peval)
+    # s_i and s_i' at theta = 1 (the same Horner steps as peval): the surfaces with the same
+    # normal share every step but the last addition, that of their constant term
     for i in range(m):
+        if first[i] < i:
+            continue
         v = 0.0
         dv = 0.0
-        for j in range(nc - 1, -1, -1):
+        for j in range(nc - 1, 0, -1):
             dv = dv + v
             v = v + sc[i, j]
-        ends[0, i] = v
-        ends[1, i] = dv
+        dv = dv + v
+        for i2 in range(i, m):
+            if first[i2] == i:
+                ends[0, i2] = v + sc[i2, 0]
+                ends[1, i2] = dv
 
 
 @njit(cache=True, error_model="numpy")
-def peval_all(sc, nc, t, fv, dv):
+def peval_all(sc, nc, t, first, fv, dv):
     """``fv[i], dv[i]`` = value and derivative at ``t`` of every ``s_i`` (the same Horner steps
-    as ``peval``, in scalar accumulators)."""
+    as ``peval``, in scalar accumulators); the surfaces with the same normal (``first``) share
+    every step but the last, which adds their constant term."""
     m = sc.shape[0]
     if t == 0.0:  # Horner at 0 gives the first two coefficients exactly
         for i in range(m):
@@ -338,13 +345,18 @@ def peval_all(sc, nc, t, fv, dv):
             dv[i] = sc[i, 1]
         return
     for i in range(m):
+        if first[i] < i:
+            continue
         v = 0.0
         dd = 0.0
-        for j in range(nc - 1, -1, -1):
+        for j in range(nc - 1, 0, -1):
             dd = dd * t + v
             v = v * t + sc[i, j]
-        fv[i] = v
-        dv[i] = dd
+        dd = dd * t + v
+        for i2 in range(i, m):
+            if first[i2] == i:
+                fv[i2] = v * t + sc[i2, 0]
+                dv[i2] = dd
 
 
 @njit(cache=True, error_model="numpy")
@@ -588,7 +600,7 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
         best_kind = -1
         best_i = -1
         stuck_on = stick_of[r, 0]
-        peval_all(sc, nc, tc, pfa, pda)
+        peval_all(sc, nc, tc, twin, pfa, pda)
         for i in range(m):
             sv[1, i] = 2.0
             sv[7, i] = 0.0
