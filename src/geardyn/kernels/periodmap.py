@@ -123,7 +123,7 @@ def run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound, tra
     return r
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def advance_period(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound):
     """Advance ``x`` (in place) over one period from region ``r``; returns the end region.
 
@@ -131,8 +131,7 @@ def advance_period(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound
     divergence (``|y1|`` or ``|y2|`` above ``bound``) or chattering the status is written into
     ``st[ST_STATUS]`` and -1 is returned; ``x`` then holds the last state reached.
     """
-    return run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound,
-                     np.empty((0, 2)))
+    return run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound, jac[:0])
 
 
 @njit(**STEP_KERNEL)
@@ -226,7 +225,7 @@ def run_steps_lean(coef, endmap, bounds, h, b, x, r, jac, want_stm, st, log, tau
     return r
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def advance_period_lean(coef, endmap, bounds, h, b, x, r, jac, want_stm, st, log, tau0,
                         bound):
     """``advance_period`` in the lean map mode (``run_steps_lean``; ``bounds`` is
@@ -236,7 +235,7 @@ def advance_period_lean(coef, endmap, bounds, h, b, x, r, jac, want_stm, st, log
                           bound)
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def advance_period_mode(coef, endmap, bounds, h, b, x, r, jac, want_stm, st, log, tau0, bound,
                         lean):
     """``advance_period_lean`` when ``lean`` (``bounds`` from ``lean_bounds``), else
@@ -244,8 +243,7 @@ def advance_period_mode(coef, endmap, bounds, h, b, x, r, jac, want_stm, st, log
     if lean:
         return run_steps_lean(coef, endmap, bounds, h, b, x, r, jac, want_stm, st, log, tau0,
                               bound)
-    return run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound,
-                     np.empty((0, 2)))
+    return run_steps(coef, endmap, h, b, x, r, jac, want_stm, st, log, tau0, bound, jac[:0])
 
 
 @njit(cache=True)
