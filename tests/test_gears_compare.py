@@ -109,6 +109,11 @@ def test_study_part_reports_both_models_danger_zones(tmp_path):
                    f"{z['lo_shift_rpm']:+.0f} | {z['hi_shift_rpm']:+.0f} |" in md
     assert "Zones that move: " in md and "Geometric events with no seed counterpart: " in md
     assert "paired one-to-one" in md
+    assert res["max_shift_rpm"] == 1000.0
+    assert "of the same kind and sweep at most 1000 rpm away" in md
+    assert "events farther apart are not paired: each exists in one model only" in md
+    for e in res["shifts"]:
+        assert e["shift_rpm"] is None or abs(e["shift_rpm"]) <= res["max_shift_rpm"]
     assert D.line_danger_zones  # the reduction the part uses is public
 
 
@@ -136,7 +141,9 @@ def test_zone_moves_sentences():
 def test_shifts_prefer_the_event_with_the_same_labels():
     """The full run's case: the seed's up grazing 1-0-0 -> 1-1-0 at 6450 rpm has the geometric
     grazings 1-1-0 -> 1-0-0 at 5750 (nearer, but the reverse transition) and 1-0-0 -> 1-1-0 at
-    7350 rpm: its counterpart is the one with the same labels; the geometric labels are given."""
+    7350 rpm: its counterpart is the one with the same labels; the geometric labels are given.
+    The seed's grazing at 11950 rpm and the geometric one at 13550 rpm (other labels, 1600 rpm
+    apart, beyond the default cap) are not paired: each is listed as the other model's lack."""
     from geardyn.gears.compare import match_events
 
     def ev(rpm, a, b):
@@ -148,5 +155,91 @@ def test_shifts_prefer_the_event_with_the_same_labels():
            ev(13550.0, "2-1-0", "2-1-1")]
     shifts, unmatched = match_events(seed, geo)
     assert [(s["geometric_rpm"], s["geometric_from"], s["geometric_to"]) for s in shifts] == \
-        [(7350.0, "1-0-0", "1-1-0"), (13550.0, "2-1-0", "2-1-1")]
-    assert [g["rpm"] for g in unmatched] == [5750.0]
+        [(7350.0, "1-0-0", "1-1-0"), (None, None, None)]
+    assert [g["rpm"] for g in unmatched] == [5750.0, 13550.0]
+
+
+def test_shifts_are_capped_by_max_shift_rpm():
+    """No pair farther apart than ``max_shift_rpm``: the seed's up grazing at 11950 rpm and the
+    geometric one at 13550 rpm (1600 rpm apart, other labels: the full run's case) are two
+    events that each exist in one model only, not one event that moved by 1600 rpm; the
+    run-down jump 200 rpm away stays paired.  With the cap raised above 1600 rpm the far pair
+    is formed again."""
+    from geardyn.gears.compare import DEFAULT_MAX_SHIFT_RPM, match_events
+
+    def ev(sweep, kind, rpm, a, b):
+        return {"sweep": sweep, "kind": kind, "rpm": rpm, "from": a, "to": b,
+                "jump": kind == "jump"}
+
+    seed = [ev("up", "grazing", 11950.0, "2-2-0", "2-1-0"),
+            ev("down", "jump", 6150.0, "1-1-0", "1-0-0")]
+    geo = [ev("down", "jump", 5950.0, "1-1-0", "1-0-0"),
+           ev("up", "grazing", 13550.0, "2-1-0", "2-1-1")]
+    assert 200.0 < DEFAULT_MAX_SHIFT_RPM < 1600.0
+    for shifts, unmatched in (match_events(seed, geo),
+                              match_events(seed, geo, max_shift_rpm=1000.0)):
+        assert [(s["rpm"], s["geometric_rpm"], s["shift_rpm"]) for s in shifts] == \
+            [(11950.0, None, None), (6150.0, 5950.0, -200.0)]
+        assert shifts[0]["geometric_from"] is None and shifts[0]["geometric_to"] is None
+        assert [g["rpm"] for g in unmatched] == [13550.0]
+    shifts, unmatched = match_events(seed, geo, max_shift_rpm=2000.0)
+    assert [s["shift_rpm"] for s in shifts] == [1600.0, -200.0] and unmatched == []
+    # exactly at the cap is admissible
+    shifts, _ = match_events(seed, geo, max_shift_rpm=200.0)
+    assert [s["shift_rpm"] for s in shifts] == [None, -200.0]
+
+
+def test_capped_assignment_stays_optimal_among_admissible_pairs():
+    """The cap removes pairs before the assignment, not after it: the seed's up jump 1-1-0 ->
+    1-0-0 at 5000 rpm has a geometric jump with the same labels 1600 rpm away and one with
+    other labels 100 rpm away.  Same labels first would take the far one; with the far pair
+    inadmissible the near one is its counterpart (dropping the far pair after an uncapped
+    assignment would leave the seed event alone).  Two seed and two geometric events whose
+    same-label pairs are both too far: the two near pairs with other labels are formed."""
+    from geardyn.gears.compare import match_events
+
+    def ev(rpm, a, b):
+        return {"sweep": "up", "kind": "jump", "rpm": rpm, "from": a, "to": b, "jump": True}
+
+    seed = [ev(5000.0, "1-1-0", "1-0-0")]
+    geo = [ev(6600.0, "1-1-0", "1-0-0"), ev(5100.0, "2-1-0", "1-0-0")]
+    shifts, unmatched = match_events(seed, geo)
+    assert [(s["geometric_rpm"], s["geometric_from"]) for s in shifts] == [(5100.0, "2-1-0")]
+    assert [g["rpm"] for g in unmatched] == [6600.0]
+    assert match_events(seed, geo, max_shift_rpm=2000.0)[0][0]["geometric_rpm"] == 6600.0
+
+    seed = [ev(5000.0, "1-1-0", "1-0-0"), ev(6500.0, "2-1-0", "1-0-0")]
+    geo = [ev(6600.0, "1-1-0", "1-0-0"), ev(5100.0, "2-1-0", "1-0-0")]
+    shifts, unmatched = match_events(seed, geo)
+    assert [s["shift_rpm"] for s in shifts] == [100.0, 100.0] and unmatched == []
+
+
+@pytest.mark.parametrize("bad, err, rule", [
+    (0.0, ValueError, "finite and > 0"), (-100.0, ValueError, "finite and > 0"),
+    (float("nan"), ValueError, "finite and > 0"), (float("inf"), ValueError, "finite and > 0"),
+    ("500", TypeError, "a real number"), (True, TypeError, "a real number"),
+    (None, TypeError, "a real number")])
+def test_max_shift_rpm_is_validated(bad, err, rule):
+    from geardyn.gears.compare import match_events
+
+    msg = f"max_shift_rpm must be {rule}, got {bad!r}"
+    with pytest.raises(err) as e:
+        match_events([_ev("up", "jump", 5000.0)], [_ev("up", "jump", 5100.0)],
+                     max_shift_rpm=bad)
+    assert msg in str(e.value)
+    with pytest.raises(err) as e:  # refused before any diagram is computed
+        compare_with_seed(PAIR, OP, [5000.0, 5600.0], max_shift_rpm=bad)
+    assert msg in str(e.value)
+
+
+def test_study_spec_passes_max_shift_rpm():
+    """[seed_vs_geometry] max_shift_rpm: the library's default, checked like every spec key."""
+    from geardyn.gears.compare import DEFAULT_MAX_SHIFT_RPM
+    from geardyn.study.spec import SpecError, load_text
+
+    assert load_text("").settings["seed_vs_geometry"]["max_shift_rpm"] == DEFAULT_MAX_SHIFT_RPM
+    assert load_text("[seed_vs_geometry]\nmax_shift_rpm = 400\n", "s.toml").settings[
+        "seed_vs_geometry"]["max_shift_rpm"] == 400.0
+    with pytest.raises(SpecError) as e:
+        load_text("[seed_vs_geometry]\nmax_shift_rpm = 0\n", "s.toml")
+    assert "max_shift_rpm" in str(e.value) and "0 < max_shift_rpm <= 100000" in str(e.value)

@@ -12,14 +12,17 @@ on the same ``Scaling`` (same ``Wm``, ``b``, ``Omega(rpm)``), and reports for ea
 both sweeps (jumps, period changes, grazing; ``geardyn.diagram.events.sweep_events``), the
 chaotic intervals and the hysteresis intervals (run-up and run-down on different attractors),
 all in rpm, and the shift of each seed event to its geometric counterpart: the events of one
-sweep and kind are paired one-to-one (``match_events``: same labels first, then the assignment
-of least total rpm distance), seed events left over have no counterpart and geometric events
-left over are listed as ``unmatched_geometric``.  Both diagrams are also reduced to danger
-zones as a one-backlash design map would (``geardyn.gears.design.line_danger_zones``: chaos,
-coexisting attractors, back-side impacts, divergence), and the zones are paired one-to-one
-(``match_zones``) with the shift of their ends in rpm.  The geometric model runs the seed's
-grid initial conditions and starts its sweeps at the static deflection, as the seed's engine
-does (``geardyn.gears.design.generic_row_diagram``).  ``plot_comparison`` draws the two
+sweep and kind are paired one-to-one (``match_events``: only events at most ``max_shift_rpm``
+apart, default 1000 rpm; among those as many pairs as possible, same labels first, then the
+assignment of least total rpm distance), seed events left over have no counterpart and
+geometric events left over are listed as ``unmatched_geometric``: events farther apart than
+``max_shift_rpm`` are reported as existing in one model only.  Both diagrams are also reduced
+to danger zones as a one-backlash design map would
+(``geardyn.gears.design.line_danger_zones``: chaos, coexisting attractors, back-side impacts,
+divergence), and the zones are paired one-to-one (``match_zones``) with the shift of their
+ends in rpm.  The geometric model runs the seed's grid initial conditions and starts its
+sweeps at the static deflection, as the seed's engine does
+(``geardyn.gears.design.generic_row_diagram``).  ``plot_comparison`` draws the two
 diagrams side by side against rpm.
 
 The geometric model runs through the generic piecewise-linear kernels (one field per
@@ -33,9 +36,23 @@ import warnings
 
 import numpy as np
 
+from .._checks import as_positive
 from .te import geometric_model
 
-__all__ = ["compare_with_seed", "match_events", "match_zones", "plot_comparison"]
+__all__ = ["DEFAULT_MAX_SHIFT_RPM", "compare_with_seed", "match_events", "match_zones",
+           "plot_comparison"]
+
+#: the largest rpm distance at which a seed event and a geometric event of the same sweep and
+#: kind still count as one event that moved (``match_events``).  1000 rpm: the shifts of the
+#: same event between the two models of the Table 2 pair are 200-400 rpm for the jumps of the
+#: primary resonance (900 rpm for a grazing with the same labels, docs/gears.md), while 1000
+#: rpm is under half the width of its coexistence zone (5300-7600 rpm): an end that moved
+#: farther has left the zone it bounded.  It is about 10 % of the speeds of the events
+#: (6000-12000 rpm), the resonance shift of a 20 % change of mean mesh stiffness (natural
+#: frequency ~ sqrt(k)), and 2.5 steps of the quick study's 400 rpm grid, so the speed grid's
+#: quantisation (an event's position is a midpoint between two speeds, +- step / 2) does not
+#: split a real pair; on grids coarser than about 400 rpm pass a larger cap.
+DEFAULT_MAX_SHIFT_RPM = 1000.0
 
 DEFAULT_DIAGRAM = {"grid": (2, 2), "transient": 200, "record": 32, "lle_periods": 100,
                    "max_period": 16}
@@ -92,36 +109,53 @@ def _hysteresis(ds, tol: float = 1e-4):
     return out
 
 
-def match_events(seed_events, geo_events):
+def match_events(seed_events, geo_events, *, max_shift_rpm: float = DEFAULT_MAX_SHIFT_RPM):
     """Pair the seed's events one-to-one with the geometric model's events of the same sweep
-    and kind: within each (sweep, kind) group an assignment (``scipy.optimize.
-    linear_sum_assignment``) that first pairs as many events with the same labels
-    (``from`` -> ``to``) as it can and then minimises the total rpm distance, so no geometric
-    event is used twice.
+    and kind no more than ``max_shift_rpm`` apart (``|geometric rpm - seed rpm| <=
+    max_shift_rpm``; default ``DEFAULT_MAX_SHIFT_RPM``, 1000 rpm, reasons there).
+
+    Within each (sweep, kind) group one assignment (``scipy.optimize.linear_sum_assignment``)
+    over the admissible pairs only: it forms as many pairs as it can, then pairs as many
+    events with the same labels (``from`` -> ``to``) as it can, then minimises the total rpm
+    distance; no geometric event is used twice.  Pairs farther apart are never formed (they
+    cost more than any assignment of admissible pairs and are dropped): such a seed event and
+    such a geometric event each exist in one model only, not one event that moved.
 
     Returns ``(shifts, unmatched)``: ``shifts`` one row per seed event (in the given order) with
     ``geometric_rpm``, ``shift_rpm``, ``geometric_from`` and ``geometric_to`` (``None`` where the
-    event has no counterpart: its group has fewer geometric than seed events and it was not
-    assigned), ``unmatched`` the geometric events assigned to no seed event (in the given
-    order)."""
+    event has no counterpart: no geometric event of its sweep and kind within
+    ``max_shift_rpm`` was left for it), ``unmatched`` the geometric events assigned to no seed
+    event (in the given order).  ``max_shift_rpm`` must be a finite number > 0 (``TypeError``
+    / ``ValueError`` otherwise)."""
     from scipy.optimize import linear_sum_assignment
 
+    cap = as_positive(max_shift_rpm, "max_shift_rpm")
     match: dict[int, int] = {}
-    groups = {(e["sweep"], e["kind"]) for e in seed_events}
+    groups = sorted({(e["sweep"], e["kind"]) for e in seed_events})
     for key in groups:
         si = [i for i, e in enumerate(seed_events) if (e["sweep"], e["kind"]) == key]
         gi = [j for j, g in enumerate(geo_events) if (g["sweep"], g["kind"]) == key]
         if not gi:
             continue
-        label_penalty = 1e9  # larger than any total rpm distance: same labels first
-        cost = np.array([[abs(geo_events[j]["rpm"] - seed_events[i]["rpm"])
-                          + label_penalty * ((geo_events[j].get("from"), geo_events[j].get("to"))
-                                             != (seed_events[i].get("from"),
-                                                 seed_events[i].get("to")))
-                          for j in gi] for i in si], dtype=float)
+        dist = np.array([[abs(geo_events[j]["rpm"] - seed_events[i]["rpm"]) for j in gi]
+                         for i in si], dtype=float)
+        other = np.array([[(geo_events[j].get("from"), geo_events[j].get("to"))
+                           != (seed_events[i].get("from"), seed_events[i].get("to"))
+                           for j in gi] for i in si], dtype=bool)
+        ok = dist <= cap
+        if not ok.any():
+            continue
+        # lexicographic costs sized to the group: one more pair outweighs any labels and
+        # distances, one more same-label pair outweighs any total distance
+        n = min(len(si), len(gi))
+        d_max = float(dist[ok].max())
+        label_penalty = n * d_max + 1.0
+        inadmissible = n * (label_penalty + d_max) + 1.0
+        cost = np.where(ok, dist + label_penalty * other, inadmissible)
         rows, cols = linear_sum_assignment(cost)
         for r, c in zip(rows, cols, strict=True):
-            match[si[r]] = gi[c]
+            if ok[r, c]:
+                match[si[r]] = gi[c]
     shifts = []
     for i, e in enumerate(seed_events):
         if i in match:
@@ -174,14 +208,18 @@ def match_zones(seed_zones, geo_zones):
 
 def compare_with_seed(pair, op, rpm, *, order: int = 5, modifications=None, deviations=None,
                       conventions=None, diagram: dict | None = None,
-                      n_roll: int = 128, n_slices: int = 40) -> dict:
+                      n_roll: int = 128, n_slices: int = 40,
+                      max_shift_rpm: float = DEFAULT_MAX_SHIFT_RPM) -> dict:
     """Both models' diagrams over the pinion speeds ``rpm`` (increasing) and their events in
-    rpm (module docstring).  Returns ``{"seed": summary, "geometric": summary, "shifts":
-    [...], "unmatched_geometric": [...], "models": {"seed": GearModel, "geometric":
-    MultiHarmonicGear}, "datasets": {...}, "rpm": array}``."""
+    rpm (module docstring); events are paired only when at most ``max_shift_rpm`` apart
+    (``match_events``; choose it at least two or three speed steps).  Returns ``{"seed":
+    summary, "geometric": summary, "shifts": [...], "unmatched_geometric": [...],
+    "max_shift_rpm": float, "danger_zones": {...}, "zone_shifts": [...], "models": {"seed":
+    GearModel, "geometric": MultiHarmonicGear}, "datasets": {...}, "rpm": array}``."""
     from ..diagram.sweep import bifurcation_diagram, make_settings
     from .design import generic_row_diagram, line_danger_zones
 
+    max_shift_rpm = as_positive(max_shift_rpm, "max_shift_rpm")
     rpm = np.asarray(rpm, dtype=float)
     if rpm.ndim != 1 or rpm.size < 2 or np.any(np.diff(rpm) <= 0):
         raise ValueError(f"rpm must be at least two strictly increasing speeds, got {rpm!r}")
@@ -205,9 +243,11 @@ def compare_with_seed(pair, op, rpm, *, order: int = 5, modifications=None, devi
         summaries[name] = _summary(ds, sc)
         zones[name] = line_danger_zones(ds, rpm)
     shifts, unmatched = match_events(summaries["seed"]["events"],
-                                     summaries["geometric"]["events"])
+                                     summaries["geometric"]["events"],
+                                     max_shift_rpm=max_shift_rpm)
     return {"seed": summaries["seed"], "geometric": summaries["geometric"],
-            "shifts": shifts, "unmatched_geometric": unmatched, "danger_zones": zones,
+            "shifts": shifts, "unmatched_geometric": unmatched,
+            "max_shift_rpm": max_shift_rpm, "danger_zones": zones,
             "zone_shifts": match_zones(zones["seed"], zones["geometric"]),
             "models": {"seed": seed, "geometric": geo}, "datasets": datasets, "rpm": rpm}
 

@@ -625,7 +625,9 @@ def _bifurcation_set_section(doc: Doc, run: Path, res):
 
 def event_moves(shifts, step: float) -> tuple[list[str], list[str], list[str]]:
     """The seed's events that move (by more than half the speed ``step``), those that stay and
-    those without a geometric event of the same kind and sweep, as phrases in rpm."""
+    those without a geometric counterpart (no geometric event of the same kind and sweep within
+    the pairing's ``max_shift_rpm`` was left for them: they exist in the seed model only), as
+    phrases in rpm."""
     moved, stayed, lost = [], [], []
     for e in shifts:
         what = f"{e['sweep']} {e['kind']} {e['from']} -> {e['to']}"
@@ -685,8 +687,11 @@ def _seed_vs_geometry_section(doc: Doc, run: Path, res):
     moved, stayed, lost = event_moves(res["shifts"], step)
     extra = [f"{g['sweep']} {g['kind']} {g['from']} -> {g['to']} at {g['rpm']:.0f} rpm"
              for g in res.get("unmatched_geometric", [])]
+    cap = res.get("max_shift_rpm")  # absent from results written before the cap existed
+    within = "" if cap is None else f" at most {cap:.0f} rpm away"
     doc.p(f"The seed's events are paired one-to-one with the geometric events of the same kind "
-          f"and sweep (same labels first, then the assignment of least total rpm distance; "
+          f"and sweep{within} (same labels first, then the assignment of least total rpm "
+          f"distance; events farther apart are not paired: each exists in one model only; "
           f"event positions are "
           f"midpoints between speeds, +- {step / 2:.0f} rpm). "
           f"Events that move: {'; '.join(moved) or 'none'}. Events that stay: "

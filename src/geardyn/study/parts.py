@@ -558,7 +558,7 @@ def run_seed_vs_geometry_part(part, work: Path, progress):
                for k in ("grid", "transient", "record", "lle_periods", "max_period")}
     r = compare_with_seed(pair, op, rpm, order=s["order"],
                           deviations=Deviations.from_grade(pair, s["grade"], lead=False),
-                          diagram=diagram)
+                          diagram=diagram, max_shift_rpm=s["max_shift_rpm"])
     task.done()
     files = []
     for name, ds in r["datasets"].items():
@@ -582,6 +582,7 @@ def run_seed_vs_geometry_part(part, work: Path, progress):
                                    "harmonics": int(s["order"])},
                "seed": r["seed"], "geometric": r["geometric"], "shifts": r["shifts"],
                "unmatched_geometric": r["unmatched_geometric"],
+               "max_shift_rpm": r["max_shift_rpm"],
                "danger_zones": {k: [dataclasses.asdict(z) for z in v]
                                 for k, v in r["danger_zones"].items()},
                "zone_shifts": r["zone_shifts"],

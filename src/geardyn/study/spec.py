@@ -244,6 +244,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "record": _i(32, "an integer, 2 <= record <= 10000", 2, 10000),
         "lle_periods": _i(100, "an integer, 1 <= lle_periods <= 1000000", 1, 1000000),
         "max_period": _i(16, "an integer, 1 <= max_period <= record / 2", 1, 5000),
+        "max_shift_rpm": _f(1000.0, "a number of rpm, 0 < max_shift_rpm <= 100000 (farthest "
+                            "seed and geometric events paired as one event that moved)",
+                            lo=0.0, lo_open=True, hi=100000.0),
     },
     "output": {
         "formats": Key("choices", ["png", "svg", "pdf"],
