@@ -28,7 +28,8 @@ are its named scalar parameters (one of them ``Omega``, the forcing frequency; t
     region of higher sign.
 ``static_equilibrium`` (property, optional)
     the rest state (the default start state of the command line and of ``run_up``); default:
-    the rest point of the mean (zeroth-harmonic) field in the region that contains it, see
+    the rest point of the mean (zeroth-harmonic) field in the region that contains it, or the
+    state sticking on a stop that the mean normal acceleration presses into, see
     :attr:`PiecewiseLinearModel.static_equilibrium`.
 
 Nothing else is needed: tables, kernels, shooting, Lyapunov exponents and the reference solver
@@ -230,51 +231,86 @@ class PiecewiseLinearModel:
     # -- derived quantities (a model may override them) -----------------------------------------
     @property
     def static_equilibrium(self) -> tuple:
-        """The rest state of the mean field: the state ``x`` with ``A0 x + g0 = 0`` (``A0``, ``g0``
-        the zeroth harmonics of the field, i.e. the forcing averaged over a period) in the free
-        region that contains it (its closure: a rest point on a surface counts once).  Every
-        free region is solved; exactly one consistent rest point must exist.
+        """The rest state of the mean (zeroth-harmonic, i.e. period-averaged) field, over the
+        free regions and the constrained (sticking) regions the model declares.
 
-        Raises :class:`NoStaticEquilibrium` (a ``ValueError``, and an ``AttributeError`` so that
-        ``getattr(model, "static_equilibrium", default)`` falls back) when no region contains its
-        rest point, when the rest points form a continuum (``A0`` singular and the set meets its
-        region, e.g. a free flight without force), or when several regions each hold one.
-        Constrained (sticking) regions are not searched.  Models with a closed form override it
-        (``GearModel``: ``(b + Wm / cos(beta), 0)``, the same value)."""
+        Free: the state ``x`` with ``A0 x + g0 = 0`` (``A0``, ``g0`` the zeroth harmonics of the
+        region's field) in the free region that contains it (its closure: a rest point on a
+        surface counts once).
+
+        Sticking (a reset with ``sticking=True`` on the surface ``x[p] = c`` reached from
+        ``side``, normal velocity coordinate ``v``, base region ``r`` on that side): the state on
+        the stop, ``x[p] = c``, ``x[v] = 0``, with the mean field of ``r`` vanishing in every
+        other component and its mean normal acceleration ``a = (A0 x + g0)[v]`` pressing into the
+        stop, strictly: ``side * a <= -tol`` (``tol = 1e-10 (1 + max |g0|)``, the rest-point
+        tolerance); the state must lie in the closure of ``r``.  ``|a| < tol`` (zero within the
+        tolerance) is the degenerate case: the state is then a rest point of the free field on
+        the surface, which only the free search counts (or rejects as part of a continuum).
+        A state exactly on a surface belongs to its -1 side (:meth:`Description.region_of`, as
+        in the flow), so a sticking rest point on a stop reached from the +1 side is returned
+        with ``x[p]`` the float next to ``c`` on that side (``nextafter(c, inf)``, one ulp),
+        which the flow starts from in the base region (it impacts at once with a vanishing
+        velocity, cuts the chatter and sticks).  For the impact pair under a mean force
+        ``F > 0`` this is ``(upper, 0)``, for ``F < 0`` ``(nextafter(lower, inf), 0)``.
+
+        Exactly one consistent rest point must exist over all these regions.  Raises
+        :class:`NoStaticEquilibrium` (a ``ValueError``, and an ``AttributeError`` so that
+        ``getattr(model, "static_equilibrium", default)`` falls back) when no region holds one
+        (e.g. a free flight under a force without sticking), when the rest points form a
+        continuum (the system singular and the set meets its region, e.g. a free flight without
+        force), or when several are found (free or sticking, in any combination).  Models with
+        a closed form override it (``GearModel``: ``(b + Wm / cos(beta), 0)``, the same
+        value)."""
         desc = self.description
         d = self.dimension
         name = type(self).__name__
-        found: list[np.ndarray] = []
+        found: list[tuple[np.ndarray, str]] = []
+
+        def add(x, where):
+            if not any(np.max(np.abs(x - y)) <= 1e-9 * (1.0 + np.max(np.abs(y)))
+                       for y, _ in found):
+                found.append((x, where))
+
         for r, sv in enumerate(desc.signs):
             h = desc.harmonics[r, 0, 0]
+            x = _isolated_rest_point(self, h[:d, :d], -h[:d, d], sv, np.max(np.abs(h[:d, d])))
+            if x is not None:
+                add(x, "")
+        surfaces = None
+        for rq in range(desc.n_regions, desc.harmonics.shape[0]):
+            i, col, r = (int(v) for v in desc.stick_of[rq])
+            side = 1 if col == 1 else -1
+            p = int(np.flatnonzero(desc.normals[i])[0])
+            v = int(desc.reset_velocity[i])
+            h = desc.harmonics[r, 0, 0]
             a0, g0 = h[:d, :d], h[:d, d]
-            # the region's closure: sv_i (n_i . x - c_i) >= -tol
-            rows, lim = -sv[:, None] * desc.normals, -sv * desc.offsets
-            u, s, vt = np.linalg.svd(a0)
-            rank = int(np.sum(s > 1e-12 * max(s[0], 1.0)))
-            x = np.linalg.solve(a0, -g0) if rank == d else \
-                vt[:rank].T @ ((u[:, :rank].T @ -g0) / s[:rank])
-            if np.max(np.abs(a0 @ x + g0), initial=0.0) > 1e-10 * (1.0 + np.max(np.abs(g0))):
-                continue  # no rest point in this region's field
-            tol = 1e-10 * (1.0 + np.abs(desc.offsets) + np.max(np.abs(x), initial=0.0))
-            if rank < d:
-                if _meets(rows @ vt[rank:].T, lim + tol - rows @ x):
-                    raise NoStaticEquilibrium(
-                        f"{name}: the rest points of the mean field are not isolated (a "
-                        f"{d - rank}-dimensional set in region {tuple(int(v) for v in sv)}); the "
-                        f"model has no unique static equilibrium")
+            # x[p] = c, x[v] = 0, (A0 x + g0)_j = 0 for the other coordinates j
+            mat, rhs = a0.copy(), -g0.copy()
+            mat[p], rhs[p] = 0.0, desc.offsets[i]
+            mat[p, p] = 1.0
+            mat[v], rhs[v] = 0.0, 0.0
+            mat[v, v] = 1.0
+            scale = np.max(np.abs(g0))
+            tol = 1e-10 * (1.0 + scale)
+            # the mean normal acceleration pressing into the stop, strictly: side a <= -tol
+            press = (side * a0[v], -side * g0[v] - tol)
+            x = _isolated_rest_point(self, mat, rhs, desc.signs[r], scale, press)
+            if x is None:
                 continue
-            if np.all(rows @ x <= lim + tol) and not any(
-                    np.max(np.abs(x - y)) <= 1e-9 * (1.0 + np.max(np.abs(y))) for y in found):
-                found.append(x)
+            if side > 0:
+                x[p] = np.nextafter(desc.offsets[i], np.inf)
+            surfaces = self.surfaces() if surfaces is None else surfaces
+            add(x, f" sticking on surface {i} ({surfaces[i].name})" if surfaces[i].name else
+                f" sticking on surface {i}")
         if len(found) != 1:
             what = "no static equilibrium: no region contains the rest point of its mean field" \
-                if not found else "several static equilibria: " + "; ".join(
+                " and no stop holds a sticking one" if not found else \
+                "several static equilibria: " + "; ".join(
                     "(" + ", ".join(f"{n} = {v:.12g}" for n, v in zip(self.state_names, x,
-                                                                      strict=True)) + ")"
-                    for x in found)
+                                                                      strict=True)) + ")" + where
+                    for x, where in found)
             raise NoStaticEquilibrium(f"{name} has {what}")
-        return tuple(float(v) for v in found[0])
+        return tuple(float(v) for v in found[0][0])
 
     # -- the compiled description ---------------------------------------------------------------
     @cached_property
@@ -285,6 +321,35 @@ class PiecewiseLinearModel:
 class NoStaticEquilibrium(ValueError, AttributeError):
     """The model has no (unique) static equilibrium (see
     :attr:`PiecewiseLinearModel.static_equilibrium`)."""
+
+
+def _isolated_rest_point(model, mat, rhs, sv, scale, press=None):
+    """The solution of ``mat x = rhs`` in the closure of the region with sign vector ``sv``
+    (``sv_i (n_i . x - c_i) >= -tol``) and, with ``press = (row, lim)``, with
+    ``row . x <= lim``; None if there is none.  Raises :class:`NoStaticEquilibrium` when the
+    solutions form a continuum that meets these constraints (``scale``: the size of the
+    inhomogeneous term, for the tolerances)."""
+    desc = model.description
+    d = model.dimension
+    rows, lim = -sv[:, None] * desc.normals, -sv * desc.offsets
+    u, s, vt = np.linalg.svd(mat)
+    rank = int(np.sum(s > 1e-12 * max(s[0], 1.0)))
+    x = np.linalg.solve(mat, rhs) if rank == d else \
+        vt[:rank].T @ ((u[:, :rank].T @ rhs) / s[:rank])
+    if np.max(np.abs(mat @ x - rhs), initial=0.0) > 1e-10 * (1.0 + scale):
+        return None  # no rest point
+    lim = lim + 1e-10 * (1.0 + np.abs(desc.offsets) + np.max(np.abs(x), initial=0.0))
+    if press is not None:
+        rows, lim = np.vstack([rows, press[0]]), np.append(lim, press[1])
+    if rank < d:
+        if _meets(rows @ vt[rank:].T, lim - rows @ x):
+            raise NoStaticEquilibrium(
+                f"{type(model).__name__}: the rest points of the mean field are not isolated (a "
+                f"{d - rank}-dimensional set in region {tuple(int(v) for v in sv)}"
+                + (", sticking" if press is not None else "") + "); the model has no unique "
+                "static equilibrium")
+        return None
+    return x if np.all(rows @ x <= lim) else None
 
 
 def _meets(rows, lim) -> bool:
