@@ -55,6 +55,17 @@ def chaotic_label(lle: float, max_period: int) -> str:
     return "chaos" if lle > CHAOS_LLE else f"P>{max_period}"
 
 
+def unique_label(label: str, taken) -> str:
+    """``label``, or ``label#2``, ``label#3``, ... (the first not in ``taken``): the name of a
+    distinct attractor whose label another one already has."""
+    if label not in taken:
+        return label
+    k = 2
+    while f"{label}#{k}" in taken:
+        k += 1
+    return f"{label}#{k}"
+
+
 @dataclass
 class Attractor:
     """One attractor of the period map.
@@ -379,13 +390,7 @@ class AttractorRegistry:
 
     # -- adding --------------------------------------------------------------------------
     def _unique_label(self, label: str) -> str:
-        taken = {a.label for a in self.attractors}
-        if label not in taken:
-            return label
-        k = 2
-        while f"{label}#{k}" in taken:
-            k += 1
-        return f"{label}#{k}"
+        return unique_label(label, {a.label for a in self.attractors})
 
     def add_periodic(self, orbit: PeriodicOrbit) -> int:
         pts = orbit_points(self.model, orbit)

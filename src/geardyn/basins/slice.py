@@ -34,8 +34,11 @@ recurrence method with verified trapping regions, saddles, manifolds) are ``gear
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
+import json
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -44,8 +47,18 @@ from .. import _checks
 from ..diagram.model_diagram import run_period
 from ..flow import as_model_states, lyapunov_flow, require_pwl_model, strobe_flow
 from ..shooting import shoot_model
-from .attractors import CHAOS_HITS, CHAOS_LLE, CLOUD_MATCH, DIVERGED, UNRESOLVED, chaotic_label
+from ..storage import netcdf_engine, write_netcdf, write_zarr
+from .attractors import (
+    CHAOS_HITS,
+    CHAOS_LLE,
+    CLOUD_MATCH,
+    DIVERGED,
+    UNRESOLVED,
+    chaotic_label,
+    unique_label,
+)
 from .grid import check_resolution, check_window
+from .result import _model_attrs, _model_from_attrs
 
 #: periods a candidate run for a chaotic attractor is followed before its record
 CHAOS_PERIODS = 2000
@@ -195,7 +208,9 @@ class ChaoticAttractor:
 class SliceBasins:
     """Labels per cell (``labels[i1, i2]``: index into ``attractors``, or ``UNRESOLVED`` /
     ``DIVERGED``) on the slice ``axes`` with the other coordinates at ``fixed``.  The attractors
-    are the stable periodic orbits (``ModelOrbit``) and the ``ChaoticAttractor`` s found."""
+    are the stable periodic orbits (``ModelOrbit``) and the ``ChaoticAttractor`` s found, their
+    labels distinct (``names``); ``settings`` are the options of ``slice_basins``.  ``save`` /
+    ``load`` (``to_dataset`` / ``from_dataset``) write and read it."""
 
     model: object
     window: tuple
@@ -204,6 +219,7 @@ class SliceBasins:
     labels: np.ndarray
     attractors: list = field(default_factory=list)
     periods_mapped: int = 0
+    settings: dict = field(default_factory=dict)
 
     @property
     def kinds(self) -> list[str]:
@@ -217,40 +233,184 @@ class SliceBasins:
         return [attractor_lyapunov(self.model, a) for a in self.attractors]
 
     @property
+    def names(self) -> list[str]:
+        """The attractors' labels made distinct: a second attractor with a label another one
+        already has is ``label#2`` (then ``#3``, ...; the gear basins' rule,
+        ``attractors.unique_label``).  ``slice_basins`` names its attractors so already."""
+        taken: set = set()
+        out = []
+        for a in self.attractors:
+            out.append(unique_label(a.label, taken))
+            taken.add(out[-1])
+        return out
+
+    @property
     def fractions(self) -> dict:
-        """Share of the cells per attractor label (and "unresolved", "diverged")."""
+        """Share of the cells per attractor (keyed by ``names``: coexisting attractors with
+        equal labels each keep their share), and "unresolved", "diverged"; the shares sum to
+        1."""
         n = self.labels.size
-        out = {a.label: float(np.sum(self.labels == k)) / n
-               for k, a in enumerate(self.attractors)}
+        out = {name: float(np.sum(self.labels == k)) / n for k, name in enumerate(self.names)}
         out["unresolved"] = float(np.sum(self.labels == UNRESOLVED)) / n
         out["diverged"] = float(np.sum(self.labels == DIVERGED)) / n
         return out
 
     def to_dataset(self) -> xr.Dataset:
-        """``labels`` over the two slice coordinates (the gear basins' name) and the attractor
-        table (dim ``attractor``: ``attractor_label``, ``attractor_kind``, ``attractor_period``,
-        ``attractor_lyapunov``, ``attractor_state``)."""
+        """``labels`` over the two slice coordinates (the gear basins' name; int64, -2 diverged,
+        -3 unresolved) and the attractor table (dim ``attractor``: ``attractor_label`` (the
+        ``names``), ``attractor_kind``, ``attractor_period``, ``attractor_lyapunov``,
+        ``attractor_state`` (the state ``y0``), ``attractor_multiplier_re`` / ``_im`` (NaN for a
+        chaotic set), ``attractor_points`` (the n section points of an orbit, the recorded cloud
+        of a chaotic set; NaN-padded over ``apoint``)).  The attributes say what was computed,
+        for ``from_dataset``: the model (``model``, ``model_class``, ``model_<parameter>``,
+        ``model_fields``: ``BasinResult``'s), ``method`` = "slice", and as JSON ``window``,
+        ``resolution``, ``axes``, ``slice`` (their state names), ``state_names``, ``fixed``,
+        ``attractors`` (the names), ``settings`` (``slice_basins``' options), and
+        ``periods_mapped``."""
         n1, n2 = self.labels.shape
         (a0, a1), (b0, b1) = self.window
         names = self.model.state_names
         d = len(names)
-        states = np.array([np.asarray(a.y0, dtype=float) for a in self.attractors]).reshape(-1, d)
+        na = len(self.attractors)
+        states = np.array([np.asarray(a.y0, dtype=float) for a in self.attractors]).reshape(na, d)
+        mu = np.full((na, d), complex(np.nan, np.nan))
+        pts = [attractor_points(self.model, a) for a in self.attractors]
+        apts = np.full((na, max([len(p) for p in pts] + [1]), d), np.nan)
+        for k, (a, p) in enumerate(zip(self.attractors, pts, strict=True)):
+            apts[k, : len(p)] = p
+            if a.multipliers is not None:
+                mu[k, : len(a.multipliers)] = a.multipliers
+        i, j = self.axes
+        attrs = {"model": type(self.model).__name__}
+        attrs.update(_model_attrs(self.model))
+        attrs.update(method="slice", window=json.dumps([list(w) for w in self.window]),
+                     resolution=json.dumps([n1, n2]), axes=json.dumps([int(i), int(j)]),
+                     slice=json.dumps([names[i], names[j]]), state_names=json.dumps(list(names)),
+                     fixed=json.dumps(np.asarray(self.fixed, dtype=float).tolist()),
+                     attractors=json.dumps(self.names), settings=json.dumps(self.settings),
+                     periods_mapped=int(self.periods_mapped))
         return xr.Dataset(
-            {"labels": ((names[self.axes[0]], names[self.axes[1]]), self.labels,
+            {"labels": ((names[i], names[j]), self.labels,
                         {"description": "attractor index per cell; -2 diverged, -3 unresolved"}),
-             "attractor_label": ("attractor", np.array([a.label for a in self.attractors],
-                                                       dtype=str)),
+             "attractor_label": ("attractor", np.array(self.names, dtype=str)),
              "attractor_kind": ("attractor", np.array(self.kinds, dtype=str)),
              "attractor_period": ("attractor", np.array([int(a.period) for a in
                                                          self.attractors], dtype=np.int64)),
              "attractor_lyapunov": ("attractor", np.array(self.lyapunov, dtype=float)),
-             "attractor_state": (("attractor", "state"), states)},
-            coords={names[self.axes[0]]: a0 + (np.arange(n1) + 0.5) * (a1 - a0) / n1,
-                    names[self.axes[1]]: b0 + (np.arange(n2) + 0.5) * (b1 - b0) / n2,
+             "attractor_state": (("attractor", "state"), states),
+             "attractor_multiplier_re": (("attractor", "multiplier"), mu.real),
+             "attractor_multiplier_im": (("attractor", "multiplier"), mu.imag),
+             "attractor_points": (("attractor", "apoint", "state"), apts)},
+            coords={names[i]: a0 + (np.arange(n1) + 0.5) * (a1 - a0) / n1,
+                    names[j]: b0 + (np.arange(n2) + 0.5) * (b1 - b0) / n2,
                     "state": list(names)},
-            attrs={"model": type(self.model).__name__,
-                   "attractors": [a.label for a in self.attractors],
-                   "fixed": self.fixed.tolist(), "periods_mapped": self.periods_mapped})
+            attrs=attrs)
+
+    @classmethod
+    def from_dataset(cls, ds, model=None) -> SliceBasins:
+        """The ``SliceBasins`` that ``to_dataset`` (or ``geardyn basins --method slice``'s
+        basins.nc) describes.  ``model``: None rebuilds it from the attributes; a model given
+        must be the one stored (class and parameters; a file without model attributes needs
+        it).  A periodic attractor is characterised again from its stored state and period
+        (``ModelOrbit``: the same multipliers and crossings; ``converged`` True, no Newton
+        counts); a chaotic set gets its stored cloud, exponent and state, and its fine cells
+        again from the cloud (``FineCells.of_cloud``, the periodic orbits' points excluded:
+        the same cells).  A file that lacks what is needed raises ``ValueError`` naming it."""
+        from ..shooting import characterise_model
+
+        attrs = ds.attrs
+        model = _slice_model(attrs, model)
+        names = list(model.state_names)
+        for key in ("window", "fixed"):
+            if key not in attrs:
+                raise ValueError(f"the slice basins dataset has no {key!r} attribute (written "
+                                 f"before it was stored); it cannot be loaded")
+        if "axes" in attrs:
+            axes = tuple(int(k) for k in json.loads(attrs["axes"]))
+        else:  # geardyn basins wrote the labels over the slice coordinates' names
+            dims = ds["labels"].dims
+            if not all(dim in names for dim in dims):
+                raise ValueError(f"the slice basins dataset has no 'axes' attribute and its "
+                                 f"labels dims {dims} are not states of {type(model).__name__} "
+                                 f"({', '.join(names)})")
+            axes = tuple(names.index(dim) for dim in dims)
+        window = tuple(tuple(float(v) for v in w) for w in json.loads(attrs["window"]))
+        fixed = attrs["fixed"]
+        fixed = np.array(json.loads(fixed) if isinstance(fixed, str) else fixed, dtype=float)
+        settings = json.loads(attrs.get("settings", "{}"))
+        periodic, chaotic = [], []
+        kinds = [str(v) for v in ds["attractor_kind"].values]
+        for k, kind in enumerate(kinds):
+            label = str(ds["attractor_label"].values[k])
+            y0 = np.array(ds["attractor_state"].values[k], dtype=float)
+            if kind == "periodic":
+                orb = characterise_model(model, y0, int(ds["attractor_period"].values[k]))
+                periodic.append((k, dataclasses.replace(orb, label=label)))
+                continue
+            if "attractor_points" not in ds:
+                raise ValueError(f"the slice basins dataset has no 'attractor_points' (the "
+                                 f"cloud of the chaotic set {label!r}); it cannot be loaded")
+            cloud = ds["attractor_points"].values[k]
+            cloud = cloud[np.all(np.isfinite(cloud), axis=1)]
+            cells = FineCells.of_cloud(cloud)
+            if cells is None:
+                raise ValueError(f"the stored cloud of the chaotic set {label!r} is not "
+                                 f"stationary: its fine cells cannot be rebuilt")
+            chaotic.append((k, ChaoticAttractor(label, cloud, cells, float(
+                ds["attractor_lyapunov"].values[k]), y0)))
+        for _, orb in periodic:
+            pts = orbit_poincare(model, orb.y0, int(orb.period))
+            chaotic = [(k, dataclasses.replace(c, cells=c.cells.excluding(pts)))
+                       for k, c in chaotic]
+        attractors = [a for _, a in sorted(periodic + chaotic, key=lambda t: t[0])]
+        return cls(model, window, axes, fixed, np.asarray(ds["labels"].values, dtype=np.int64),
+                   attractors, int(attrs.get("periods_mapped", 0)), settings)
+
+    def save(self, path) -> Path:
+        """Write ``to_dataset`` to ``path``: netCDF (``.nc``, ``storage.write_netcdf``) or zarr
+        (``.zarr``, ``storage.write_zarr``), atomically; returns the path."""
+        path = Path(path)
+        if path.suffix == ".zarr":
+            return write_zarr(self.to_dataset(), path)
+        if path.suffix == ".nc":
+            return write_netcdf(self.to_dataset(), path)
+        raise ValueError(f"unknown file type {path.suffix!r} for {path}: use .nc or .zarr")
+
+    @classmethod
+    def load(cls, path, model=None) -> SliceBasins:
+        """Read a file ``save`` (or ``geardyn basins --method slice``) wrote; see
+        ``from_dataset`` for ``model``."""
+        path = Path(path)
+        if path.suffix == ".zarr":
+            ds = xr.open_zarr(path, consolidated=False).load()
+        elif path.suffix == ".nc":
+            with xr.open_dataset(path, engine=netcdf_engine()) as f:
+                ds = f.load()
+        else:
+            raise ValueError(f"unknown file type {path.suffix!r} for {path}: use .nc or .zarr")
+        return cls.from_dataset(ds, model)
+
+
+def _slice_model(attrs, model):
+    """The model of a slice basins dataset: rebuilt from its attributes (``_model_from_attrs``)
+    when ``model`` is None, else ``model`` once it is checked to be the one stored."""
+    stored = attrs.get("model")
+    has_params = "model_class" in attrs or any(k.startswith("model_") for k in attrs)
+    if model is None:
+        if not has_params:
+            raise ValueError(f"the slice basins dataset (model {stored!r}) stores no model "
+                             f"parameters: pass the model (model=...)")
+        return _model_from_attrs(attrs)
+    require_pwl_model(model)
+    if stored is not None and stored != type(model).__name__:
+        raise ValueError(f"the slice basins dataset is of {stored}, not of the model given "
+                         f"({type(model).__name__})")
+    for key, value in _model_attrs(model).items():
+        if key in attrs and key.startswith("model_") and attrs[key] != value:
+            name = key.removeprefix("model_")
+            raise ValueError(f"the slice basins dataset has {name} = {attrs[key]}, the model "
+                             f"given {name} = {value}")
+    return model
 
 
 def attractor_kind(a) -> str:
@@ -279,7 +439,12 @@ def slice_basins(model, window, resolution=(100, 100), *, axes=(0, 1), fixed=Non
                  transient: int = 200, record: int = 32, max_periods: int = 5000,
                  max_period: int = 16, tol: float = 1e-7,
                  chaos_hits: int = CHAOS_HITS) -> SliceBasins:
-    """Basins of ``model`` on the slice ``axes`` over ``window`` (see the module docstring)."""
+    """Basins of ``model`` on the slice ``axes`` over ``window`` (see the module docstring).
+
+    ``tol``: a cell counts as converged to a periodic attractor once its state is within ``tol``
+    (max norm, relative to 1 + |y|) of one of the orbit's points; orbits within ``1000 tol`` are
+    one (a record's period itself is detected to 1e-6, the diagrams' rule).  A second distinct
+    attractor with a label another has is named ``label#2``, ... (``SliceBasins.names``)."""
     require_pwl_model(model)
     d = model.dimension
     window = check_window(window)
@@ -360,8 +525,10 @@ def slice_basins(model, window, resolution=(100, 100), *, axes=(0, 1), fixed=Non
         labels[active[stay]] = found.index_chaotic(chaotic[stay])
         keep = ~conv & ~bad & ~stay
         active, x = active[keep], res.y[keep]
+    settings = {"transient": transient, "record": record, "max_periods": max_periods,
+                "max_period": max_period, "tol": tol, "chaos_hits": chaos_hits}
     return SliceBasins(model, window, (i, j), base, labels.reshape(n1, n2), found.attractors,
-                       done)
+                       done, settings)
 
 
 class _Attractors:
@@ -376,6 +543,10 @@ class _Attractors:
         self.orbit_points: list[np.ndarray] = []
         self.periodic: list[int] = []
         self.chaotic: list[int] = []
+
+    def unique_label(self, label: str) -> str:
+        """``label``, or ``label#2``, ... when an attractor found before has it."""
+        return unique_label(label, {a.label for a in self.attractors})
 
     def index_periodic(self, k) -> np.ndarray:
         return np.asarray(self.periodic, dtype=np.int64)[k]
@@ -393,7 +564,7 @@ class _Attractors:
         if any(_nearest([p], orb.y0, 1e3 * self.tol) >= 0 for p in self.orbit_points):
             return False
         self.periodic.append(len(self.attractors))
-        self.attractors.append(orb)
+        self.attractors.append(dataclasses.replace(orb, label=self.unique_label(orb.label)))
         self.orbit_points.append(pts)
         for c in self.chaotic:
             a = self.attractors[c]
@@ -441,11 +612,7 @@ class _Attractors:
                 if self.add_periodic(rec[-1], n):
                     break
             return
-        label = chaotic_label(lle, self.max_period)
-        taken = {a.label for a in self.attractors}
-        k, name = 2, label
-        while name in taken:
-            name, k = f"{label}#{k}", k + 1
+        name = self.unique_label(chaotic_label(lle, self.max_period))
         self.chaotic.append(len(self.attractors))
         self.attractors.append(ChaoticAttractor(name, rec, cells, lle, rec[-1].copy()))
 

@@ -11,6 +11,7 @@ import click
 
 from .common import (
     Cells,
+    FiniteRange,
     Numbers,
     any_model_options,
     default_state,
@@ -24,7 +25,7 @@ from .common import (
 from .progress import CommandProgress, progress_option
 
 GEAR_WINDOW = (-1.5, 2.5, -2.0, 2.0)
-SLICE_OPTIONS = ("slice", "fix", "transient", "max_periods", "max_period")
+SLICE_OPTIONS = ("slice", "fix", "transient", "max_periods", "max_period", "tol")
 
 
 @click.command("basins", epilog="\b\nExamples:\n"
@@ -65,11 +66,15 @@ SLICE_OPTIONS = ("slice", "fix", "transient", "max_periods", "max_period")
                    "(--method slice) [default 5000]")
 @click.option("--max-period", type=click.IntRange(1, 1024), default=None,
               help="longest period of an attractor (--method slice) [default 16]")
+@click.option("--tol", type=FiniteRange(0.0, 1e-3, min_open=True), default=None,
+              help="a cell counts as converged to a periodic attractor once its state is within "
+                   "tol (max norm, relative to 1 + |y|) of one of the orbit's points; orbits "
+                   "within 1000 tol are one (--method slice; 0 < tol <= 1e-3) [default 1e-7]")
 @out_option(help_text="write basins.nc (xarray/netCDF) and the figure (png, svg) here")
 @progress_option
 @json_option
 def basins_cmd(model, window, resolution, method, saddles, manifolds, slice_, fix, transient,
-               max_periods, max_period, out, progress, as_json):
+               max_periods, max_period, tol, out, progress, as_json):
     """Basins of attraction of the stroboscopic map on a cell grid: attractors with labels,
     basin fractions with binomial standard errors, basin entropies; for 2-state models (scm,
     recurrence) also saddles and their boundary shares, on a slice (--method slice, any model)
@@ -83,7 +88,7 @@ def basins_cmd(model, window, resolution, method, saddles, manifolds, slice_, fi
         method = "scm" if planar else "slice"
     slice_given = {"slice": slice_ is not None, "fix": bool(fix), "transient": transient
                    is not None, "max_periods": max_periods is not None,
-                   "max_period": max_period is not None}
+                   "max_period": max_period is not None, "tol": tol is not None}
     if method != "slice":
         if not planar:
             raise click.UsageError(f"--method {method} needs a 2-state model (the section "
@@ -119,7 +124,8 @@ def basins_cmd(model, window, resolution, method, saddles, manifolds, slice_, fi
     out = ensure_out(out)
     if method == "slice":
         options = {k: v for k, v in (("transient", transient), ("max_periods", max_periods),
-                                     ("max_period", max_period)) if v is not None}
+                                     ("max_period", max_period), ("tol", tol))
+                   if v is not None}
         return _slice(model, ((a, b), (c, d)), resolution, axes, base, options, out, progress,
                       as_json)
     return _planar(model, (a, b, c, d), resolution, method, saddles is not False,
@@ -240,16 +246,6 @@ def _fixed_state(model, axes, items) -> list[float]:
     return base
 
 
-def _unique_labels(labels) -> list[str]:
-    """``1-2``, ``1-2#2``, ...: repeated orbit labels made distinct (the gear pair's rule)."""
-    seen: dict = {}
-    out = []
-    for lab in labels:
-        seen[lab] = seen.get(lab, 0) + 1
-        out.append(lab if seen[lab] == 1 else f"{lab}#{seen[lab]}")
-    return out
-
-
 def _slice(model, window, resolution, axes, base, options, out, progress, as_json) -> int:
     """``geardyn.basins.slice_basins`` on the slice ``axes`` through ``base``."""
     from ..basins import slice_basins
@@ -263,7 +259,7 @@ def _slice(model, window, resolution, axes, base, options, out, progress, as_jso
     with CommandProgress("basins", progress, as_json) as pg, \
             pg.stage(f"basins on {n1}x{n2} cells (slice {sx}, {sy})"):
         r = slice_basins(model, window, resolution, axes=axes, fixed=base, **options)
-    labels = _unique_labels([a.label for a in r.attractors])
+    labels = r.names
     codes = list(range(len(r.attractors))) + [UNRESOLVED, DIVERGED]
     fr = fractions(r.labels, codes)
     census = [{"label": lab, "fraction": fr[k][0], "se": fr[k][1], "cells": fr[k][2],
@@ -316,11 +312,9 @@ def _slice(model, window, resolution, axes, base, options, out, progress, as_jso
 
 
 def _write_slice(r, labels, points, fr, out) -> list[str]:
-    """basins.nc (``labels`` over the slice coordinates and the attractor table,
-    ``SliceBasins.to_dataset``; attractors and fixed state also in its
-    attributes) and the figure basins.png / .svg (the basin figures' colours)."""
-    import json
-
+    """basins.nc (``SliceBasins.save``: ``labels`` over the slice coordinates, the attractor
+    table and what was computed; ``SliceBasins.load`` reads it back) and the figure
+    basins.png / .svg (the basin figures' colours)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -331,16 +325,10 @@ def _write_slice(r, labels, points, fr, out) -> list[str]:
 
     from ..basins.attractors import DIVERGED, UNRESOLVED
     from ..plots.basins import OUTCOME_COLOURS, label_colour, save_figure
-    from ..storage import write_netcdf
 
     names = r.model.state_names
     i, j = r.axes
-    ds = r.to_dataset()
-    ds.attrs.update(attractors=json.dumps(labels), window=json.dumps([list(w) for w in r.window]),
-                    slice=json.dumps([names[i], names[j]]), fixed=json.dumps(r.fixed.tolist()),
-                    state_names=json.dumps(list(names)),
-                    attractor_states=json.dumps([a.y0.tolist() for a in r.attractors]))
-    files = [str(write_netcdf(ds, out / "basins.nc"))]
+    files = [str(r.save(out / "basins.nc"))]
     img = np.ones(r.labels.shape + (3,))
     for code in (UNRESOLVED, DIVERGED):
         img[r.labels == code] = to_rgb(OUTCOME_COLOURS[code])
