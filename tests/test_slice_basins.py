@@ -157,6 +157,17 @@ def test_slice_basins_load_names_what_is_wrong(two_clearance_slice, tmp_path):
     ds.attrs = {k: v for k, v in ds.attrs.items() if not k.startswith("model_")}
     with pytest.raises(ValueError, match="no model parameters.*model="):
         SliceBasins.from_dataset(ds)
+    # a file of the CLI before the loader: no axes, model parameters, settings or clouds
+    old = sb.to_dataset().drop_vars(["attractor_points", "attractor_multiplier_re",
+                                     "attractor_multiplier_im"])
+    old.attrs = {k: v for k, v in old.attrs.items()
+                 if k in ("model", "window", "slice", "fixed", "attractors", "periods_mapped")}
+    with pytest.raises(ValueError, match="no 'attractor_points'.*'chaos'"):
+        SliceBasins.from_dataset(old, TwoClearance())
+    periodic = old.isel(attractor=[0])
+    back = SliceBasins.from_dataset(periodic, TwoClearance())
+    assert back.axes == (0, 2) and back.window == sb.window and back.names == sb.names[:1]
+    assert np.array_equal(back.attractors[0].multipliers, sb.attractors[0].multipliers)
     with pytest.raises(ValueError, match=r"\.txt.*\.nc or \.zarr"):
         SliceBasins.load(tmp_path / "basins.txt")
 
