@@ -124,13 +124,8 @@ def test_impact_pair_rests_on_the_stop_that_the_mean_force_presses_into(changes,
     m = ImpactPair(force=force, **changes)
     y, v = m.static_equilibrium
     assert v == 0.0
-    if force > 0:
-        assert y == m.upper
-    else:
-        # the lower stop is reached from its +1 side: a state exactly on a surface belongs to
-        # the -1 side (undeclared here), so the rest state is the float next to it in the
-        # free region, which the flow starts from
-        assert y == np.nextafter(m.lower, np.inf)
+    assert y == (m.upper if force > 0 else m.lower)
+    # on the lower stop the -1 side (undeclared) gives way to the free region beside it
     assert m.description.region_of((y, v)) == 0
     assert m.static_equilibrium == GENERIC(m)
 
@@ -230,7 +225,7 @@ def test_the_flow_starts_sticking_from_the_rest_state_on_the_stop(force):
     r = strobe_flow(m, x0, periods=3)
     assert int(r.status) == 0 and int(r.stats.sticking) == 1
     stop = m.upper if force > 0 else m.lower
-    assert abs(r.y[0] - stop) <= 1e-15 and r.y[1] == 0.0
+    assert r.y[0] == stop and r.y[1] == 0.0
 
 
 @pytest.mark.parametrize("force", [1.5, -1.5, 0.2])
@@ -252,9 +247,8 @@ def test_cli_simulate_starts_the_impact_pair_on_its_stop(capsys, force):
     if abs(force) > 1.0:
         # the mean force outweighs the harmonic (amplitude 1): the mass never leaves the stop
         assert all(abs(y - stop) < 1e-15 for y in data["ranges"]["y"])
-        # (on the lower stop the start one ulp above it falls onto it: one impact at a speed
-        # sqrt(2 |F| ulp) ~ 2e-8, the chatter cut, then sticking)
-        assert max(abs(v) for v in data["ranges"]["v"]) < (1e-7 if force < 0 else 1e-300)
+        # (it impacts at tau = 0 with zero speed and sticks at once)
+        assert max(abs(v) for v in data["ranges"]["v"]) < 1e-290
 
 
 def test_run_up_starts_the_impact_pair_on_its_stop():
@@ -267,3 +261,23 @@ def test_run_up_starts_the_impact_pair_on_its_stop():
     # the mean force outweighs the harmonic: the mass stays on the upper stop throughout
     assert np.all(r.x_max == 1.0) and np.all(r.x_min == 1.0)
     assert np.all(r.states == [1.0, 0.0])
+
+
+@pytest.mark.parametrize("force", [1.5, -1.5])
+def test_a_state_resting_on_either_stop_restarts(force):
+    """A state exactly on a stop belongs to the surface's -1 side, which for the lower stop
+    (reached from its +1 side) is undeclared: the flow takes the declared +1 side there, so
+    a period's end state sticking on the lower stop is mapped on (it was 'an undeclared
+    region'), and run_up chains its periods from it."""
+    from geardyn.flow import strobe_flow
+    from geardyn.runup import SpeedRamp, run_up
+
+    m = ImpactPair(force=force)
+    stop = m.upper if force > 0 else m.lower
+    first = strobe_flow(m, (0.5 * stop, 0.0), 5)
+    assert int(first.status) == 0 and first.y.tolist() == [stop, 0.0]
+    again = strobe_flow(m, first.y, 2)
+    assert int(again.status) == 0 and again.y.tolist() == [stop, 0.0]
+    assert m.description.region_of(first.y) >= 0
+    r = run_up(m, SpeedRamp(1.0, 1.05, 0.002), y0=first.y)
+    assert r.status == 0 and np.all(r.states == [stop, 0.0])

@@ -154,10 +154,17 @@ class Description:
         return self.signs.shape[0]
 
     def region_of(self, x) -> int:
-        """Region index of state ``x`` (-1 where the model declares none)."""
+        """Region index of state ``x`` (-1 where the model declares none).  A state on a surface
+        belongs to its -1 side, or to its +1 side where the model declares no region on the -1
+        side (the flow's rule, ``kernels.pwl.flow.region_of``)."""
         s = self.normals @ np.asarray(x, dtype=float) - self.offsets
         code = int(sum(1 << i for i in range(len(s)) if s[i] > 0.0))
-        return int(self.lookup[code])
+        on = [i for i in range(len(s)) if s[i] == 0.0]
+        r = int(self.lookup[code])
+        if r < 0 and on:
+            flips = [code + (1 << i) for i in on] + [code + sum(1 << i for i in on)]
+            r = next((int(self.lookup[c]) for c in flips if self.lookup[c] >= 0), -1)
+        return r
 
     def field_at(self, region: int, tau: float) -> np.ndarray:
         """The augmented matrix ``[[A, g], [0, 0]]`` of ``region`` at time ``tau``."""
@@ -246,12 +253,11 @@ class PiecewiseLinearModel:
         tolerance); the state must lie in the closure of ``r``.  ``|a| < tol`` (zero within the
         tolerance) is the degenerate case: the state is then a rest point of the free field on
         the surface, which only the free search counts (or rejects as part of a continuum).
-        A state exactly on a surface belongs to its -1 side (:meth:`Description.region_of`, as
-        in the flow), so a sticking rest point on a stop reached from the +1 side is returned
-        with ``x[p]`` the float next to ``c`` on that side (``nextafter(c, inf)``, one ulp),
-        which the flow starts from in the base region (it impacts at once with a vanishing
-        velocity, cuts the chatter and sticks).  For the impact pair under a mean force
-        ``F > 0`` this is ``(upper, 0)``, for ``F < 0`` ``(nextafter(lower, inf), 0)``.
+        The flow starts from such a state in the region beside the stop (a state on a surface
+        belongs to its -1 side, or to its +1 side where the -1 side is undeclared:
+        :meth:`Description.region_of`), impacts at once with zero velocity and sticks.  For the
+        impact pair under a mean force ``F > 0`` this is ``(upper, 0)``, for ``F < 0``
+        ``(lower, 0)``.
 
         Exactly one consistent rest point must exist over all these regions.  Raises
         :class:`NoStaticEquilibrium` (a ``ValueError``, and an ``AttributeError`` so that
@@ -297,8 +303,6 @@ class PiecewiseLinearModel:
             x = _isolated_rest_point(self, mat, rhs, desc.signs[r], scale, press)
             if x is None:
                 continue
-            if side > 0:
-                x[p] = np.nextafter(desc.offsets[i], np.inf)
             surfaces = self.surfaces() if surfaces is None else surfaces
             add(x, f" sticking on surface {i} ({surfaces[i].name})" if surfaces[i].name else
                 f" sticking on surface {i}")

@@ -149,13 +149,26 @@ def surface_value(normals, offsets, i, x):
 
 @njit(cache=True, error_model="numpy")
 def region_of(P, x):
-    """Region of state ``x`` (a state on a surface belongs to its -1 side); -1 if undeclared."""
+    """Region of state ``x``; -1 if undeclared.  A state on a surface belongs to its -1 side,
+    or, where the model declares no region there, to its +1 side (a state resting on a stop
+    reached from the +1 side, such as an impact pair's lower stop)."""
     normals = P[3]
+    lookup = P[5]
     code = 0
+    on = 0
     for i in range(normals.shape[0]):
-        if surface_value(normals, P[4], i, x) > 0.0:
+        s = surface_value(normals, P[4], i, x)
+        if s > 0.0:
             code += 1 << i
-    return P[5][code]
+        elif s == 0.0:
+            on += 1 << i
+    r = lookup[code]
+    if r < 0 and on:
+        for i in range(normals.shape[0]):
+            if on & (1 << i) and lookup[code + (1 << i)] >= 0:
+                return lookup[code + (1 << i)]
+        r = lookup[code + on]
+    return r
 
 
 @njit(cache=True, error_model="numpy")
