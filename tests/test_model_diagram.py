@@ -157,3 +157,30 @@ def test_plane_of_any_model_bad_input():
         geardyn.parameter_plane(m, "Omega", OMEGAS, "gap", GAPS, scheduler="bogus")
     with pytest.raises(TypeError, match="PiecewiseLinearModel"):
         geardyn.parameter_plane(object(), "Omega", OMEGAS, "gap", GAPS)
+
+
+def test_sweeps_start_from_the_static_equilibrium_at_their_first_value():
+    """Without ``sweep_start`` each sweep starts, as the gear pair's do, from the static
+    equilibrium of the model at its first parameter value (the origin where there is none):
+    over the impact pair's mean force the up sweep starts on the lower stop, the down sweep
+    on the upper one."""
+    from geardyn.models import ImpactPair
+
+    m = ImpactPair(force=-1.5, harmonics=((1, 0.1, 0.0),))
+    ds = geardyn.diagram.model_diagram(m, "force", [-1.5, 1.5], transient=0, record=1)
+    up = ds.sel(run=ds.kind == "up")["poincare"].values[:, 0, 0]
+    down = ds.sel(run=ds.kind == "down")["poincare"].values[:, 0, 0]
+    # the mass rests on the pressed stop: one period maps the rest state onto itself
+    assert up[0].tolist() == [m.lower, 0.0] and down[1].tolist() == [m.upper, 0.0]
+    explicit = [geardyn.diagram.model_diagram(m, "force", [-1.5, 1.5], sweeps=(s,),
+                                              sweep_start=start, transient=0, record=1)
+                for s, start in (("up", (m.lower, 0.0)), ("down", (m.upper, 0.0)))]
+    np.testing.assert_array_equal(up, explicit[0]["poincare"].values[:, 0, 0])
+    np.testing.assert_array_equal(down, explicit[1]["poincare"].values[:, 0, 0])
+    # no static equilibrium (a free flight without force): the origin, as before
+    free = ImpactPair(force=0.0)
+    ds0 = geardyn.diagram.model_diagram(free, "Omega", [1.0], sweeps=("up",), transient=0,
+                                        record=1)
+    ref = geardyn.diagram.model_diagram(free, "Omega", [1.0], sweeps=("up",),
+                                        sweep_start=(0.0, 0.0), transient=0, record=1)
+    np.testing.assert_array_equal(ds0["poincare"].values, ref["poincare"].values)

@@ -70,12 +70,13 @@ def model_diagram(model, param: str = "Omega", values=None, *, ics=None,
     """Bifurcation diagram of any model over ``param`` = ``values`` (see the module docstring).
 
     ``ics`` (m, d) initial conditions (default: none; the sweeps only), ``sweep_start`` the
-    sweeps' first state (default: the origin), ``observable`` the state coordinate shown as the
-    diagram's main variable (default: the first).  Returns an xarray Dataset with dimensions
-    (``param``, ``run``, ``point``, ``state``): ``poincare`` (all coordinates), the observable by
-    its name, ``period``, ``label``, ``lle`` (sweeps; NaN for grid runs), ``status``, ``motion``,
-    ``attractor`` (index per value, ``run_attractors``) and the ``kind`` of each run (grid / up
-    / down).
+    sweeps' first state (default, as for the gear pair: the model's ``static_equilibrium`` at
+    each sweep's first value, the origin where it has none), ``observable`` the state
+    coordinate shown as the diagram's main variable (default: the first).  Returns an xarray
+    Dataset with dimensions (``param``, ``run``, ``point``, ``state``): ``poincare`` (all
+    coordinates), the observable by its name, ``period``, ``label``, ``lle`` (sweeps; NaN for
+    grid runs), ``status``, ``motion``, ``attractor`` (index per value, ``run_attractors``) and
+    the ``kind`` of each run (grid / up / down).
     """
     require_pwl_model(model)
     if values is None:
@@ -95,8 +96,13 @@ def model_diagram(model, param: str = "Omega", values=None, *, ics=None,
     for s in sweeps:
         if s not in ("up", "down"):
             raise ValueError(f"sweeps must be a subset of ('up', 'down'), got {s!r}")
-    start = np.zeros(d) if sweep_start is None else \
-        as_model_states(model, sweep_start, "sweep_start")[0][0]
+    if sweep_start is None:  # the rest state at each sweep's first value, else the origin
+        starts = [np.asarray(getattr(model.replace(**{param: float(vals[0] if s == "up" else
+                                                                 vals[-1])}),
+                                     "static_equilibrium", np.zeros(d)), dtype=float)
+                  for s in sweeps]
+    else:
+        starts = [as_model_states(model, sweep_start, "sweep_start")[0][0]] * len(sweeps)
     transient = _checks.as_count(transient, "transient", 0)
     record = _checks.as_count(record, "record", 1)
     lle_periods = _checks.as_count(lle_periods, "lle_periods", 0)
@@ -114,6 +120,7 @@ def model_diagram(model, param: str = "Omega", values=None, *, ics=None,
             status[j, : len(grid)] = res.status
     for q, kind in enumerate(sweeps):
         col = len(grid) + q
+        start = starts[q]
         state = start.copy()
         order = range(n_vals) if kind == "up" else range(n_vals - 1, -1, -1)
         for j in order:
