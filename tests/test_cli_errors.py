@@ -8,20 +8,10 @@ import subprocess
 import pytest
 
 from geardyn.cli.main import run
+from support.cli import check_usage_error
 from support.studies import EMPTY, TINY, env, geardyn_cmd, write
 
-
-def _check(capsys, argv, *needles):
-    code = run(argv)
-    cap = capsys.readouterr()
-    lines = cap.err.splitlines()
-    assert code == 2, (argv, code, cap.err, cap.out)
-    assert len(lines) == 1, cap.err
-    assert lines[0].startswith("geardyn: error: "), lines[0]
-    assert "Traceback" not in cap.err and "Traceback" not in cap.out
-    for n in needles:
-        assert n.lower() in lines[0].lower(), (n, lines[0])
-    return lines[0]
+_check = check_usage_error
 
 
 FLAG_CASES = [

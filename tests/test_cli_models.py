@@ -11,6 +11,7 @@ import pytest
 import geardyn
 from geardyn.cli.main import run
 from geardyn.models import ImpactPair
+from support.cli import check_usage_error
 
 
 def test_orbit_of_the_impact_pair(capsys):
@@ -59,9 +60,7 @@ def test_gear_pair_by_name_is_the_default(capsys):
     (["--model", "no_such_module_x:Thing"], "cannot import"),
 ])
 def test_bad_model_input(capsys, argv, needle):
-    assert run(["orbit", *argv]) == 2
-    err = capsys.readouterr().err.splitlines()
-    assert len(err) == 1 and err[0].startswith("geardyn: error: ") and needle in err[0], err
+    assert needle in check_usage_error(capsys, ["orbit", *argv])
 
 
 def test_continue_any_model(capsys, tmp_path):
@@ -308,13 +307,9 @@ BAD_ANY_MODEL = [
 @pytest.mark.parametrize("argv, needles", BAD_ANY_MODEL,
                          ids=[" ".join(c[0]) for c in BAD_ANY_MODEL])
 def test_bad_input_of_basins_and_simulate(capsys, argv, needles):
-    assert run(argv) == 2
-    cap = capsys.readouterr()
-    err = cap.err.splitlines()
-    assert len(err) == 1 and err[0].startswith("geardyn: error: "), cap.err
-    assert "Traceback" not in cap.err + cap.out
+    line = check_usage_error(capsys, argv)
     for n in needles:
-        assert n in err[0], (n, err[0])
+        assert n in line, (n, line)
 
 
 def test_model_help_lists_every_shipped_model(capsys):

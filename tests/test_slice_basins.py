@@ -8,6 +8,7 @@ import geardyn
 from geardyn.basins import UNRESOLVED
 from geardyn.basins.slice import slice_basins
 from geardyn.models import TwoClearance
+from support.cli import check_usage_error
 
 WINDOW = ((-1.5, 2.5), (-2.0, 2.0))
 
@@ -206,15 +207,9 @@ BAD_TOL = [
 
 @pytest.mark.parametrize("extra, needles", BAD_TOL, ids=[" ".join(c[0]) for c in BAD_TOL])
 def test_cli_slice_bad_tol(capsys, extra, needles):
-    from geardyn.cli.main import run
-
-    assert run(CLI_SLICE + extra) == 2
-    cap = capsys.readouterr()
-    err = cap.err.splitlines()
-    assert len(err) == 1 and err[0].startswith("geardyn: error: "), cap.err
-    assert "Traceback" not in cap.err + cap.out
+    line = check_usage_error(capsys, CLI_SLICE + extra)
     for n in needles:
-        assert n in err[0], (n, err[0])
+        assert n in line, (n, line)
 
 
 def test_cli_tol_belongs_to_the_slice_method(capsys):

@@ -13,6 +13,7 @@ import pytest
 
 from geardyn.storage import settings_hash
 from geardyn.study import SpecError, load_profile, load_text, run_study
+from support.cli import check_usage_error
 
 STOP = """\
 [study]
@@ -327,13 +328,10 @@ transient = 50
     ('[model]\nkind = "impact_pair"\ngap = 1\n', "unknown parameter 'gap'"),
 ])
 def test_cli_bad_model_is_one_line_exit_2(tmp_path, capsys, text, needle):
-    from geardyn.cli.main import run
 
     f = tmp_path / "bad.toml"
     f.write_text(text)
-    assert run(["study", str(f), "--out", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err.splitlines()
-    assert len(err) == 1 and err[0].startswith("geardyn: error: ") and needle in err[0], err
+    assert needle in check_usage_error(capsys, ["study", str(f), "--out", str(tmp_path / "o")])
 
 
 def test_cli_study_on_a_model(tmp_path, capsys):
