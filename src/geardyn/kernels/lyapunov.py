@@ -21,12 +21,13 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from . import STEP_KERNEL
 from .layout import N_STATS, ST_P, ST_Q, ST_STATUS, STATUS_OK
 from .periodmap import advance_period, reset_stats
 from .stepper import region_of
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def qr_renormalise(a, q):
     """Gram-Schmidt QR of the 2x2 matrix ``a``: writes the orthonormal factor into ``q`` and
     returns ``(log|R00|, log|R11|)``.  A column collapsed to zero returns ``-inf``."""
@@ -60,7 +61,7 @@ def qr_renormalise(a, q):
     return math.log(r00), math.log(r11)
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def advance_frame(jac, q, m00, m01, m10, m11):
     """One exponent step: ``jac = M q`` for the period's state-transition matrix
     ``M = [[m00, m01], [m10, m11]]`` and the frame ``q``, then its QR renormalisation into

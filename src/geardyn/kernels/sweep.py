@@ -37,6 +37,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from . import STEP_KERNEL
 from .layout import N_STATS, ST_P, ST_Q, ST_STATUS, ST_YMAX, ST_YMIN, STATUS_OK
 from .lyapunov import advance_frame
 from .periodmap import advance_period_mode, lean_bounds, reset_stats
@@ -50,7 +51,7 @@ FO_LLE, FO_LE2, FO_YMIN, FO_YMAX, FO_X1, FO_X2 = 0, 1, 2, 3, 4, 5
 N_FOUT = 6
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _cycle_at(ring, j, n_max, tol):
     """Smallest ``n <= n_max`` with ``x_j ~ x_{j-n} ~ x_{j-2n}`` (ring of ``2 n_max + 1``
     states indexed mod its length), or 0."""
@@ -70,7 +71,7 @@ def _cycle_at(ring, j, n_max, tol):
     return 0
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def detect_period(pts, n_max, tol):
     """Smallest ``n <= n_max`` such that the recorded points repeat with period n to
     ``tol (1 + max|pts|)``; 0 when none (or any point is not finite)."""
@@ -94,7 +95,7 @@ def detect_period(pts, n_max, tol):
     return 0
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _converging_divisor(pts, n):
     """``n`` or its smallest divisor ``d`` whose residual ``|x_{j+d} - x_j|`` clearly decays
     over the window: a slowly converging d-cycle (a multiplier near -1, next to a period
@@ -117,7 +118,7 @@ def _converging_divisor(pts, n):
     return n
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _advance_periods(coef, endmap, bounds, h, b, x, r, jac, st, log, bound, n, lean):
     """Advance ``x`` over up to ``n`` periods (stopping on failure); returns
     ``(region, periods done)`` -- used to phase-align a settled cycle with the full window."""
