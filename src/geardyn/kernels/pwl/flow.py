@@ -298,52 +298,10 @@ def surface_coefs(stab, k, r, w, offsets, first, unique, sc, dsc, ends):
     """``sc[i, n]``: theta^n coefficient of ``s_i(theta) = n_i . x(theta) - c_i`` from the
     surface tables ``stab`` (``tables.build_surface_tables``); ``dsc[i, n]`` = (n + 1)
     ``sc[i, n + 1]`` (the theta-derivative); ``ends[0, i]``, ``ends[1, i]``: value and
-    theta-derivative of ``s_i`` at theta = 1, ``ends[2, i]`` the offset-free constant term.  A
-    surface whose normal equals that of an earlier one (``first``) copies its coefficients and
-    differs only in the offset."""
-    nc = stab.shape[4]
-    d = w.shape[0]
-    m = offsets.shape[0]
-    for i in range(m):
-        j0 = first[i]
-        if j0 < i:
-            for n in range(1, nc):
-                sc[i, n] = sc[j0, n]
-            for n in range(nc - 1):
-                dsc[i, n] = dsc[j0, n]
-            ends[2, i] = ends[2, j0]
-            sc[i, 0] = ends[2, i] - offsets[i]
-            continue
-        # sc[i, n] = stab[.., d, n] + sum_j stab[.., j, n] w[j], the sum in the order of j,
-        # swept over n contiguously
-        su = stab[k, r, unique[i]]
-        sci = sc[i]
-        for n in range(nc):
-            sci[n] = su[d, n]
-        for j in range(d):
-            wj = w[j]
-            sj = su[j]
-            for n in range(nc):
-                sci[n] += sj[n] * wj
-        ends[2, i] = sc[i, 0]
-        sc[i, 0] -= offsets[i]
-        for n in range(nc - 1):
-            dsc[i, n] = sc[i, n + 1] * (n + 1)
-    # s_i and s_i' at theta = 1 (the same Horner steps as peval): the surfaces with the same
-    # normal share every step but the last addition, that of their constant term
-    for i in range(m):
-        if first[i] < i:
-            continue
-        v = 0.0
-        dv = 0.0
-        for j in range(nc - 1, 0, -1):
-            dv = dv + v
-            v = v + sc[i, j]
-        dv = dv + v
-        for i2 in range(i, m):
-            if first[i2] == i:
-                ends[0, i2] = v + sc[i2, 0]
-                ends[1, i2] = dv
+    theta-derivative of ``s_i`` at theta = 1, ``ends[2, i]`` the offset-free constant term; for
+    every surface, one distinct normal after the other (``class_coefs``)."""
+    for u in range(stab.shape[2]):
+        class_coefs(stab, k, r, w, offsets, first, unique, u, sc, dsc, ends)
 
 
 @njit(cache=True, error_model="numpy")
@@ -846,13 +804,16 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
     return r
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def class_coefs(stab, k, r, w, offsets, first, unique, u, sc, dsc, ends):
-    """``surface_coefs`` for the surfaces whose normal is the distinct normal ``u`` only (the
-    same rows, bitwise)."""
+    """The rows of ``surface_coefs`` for the surfaces whose normal is the distinct normal ``u``.
+    A surface whose normal equals that of an earlier one (``first``) copies its coefficients and
+    differs only in the offset; their values at theta = 1 share every Horner step (those of
+    ``peval``) but the last addition, that of their constant term."""
     nc = stab.shape[4]
     d = w.shape[0]
     m = offsets.shape[0]
+    i0 = -1
     for i in range(m):
         if unique[i] != u:
             continue
@@ -864,27 +825,33 @@ def class_coefs(stab, k, r, w, offsets, first, unique, u, sc, dsc, ends):
                 dsc[i, n] = dsc[j0, n]
             ends[2, i] = ends[2, j0]
             sc[i, 0] = ends[2, i] - offsets[i]
-        else:
-            su = stab[k, r, u]
-            sci = sc[i]
+            continue
+        # sc[i, n] = stab[.., d, n] + sum_j stab[.., j, n] w[j], the sum in the order of j,
+        # swept over n contiguously
+        i0 = i
+        su = stab[k, r, u]
+        sci = sc[i]
+        for n in range(nc):
+            sci[n] = su[d, n]
+        for j in range(d):
+            wj = w[j]
+            sj = su[j]
             for n in range(nc):
-                sci[n] = su[d, n]
-            for j in range(d):
-                wj = w[j]
-                sj = su[j]
-                for n in range(nc):
-                    sci[n] += sj[n] * wj
-            ends[2, i] = sc[i, 0]
-            sc[i, 0] -= offsets[i]
-            for n in range(nc - 1):
-                dsc[i, n] = sc[i, n + 1] * (n + 1)
-        v = 0.0
-        dv = 0.0
-        for j in range(nc - 1, -1, -1):
-            dv = dv + v
-            v = v + sc[i, j]
-        ends[0, i] = v
-        ends[1, i] = dv
+                sci[n] += sj[n] * wj
+        ends[2, i] = sc[i, 0]
+        sc[i, 0] -= offsets[i]
+        for n in range(nc - 1):
+            dsc[i, n] = sc[i, n + 1] * (n + 1)
+    v = 0.0
+    dv = 0.0
+    for j in range(nc - 1, 0, -1):
+        dv = dv + v
+        v = v + sc[i0, j]
+    dv = dv + v
+    for i in range(i0, m):
+        if unique[i] == u:
+            ends[0, i] = v + sc[i, 0]
+            ends[1, i] = dv
 
 
 @njit(error_model="numpy", **STEP_KERNEL)
