@@ -31,7 +31,7 @@ from ..flow import (
 from ..shooting import model_label
 from . import census as C
 from .classify import CHAOS_MARGIN, PERIOD_TOL, detect_period, motion_codes, motion_names
-from .sweep import check_values
+from .sweep import check_values, rest_starts
 
 
 def run_period(points: np.ndarray, max_period: int, tol: float) -> int:
@@ -96,11 +96,8 @@ def model_diagram(model, param: str = "Omega", values=None, *, ics=None,
     for s in sweeps:
         if s not in ("up", "down"):
             raise ValueError(f"sweeps must be a subset of ('up', 'down'), got {s!r}")
-    if sweep_start is None:  # the rest state at each sweep's first value, else the origin
-        starts = [np.asarray(getattr(model.replace(**{param: float(vals[0] if s == "up" else
-                                                                 vals[-1])}),
-                                     "static_equilibrium", np.zeros(d)), dtype=float)
-                  for s in sweeps]
+    if sweep_start is None:
+        starts = rest_starts(model, param, vals, sweeps)
     else:
         starts = [as_model_states(model, sweep_start, "sweep_start")[0][0]] * len(sweeps)
     transient = _checks.as_count(transient, "transient", 0)

@@ -121,6 +121,16 @@ def initial_conditions(model: GearModel, grid=(5, 5), box=None, random: int | No
     return np.column_stack((Y1.ravel(), Y2.ravel()))
 
 
+def rest_starts(model, param, vals, sweeps) -> list:
+    """The default first state of each sweep (``"up"`` / ``"down"``): the model's static
+    equilibrium at the sweep's first value of ``param`` (``vals[0]`` / ``vals[-1]``), the
+    origin where the model has none."""
+    d = model.dimension
+    return [np.asarray(getattr(model.replace(**{param: float(vals[0] if s == "up" else vals[-1])}),
+                               "static_equilibrium", np.zeros(d)), dtype=float)
+            for s in sweeps]
+
+
 def check_values(values, name: str = "values") -> np.ndarray:
     """A non-empty, finite, strictly increasing 1-D array of floats."""
     arr = _checks.as_float_array(values, name, "a 1-D sequence of real numbers")
@@ -247,10 +257,7 @@ def make_settings(model, param, values, *, ics=None, grid=(5, 5), box=None, rand
     if len(ic) == 0 and not sweeps:
         raise ValueError("nothing to run: no initial conditions and no sweeps")
     if sweep_start is None:
-        starts = []
-        for s in sweeps:
-            m = model.replace(**{param: float(vals[0] if s == "up" else vals[-1])})
-            starts.append(m.static_equilibrium)
+        starts = rest_starts(model, param, vals, sweeps)
     else:
         st, single = _checks.as_states(sweep_start, "sweep_start")
         if single:
