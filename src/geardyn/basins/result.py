@@ -15,6 +15,34 @@ from .attractors import DIVERGED, OUTCOME_NAMES, SINK, UNRESOLVED, Attractor
 from .grid import Grid
 from .saddles import Saddle
 
+#: file types of basin results: netCDF (netCDF-4 via h5netcdf, or netCDF-3 via scipy where h5py
+#: is missing) and zarr
+NETCDF_SUFFIXES = (".nc", ".h5", ".nc4")
+
+
+def _basin_file(path) -> Path:
+    path = Path(path)
+    if path.suffix != ".zarr" and path.suffix not in NETCDF_SUFFIXES:
+        raise ValueError(f"unknown file type {path.suffix!r} for {path}: use .nc or .zarr")
+    return path
+
+
+def write_basin_file(ds, path) -> Path:
+    """Write the Dataset of a basin result to ``path`` (``.zarr``: ``write_zarr``; ``.nc``:
+    ``write_netcdf``), atomically; returns the path."""
+    path = _basin_file(path)
+    return write_zarr(ds, path) if path.suffix == ".zarr" else write_netcdf(ds, path)
+
+
+def read_basin_file(path):
+    """The Dataset of a basin result written by ``write_basin_file``, loaded into memory."""
+    import xarray as xr
+
+    path = _basin_file(path)
+    if path.suffix == ".zarr":
+        return xr.open_zarr(path, consolidated=False).load()
+    with xr.open_dataset(path, engine=netcdf_engine()) as f:
+        return f.load()
 
 @dataclass
 class BasinResult:
@@ -224,29 +252,11 @@ class BasinResult:
     def save(self, path) -> Path:
         """Write to netCDF (``.nc``: netCDF-4 via h5netcdf, or netCDF-3 via scipy where h5py
         is missing) or zarr (``.zarr``)."""
-        path = Path(path)
-        ds = self.to_dataset()
-        if path.suffix == ".zarr":
-            write_zarr(ds, path)
-        elif path.suffix in (".nc", ".h5", ".nc4"):
-            write_netcdf(ds, path)
-        else:
-            raise ValueError(f"unknown file type {path.suffix!r} for {path}: use .nc or .zarr")
-        return path
+        return write_basin_file(self.to_dataset(), path)
 
     @classmethod
     def load(cls, path) -> BasinResult:
-        import xarray as xr
-
-        path = Path(path)
-        if path.suffix == ".zarr":
-            ds = xr.open_zarr(path, consolidated=False).load()
-        elif path.suffix in (".nc", ".h5", ".nc4"):
-            with xr.open_dataset(path, engine=netcdf_engine()) as f:
-                ds = f.load()
-        else:
-            raise ValueError(f"unknown file type {path.suffix!r} for {path}: use .nc or .zarr")
-        return cls.from_dataset(ds)
+        return cls.from_dataset(read_basin_file(path))
 
     def copy_attractors(self):
         return [dataclasses.replace(a) for a in self.attractors]

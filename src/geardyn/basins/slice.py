@@ -47,7 +47,6 @@ from .. import _checks
 from ..diagram.model_diagram import run_period
 from ..flow import as_model_states, lyapunov_flow, require_pwl_model, strobe_flow
 from ..shooting import shoot_model
-from ..storage import netcdf_engine, write_netcdf, write_zarr
 from .attractors import (
     CHAOS_HITS,
     CHAOS_LLE,
@@ -58,7 +57,7 @@ from .attractors import (
     unique_label,
 )
 from .grid import check_resolution, check_window
-from .result import _model_attrs, _model_from_attrs
+from .result import _model_attrs, _model_from_attrs, read_basin_file, write_basin_file
 
 #: periods a candidate run for a chaotic attractor is followed before its record
 CHAOS_PERIODS = 2000
@@ -367,28 +366,15 @@ class SliceBasins:
                    attractors, int(attrs.get("periods_mapped", 0)), settings)
 
     def save(self, path) -> Path:
-        """Write ``to_dataset`` to ``path``: netCDF (``.nc``, ``storage.write_netcdf``) or zarr
-        (``.zarr``, ``storage.write_zarr``), atomically; returns the path."""
-        path = Path(path)
-        if path.suffix == ".zarr":
-            return write_zarr(self.to_dataset(), path)
-        if path.suffix == ".nc":
-            return write_netcdf(self.to_dataset(), path)
-        raise ValueError(f"unknown file type {path.suffix!r} for {path}: use .nc or .zarr")
+        """Write ``to_dataset`` to ``path``: netCDF (``.nc``) or zarr (``.zarr``), atomically, as
+        the gear basins are written (``result.write_basin_file``); returns the path."""
+        return write_basin_file(self.to_dataset(), path)
 
     @classmethod
     def load(cls, path, model=None) -> SliceBasins:
         """Read a file ``save`` (or ``geardyn basins --method slice``) wrote; see
         ``from_dataset`` for ``model``."""
-        path = Path(path)
-        if path.suffix == ".zarr":
-            ds = xr.open_zarr(path, consolidated=False).load()
-        elif path.suffix == ".nc":
-            with xr.open_dataset(path, engine=netcdf_engine()) as f:
-                ds = f.load()
-        else:
-            raise ValueError(f"unknown file type {path.suffix!r} for {path}: use .nc or .zarr")
-        return cls.from_dataset(ds, model)
+        return cls.from_dataset(read_basin_file(path), model)
 
 
 def _slice_model(attrs, model):
