@@ -55,9 +55,6 @@ def continue_cmd(model, param, stop, guess, period, max_period, step, max_step, 
     """Pseudo-arclength continuation of n-periodic orbits in one parameter, through
     saddle-node (SN), period-doubling (PD), grazing (GR) and grazing-saddle-node (GR-SN)
     points; prints the bifurcation table."""
-    from ..continuation import continuation, follow_cascade
-    from ..continuation.table import format_table, save_table, special_point_rows
-
     if step > max_step:
         raise click.UsageError(f"--step {step:g} must be <= --max-step {max_step:g}")
     if max_period is not None and max_period < period:
@@ -69,8 +66,17 @@ def continue_cmd(model, param, stop, guess, period, max_period, step, max_step, 
     start = float(getattr(model, param))
     if stop == start:
         raise click.UsageError(f"--to {stop:g} equals the start value {param} = {start:g}")
+    try:
+        model.replace(**{param: float(stop)})
+    except (ValueError, TypeError) as exc:
+        raise click.UsageError(f"Invalid value for '--to': {stop:g} is not an admissible "
+                               f"{param}: {exc}") from None
     out = ensure_out(out)
     y0 = start_state(model, guess)
+
+    from ..continuation import continuation, follow_cascade
+    from ..continuation.table import format_table, save_table, special_point_rows
+
     kw = {"step": step, "max_step": max_step, "max_points": max_points}
     with CommandProgress("continue", progress, as_json) as pg:
         with pg.stage(f"period-{period} branch, {param} {start:g} -> {stop:g}"):

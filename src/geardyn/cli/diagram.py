@@ -76,13 +76,6 @@ def diagram(model, param, lo, hi, n, grid, sweeps, guess, observable, transient,
     down sweeps, with the largest Lyapunov exponent of every run; prints the chaotic and
     hysteresis intervals.  Any model: --model NAME --set k=v,... (sweeps only, the observable
     by --observable)."""
-    import warnings
-
-    import numpy as np
-
-    from ..diagram.census import census_table, hysteresis_intervals, model_census_table
-    from ..diagram.events import chaos_intervals
-    from ..diagram.sweep import bifurcation_diagram
     from ..model import GearModel
 
     gear = isinstance(model, GearModel)
@@ -111,7 +104,21 @@ def diagram(model, param, lo, hi, n, grid, sweeps, guess, observable, transient,
         from ..scaleout import check_scheduler
 
         check_scheduler(scheduler)  # a bad value is one error line before anything runs
+    try:
+        model.replace(**{param: float(lo)}), model.replace(**{param: float(hi)})
+    except (ValueError, TypeError) as exc:
+        raise click.UsageError(f"--from {lo:g} / --to {hi:g} leave the admissible {param}: "
+                               f"{exc}") from None
     out = ensure_out(out)
+
+    import warnings
+
+    import numpy as np
+
+    from ..diagram.census import census_table, hysteresis_intervals, model_census_table
+    from ..diagram.events import chaos_intervals
+    from ..diagram.sweep import bifurcation_diagram
+
     values = np.linspace(lo, hi, n)
     if gear:
         kw = {"grid": grid, "chunk": chunk, "store": None if out is None else

@@ -44,11 +44,12 @@ def orbit(model, guess, period, tol, max_iter, out, as_json):
 
     Exit code 0 when Newton converged, 1 when it did not (the last iterate is printed).
     """
+    out = ensure_out(out)
+    y0 = start_state(model, guess)
+
     from ..model import GearModel
     from ..shooting import shoot
 
-    out = ensure_out(out)
-    y0 = start_state(model, guess)
     orb = shoot(model, list(y0), period=period, tol=tol, max_iter=max_iter)
     if not isinstance(model, GearModel):
         return _model_orbit(model, y0, orb, out, as_json)

@@ -23,6 +23,7 @@ uninterrupted one (every row's result depends only on the settings and its start
 
 from __future__ import annotations
 
+import json
 import math
 import numbers
 import time
@@ -33,6 +34,7 @@ import numpy as np
 
 from .. import _checks, limits
 from .._checks import as_choice, as_real
+from .._version import __version__
 from ..kernels import sweep as K
 from ..model import PARAMETERS, GearModel
 from ..storage import ChunkStore, canonical
@@ -785,10 +787,6 @@ def assemble(s: DiagramSettings, sink, *, chaos_margin: float = CHAOS_MARGIN,
                 "y1_start": ("run", y_start[:, 0]), "y2_start": ("run", y_start[:, 1])},
     )
     _describe(ds, s)
-    import json
-
-    from .. import __version__
-
     attrs = {"param": s.param, "transient": s.transient, "record": s.record,
              "lle_periods": s.lle_periods, "grid_lle_periods": s.grid_lle_periods,
              "max_period": s.max_period, "period_tol": s.period_tol,

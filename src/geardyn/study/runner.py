@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 
+from .._version import __version__
 from ..storage import (
     LOCK_NAME,
     atomic_write_json,
@@ -110,8 +111,6 @@ def environment() -> dict:
     """Package versions and the machine, stored with every run."""
     from importlib import metadata
 
-    from .. import __version__
-
     vers = {}
     for pkg in ("numpy", "scipy", "numba", "xarray", "zarr", "pandas", "matplotlib", "click",
                 "rich", "h5py", "h5netcdf"):
@@ -125,8 +124,6 @@ def environment() -> dict:
 
 
 def part_hash(part: PartSpec, engine_fp: str) -> str:
-    from .. import __version__
-
     return settings_hash({"format": PART_FORMAT, "kind": part.kind, "name": part.name,
                           "settings": part.settings, "geardyn": __version__,
                           "engine": engine_fp})
