@@ -6,6 +6,7 @@ peak stays tiny although the request is for gigabytes)."""
 
 from __future__ import annotations
 
+import math
 import tracemalloc
 
 import numpy as np
@@ -201,3 +202,29 @@ def test_basin_grid_memory_is_checked_against_the_user_limit():
         check_resolution((1000, 1000))
     with limits.override(max_memory="1 GiB"):
         assert check_resolution((1000, 1000)) == (1000, 1000)
+
+
+def test_whole_parameter_plane_is_checked_before_any_row():
+    """A plane of many cheap rows: each row passes the per-row checks, the whole does not (a
+    3000 x 3000 plane grew to 24 GB before it was refused per row)."""
+    model = geardyn.GearModel.seed_study()
+    x, y = np.linspace(0.2, 2.0, 3000), np.linspace(0.1, 1.0, 3000)
+    _refused(lambda: geardyn.parameter_plane(model, "Omega", x, "b", y),
+             "parameter plane", "3000 x 3000", "max_memory")
+    with limits.override(max_memory=100 * 2**20):
+        _refused(lambda: geardyn.parameter_plane(model, "Omega", x[:400], "b", y[:300]),
+                 "parameter plane", "300 x 400", "max_memory = 100 MiB")
+    with limits.override(max_memory=math.inf, max_work=1e9):
+        # the work of every row counts, at each row's Omega when Omega runs along y
+        _refused(lambda: geardyn.parameter_plane(model, "b", y[:100], "Omega", x[:100]),
+                 "parameter plane", "100 x 100", "max_work")
+
+
+def test_whole_model_plane_is_checked_before_any_row():
+    from geardyn.models import TwoClearance
+
+    x, y = np.linspace(0.2, 2.0, 3000), np.linspace(0.1, 1.0, 3000)
+    _refused(lambda: geardyn.parameter_plane(TwoClearance(), "Omega", x, "b1", y),
+             "parameter plane", "3000 x 3000", "max_memory")
+    with pytest.raises(TypeError, match="record must be an integer"):
+        geardyn.parameter_plane(TwoClearance(), "Omega", x, "b1", y, record="64")

@@ -31,6 +31,8 @@ from .classify import CHAOS_MARGIN, PERIOD_TOL
 from .sweep import (
     DEFAULT_BOUND,
     MAX_TRANSIENT,
+    RECORD_BYTES,
+    RUN_BYTES,
     MemorySink,
     assemble,
     auto_scheduler,
@@ -43,6 +45,28 @@ from .sweep import (
     run_engine,
     work_steps,
 )
+
+
+def check_plane(model, x_param, n_x, x_values, y_param, y_values, n_runs, transient, record,
+                window, in_memory: bool) -> None:
+    """Refuse, before any row is set up, a plane whose results or work exceed
+    ``geardyn.limits``: the work is every row's runs (``n_runs`` of ``transient + window``
+    periods each, at the grid of every point's Omega), the memory the recorded results of every
+    row when they are held in memory (``in_memory``: no store; a store keeps them on disk).
+    The per-row checks of ``bifurcation_diagram`` cannot see a plane of many cheap rows."""
+    n_y = len(y_values)
+    points = n_x * n_y
+    what = f"the parameter plane ({n_y} x {n_x} = {points} points x {n_runs} runs"
+    if in_memory:
+        limits.check_memory(points * n_runs * (RECORD_BYTES * float(record) + RUN_BYTES),
+                            f"{what} x record = {record}, held in memory; a store= keeps the "
+                            f"results on disk)")
+    if y_param == "Omega":
+        steps = limits.total_steps(model, "Omega", y_values) * n_x
+    else:
+        steps = limits.total_steps(model, x_param, x_values) * n_y
+    limits.check_work(steps * n_runs * (transient + window),
+                      f"{what} x {transient + window} periods)")
 
 
 class _PrefixedSink:
@@ -200,6 +224,18 @@ def parameter_plane(model, x_param: str = "Omega", x_values=None, y_param: str =
     if x_values is None or y_values is None:
         raise ValueError("x_values and y_values must be given")
     yv = check_values(y_values, "y_values")
+    try:
+        first = model.replace(**{y_param: float(yv[0])})
+    except ValueError as exc:
+        raise ValueError(f"y_values: {exc}") from exc
+    s0 = make_settings(first, x_param, x_values, ics=ics, grid=grid, box=box, sweeps=sweeps,
+                       transient=transient, record=record, lle_periods=lle_periods,
+                       grid_lle_periods=grid_lle_periods, max_period=max_period,
+                       period_tol=period_tol, settle_tol=settle_tol, bound=bound, chunk=chunk,
+                       max_transient=max_transient)
+    check_plane(model, x_param, s0.n_values, s0.values, y_param, yv,
+                len(s0.ics) + len(s0.sweeps), s0.transient,
+                s0.record, max(s0.record, s0.lle_periods, s0.grid_lle_periods), store is None)
     rows_settings = []
     for y in yv:
         try:
@@ -352,16 +388,22 @@ def model_plane(model, x_param: str = "Omega", x_values=None, y_param: str | Non
           as_model_states(model, sweep_start, "sweep_start")[0].tolist(), "transient": transient,
           "record": record, "lle_periods": lle_periods, "max_period": max_period,
           "period_tol": period_tol, "chaos_margin": chaos_margin, "bound": bound}
-    rows = []
-    for y in yv:
+    def row_model(y):
         try:
-            rows.append(model.replace(**{y_param: float(y)}))
+            return model.replace(**{y_param: float(y)})
         except ValueError as exc:
             raise ValueError(f"y_values: {exc}") from exc
-    # validate every setting on the first row's first value before anything runs or is stored
-    model_diagram(rows[0], x_param, xv[:1], observable=obs, **{**kw, "transient": 0,
-                                                               "lle_periods": 0})
+
+    # the whole plane's resources first (cheap), then every setting on the first row's first
+    # value, before anything runs or is stored
     n_runs = (0 if kw["ics"] is None else len(kw["ics"])) + len(kw["sweeps"])
+    counts = [_checks.as_count(v, name, 0) for v, name in
+              ((transient, "transient"), (record, "record"), (lle_periods, "lle_periods"))]
+    check_plane(model, x_param, len(xv), xv, y_param, yv, n_runs, counts[0], counts[1],
+                max(counts[1], counts[2]), store is None)
+    model_diagram(row_model(yv[0]), x_param, xv[:1], observable=obs,
+                  **{**kw, "transient": 0, "lle_periods": 0})
+    rows = [row_model(y) for y in yv]
     scheduler = auto_scheduler(scheduler, limits.total_steps(model, x_param, xv) * len(rows)
                                * n_runs * (transient + max(record, lle_periods)))
     if scheduler is not None:
