@@ -42,6 +42,13 @@ FLAG_CASES = [
     (["simulate", "--samples", "4"], ["--samples"]),
     (["lyapunov", "--periods", "-5"], ["--periods"]),
     (["orbitt"], ["no such command", "orbit"]),
+    # the flag is named, not the API argument (``stop = -1.0``)
+    (["continue", "--to", "-1"], ["--to", "Omega > 0"]),
+    (["diagram", "--from", "-1", "--to", "1"], ["--from", "Omega > 0"]),
+    # stiffnesses are not negative
+    (["orbit", "--model", "two_clearance", "--set", "k2=-1"], ["k2 >= 0"]),
+    (["orbit", "--model", "two_clearance", "--set", "k12=-0.5"], ["k12 >= 0"]),
+    (["orbit", "--model", "one_sided_stop", "--set", "stiffness=-1"], ["stiffness >= 0"]),
     (["reproduce", "--profile", "medium"], ["--profile", "medium"]),
 ]
 
@@ -83,6 +90,9 @@ STUDY_CASES = [
     ("[phi_comparison]\nphi = \"pi\"\n", ["[phi_comparison] phi", "must differ"]),
     ("[continuation]\nstep = 0.2\nmax_step = 0.1\n", ["[continuation] step", "max_step"]),
     ("figure1 = 3\n", ["figure1 must be a table"]),
+    # an empty file does not silently run the whole seed study
+    ("", ["the study file is empty", "geardyn reproduce"]),
+    ("# nothing but a comment\n\n", ["the study file is empty"]),
     ("[study]\nname = \"../../etc\"\n", ["[study] name", "not starting with '.'"]),
 ]
 
@@ -141,6 +151,19 @@ def test_run_dir_in_use_by_another_process(capsys, tmp_path):
         fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         _check(capsys, ["study", str(empty), "--out", str(out)], "another geardyn process")
     assert run(["study", str(empty), "--out", str(out), "--progress", "quiet"]) == 0
+
+
+def test_report_refuses_a_run_dir_being_written(capsys, tmp_path):
+    import fcntl
+
+    out = tmp_path / "run"
+    empty = write(tmp_path / "empty.toml", EMPTY)
+    assert run(["study", str(empty), "--out", str(out), "--progress", "quiet"]) == 0
+    capsys.readouterr()
+    with open(out / ".geardyn.lock", "a+b") as fh:  # a study writing the directory
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        _check(capsys, ["report", str(out)], "is writing", "when it has finished")
+    assert run(["report", str(out)]) == 0
 
 
 def test_real_entry_point_one_line(tmp_path):

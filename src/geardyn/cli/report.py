@@ -16,13 +16,19 @@ from .study import claims_line
 def report(run_dir, as_json):
     """Rebuild report.md, report.html and claims.{csv,md,json} of RUN_DIR from its stored
     results (no recomputation); parts that have not finished read 'not run'."""
-    from ..report import build_report
-
     if not run_dir.is_dir():
         raise click.UsageError(f"{run_dir}: no such run directory")
     if not (run_dir / "run.json").is_file():
         raise click.UsageError(f"{run_dir}: not a geardyn run directory (no run.json)")
-    info = build_report(run_dir)
+
+    from ..report import build_report
+    from ..storage import LOCK_NAME, directory_lock
+
+    # a study still writing this directory holds its lock: refuse rather than read half-written
+    # results
+    with directory_lock(run_dir, f"a geardyn process is writing {run_dir} (it holds the lock "
+                        f"{run_dir / LOCK_NAME}); run 'geardyn report' when it has finished"):
+        info = build_report(run_dir)
     text = "\n".join([claims_line(info),
         f"report: {info['report_html']}", f"        {info['report_md']}"]
         + ([f"parts not finished: {', '.join(info['missing_parts'])}"]

@@ -33,6 +33,7 @@ class OneSidedStop(PiecewiseLinearModel):
     label_events = ((0, 1),)
     rules = {
         "damping": (lambda v: v >= 0.0, "damping >= 0"),
+        "stiffness": (lambda v: v >= 0.0, "stiffness >= 0"),
         "stop_stiffness": (lambda v: v >= 0.0, "stop_stiffness >= 0"),
     }
 

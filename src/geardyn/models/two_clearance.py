@@ -43,6 +43,8 @@ class TwoClearance(PiecewiseLinearModel):
         "chi": (lambda v: 0.0 <= v < 1.0, "0 <= chi < 1"),
         "b1": (lambda v: v >= 0.0, "b1 >= 0"),
         "b2": (lambda v: v >= 0.0, "b2 >= 0"),
+        "k2": (lambda v: v >= 0.0, "k2 >= 0 (a stiffness)"),
+        "k12": (lambda v: v >= 0.0, "k12 >= 0 (a stiffness)"),
     }
 
     def surfaces(self):

@@ -861,6 +861,10 @@ def load_text(text: str, source: str = "<study>") -> Study:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{source}: invalid TOML: {exc}") from None
+    if not data:
+        raise SpecError(f"{source}: the study file is empty (no table, no key): a study names "
+                        "what it runs, e.g. [study] parts = [\"figure1\"] with its tables; "
+                        "'geardyn reproduce' runs the seed study")
     st = Study(resolve(data, source), source, text)
     st.parts()  # name clashes
     return st
