@@ -71,3 +71,28 @@ def test_problem_for_and_bad_parameters():
     assert isinstance(problem_for(ImpactPair(), "Omega"), ModelProblem)
     with pytest.raises(ValueError, match="unknown parameter name 'b'"):
         geardyn.continuation(ImpactPair(), "b", [0.0, 0.1], 2.0)
+
+
+def test_model_branch_figure_marks_special_points_on_the_branch(soft_stop_branch):
+    """The markers of a model's special points lie on its drawn curve (they fell back to the
+    section state, off the branch), and the axis names the model's coordinate, not y1."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from geardyn.plots.branch import plot_branch
+
+    model, br = soft_stop_branch
+    ax = plot_branch(br)
+    assert ax.get_ylabel() == "max $y$"
+    y = br.amplitude("y1_max")
+    markers = [ln for ln in ax.lines if len(ln.get_xdata()) == 1]
+    assert len(markers) == len(br.special_points) > 0
+    for sp, ln in zip(br.special_points, markers, strict=True):
+        # between the branch's measure at the points around the special point
+        i = int(np.argmin(np.abs(br.param - sp.value) + np.abs(y - ln.get_ydata()[0])))
+        near = y[max(i - 2, 0): i + 3]
+        assert near.min() - 1e-6 <= ln.get_ydata()[0] <= near.max() + 1e-6, (sp.name, near)
+        assert abs(ln.get_ydata()[0] - sp.y0[0]) > 1e-3 or sp.kind == "GR"
+    plt.close(ax.figure)

@@ -48,8 +48,7 @@ def plot_branch(branch, ax=None, *, measure: str = "y1_max", color=None, label_s
     labels = _draw_branch(branch, ax, measure, color, label_segments, name_points,
                           min_label_span, prefix)
     ax.set_xlabel({"Omega": r"$\Omega$", "b": "$b$"}.get(branch.param_name, branch.param_name))
-    ax.set_ylabel({"y1_max": "max $y_1$", "y1_min": "min $y_1$", "amplitude":
-                   "$(\\max y_1 - \\min y_1)/2$", "poincare": "Poincaré $y_1$"}[measure])
+    ax.set_ylabel(measure_label(branch, measure))
     if place:
         place_labels(ax, labels)
         return ax
@@ -179,15 +178,46 @@ def place_labels(ax, labels, *, fontsize: float = 7.0) -> list[dict]:
     return unplaced
 
 
+def observable_name(branch) -> str:
+    """The quantity a branch's ``y1_max`` / ``y1_min`` measure: ``y_1`` for the gear pair,
+    otherwise ``n_0 . x`` of the model's first switching surface, named by its state coordinate
+    when the normal is one (``y`` for the impact pair)."""
+    model = getattr(branch.problem, "model", None)
+    desc = getattr(model, "description", None)
+    if desc is None or type(model).__name__ == "GearModel" or desc.n_surfaces == 0:
+        return "$y_1$"
+    n = desc.normals[0]
+    nz = np.flatnonzero(n)
+    if len(nz) == 1 and n[nz[0]] == 1.0:
+        return f"${model.state_names[nz[0]]}$"
+    terms = " ".join(f"{'+' if c > 0 else '-'} {abs(c):g} {model.state_names[k]}"
+                     for k, c in zip(nz, n[nz], strict=True))
+    return f"$({terms.lstrip('+ ')})$"
+
+
+def measure_label(branch, measure: str) -> str:
+    """The axis label of ``measure`` for ``branch`` (``observable_name``)."""
+    y = observable_name(branch)
+    return {"y1_max": f"max {y}", "y1_min": f"min {y}",
+            "amplitude": f"(max {y} $-$ min {y})/2", "poincare": f"Poincaré {y}"}[measure]
+
+
 def _measure_of(sp, measure, branch) -> float:
+    """``measure`` at the special point ``sp``, as the branch measures its points: from the
+    gear orbit's extrema, or by evaluating the branch's problem at the point (a generic
+    orbit carries surface-function extrema, not the branch's measure)."""
+    if measure == "poincare":
+        return float(sp.y0[0])
     orb = sp.orbit
-    if measure == "y1_max":
-        return float(getattr(orb, "y1_max", sp.y0[0]))
-    if measure == "y1_min":
-        return float(getattr(orb, "y1_min", sp.y0[0]))
-    if measure == "amplitude":
-        return 0.5 * float(getattr(orb, "y1_max", 0.0) - getattr(orb, "y1_min", 0.0))
-    return float(sp.y0[0])
+    if hasattr(orb, "y1_max"):
+        lo, hi = float(orb.y1_min), float(orb.y1_max)
+    else:
+        ev = branch.problem.evaluate(np.asarray(sp.y0, dtype=float), float(sp.value),
+                                     jacobian=False, details=True)
+        if not ev.ok:  # cannot happen at a located point; the section state as before
+            return float(sp.y0[0])
+        lo, hi = ev.y1_min, ev.y1_max
+    return {"y1_max": hi, "y1_min": lo, "amplitude": 0.5 * (hi - lo)}[measure]
 
 
 def marker_handles():
