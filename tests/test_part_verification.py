@@ -122,6 +122,21 @@ def test_truncated_zarr_chunk_is_recomputed(base, tmp_path):
     _check_recomputed(*_rerun(base, tmp_path, truncate), base, str(chunk))
 
 
+def test_deleted_stored_file_is_reported_and_recomputed(base, tmp_path):
+    """A deleted file is named and logged like a changed one (it was recomputed silently)."""
+    _check_recomputed(*_rerun(base, tmp_path, lambda d: (d / "results.json").unlink()), base,
+                      "results.json")
+    chunk = _chunks(base / "parts" / PART)[0].relative_to(base / "parts" / PART)
+    out2 = tmp_path / "again"
+    out2.mkdir()
+    _check_recomputed(*_rerun(base, out2, lambda d: (d / chunk).unlink()), base, str(chunk))
+
+
+def test_deleted_part_json_is_reported_and_recomputed(base, tmp_path):
+    _check_recomputed(*_rerun(base, tmp_path, lambda d: (d / "part.json").unlink()), base,
+                      "part.json")
+
+
 def test_swapped_zarr_chunks_are_recomputed(base, tmp_path):
     """Chunks of two variables of the same shape swapped: every file is intact, the store
     opens, and only the hashes tell (y1 would read y2's values)."""

@@ -290,7 +290,8 @@ class RunDir:
             fh.flush()
 
     def finished_part(self, name: str, h: str) -> dict | None:
-        """The ``part.json`` of a finished part with hash ``h`` whose files all exist."""
+        """The ``part.json`` of a finished part with hash ``h`` (its files are checked by
+        ``verify_part``: a missing one is reported, not silently recomputed)."""
         return _complete_part(self.part_dir(name), h)
 
 
@@ -303,10 +304,23 @@ def _complete_part(d: Path, h: str) -> dict | None:
         return None
     if meta.get("format") != PART_FORMAT or meta.get("hash") != h:
         return None
-    for rel in meta.get("files", {}):
-        if not (d / rel).exists():
-            return None
     return meta
+
+
+def _lost_part_json(d: Path) -> str | None:
+    """A sentence when the finished part directory ``d`` holds files but its ``part.json`` is
+    missing or unreadable (so nothing of it can be verified or reused), else None."""
+    if not d.is_dir() or not any(d.iterdir()):
+        return None
+    f = d / "part.json"
+    if not f.is_file():
+        return f"parts/{d.name}/part.json is missing"
+    try:
+        with open(f, encoding="utf-8") as fh:
+            json.load(fh)
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+        return f"parts/{d.name}/part.json cannot be read ({type(exc).__name__})"
+    return None
 
 
 def prepare(study: Study, out, *, update: bool = False) -> tuple[RunDir, dict, dict]:
@@ -396,6 +410,13 @@ def run_part(rd: RunDir, part: PartSpec, h: str, progress: Progress) -> PartOutc
         note = f"stored results failed verification: {bad}; recomputing the part"
         rd.log("part_corrupt", part=part.name, hash=h, file=bad.split(" ", 1)[0], reason=bad)
         progress.line(f"{part.name}: {note}")
+    else:
+        bad = _lost_part_json(rd.part_dir(part.name))
+        if bad is not None:
+            note = f"stored results cannot be verified: {bad}; recomputing the part"
+            rd.log("part_corrupt", part=part.name, hash=h, file=bad.split(" ", 1)[0],
+                   reason=bad)
+            progress.line(f"{part.name}: {note}")
     work = rd.work_dir(part.name, h).resolve()
     fin = _complete_part(work, h)
     if fin is not None:  # killed between part.json and the rename
