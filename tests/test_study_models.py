@@ -382,6 +382,69 @@ def test_interrupted_model_study_resumes_with_the_finished_parts(tmp_path, monke
     assert not (tmp_path / "r" / "parts" / "basins").exists()
     monkeypatch.undo()
     res = run_study(st, tmp_path / "r", progress="quiet")
+    # the basins part is resumable: its work directory (the killed runner's file in it) was
+    # kept and resumed; what it finished with is only what it wrote and recorded
     assert [(o.name, o.status) for o in res.outcomes] == [("lyapunov", "reused"),
-                                                          ("basins", "computed")]
-    assert not list((tmp_path / "r" / "parts" / "basins").glob("half.bin"))
+                                                          ("basins", "resumed")]
+    meta = json.loads((tmp_path / "r" / "parts" / "basins" / "part.json").read_text())
+    assert "half.bin" not in meta["files"] and "results.json" in meta["files"]
+
+
+def _one_part_of_stop(name: str, **replace) -> str:
+    """``STOP`` with only its ``[name]`` part (``replace``: text substitutions in it)."""
+    head, *tables = STOP.split("\n[")
+    keep = [t for t in tables if t.startswith((f"{name}]", "model]", "output]"))]
+    text = "\n[".join([head.replace('name = "stop"', f'name = "stop"\nparts = ["{name}"]'),
+                       *keep])
+    for a, b in replace.items():
+        text = text.replace(a, b)
+    return text
+
+
+def test_model_parts_resume_per_piece_with_identical_results(tmp_path, monkeypatch, stop_run):
+    """A diagram, Lyapunov or basin part killed in the middle resumes at its first unfinished
+    piece (per value and sweep) and gives the results of an uninterrupted run (issue 23: the
+    parts of model studies restarted from zero)."""
+    import importlib
+
+    SL = importlib.import_module("geardyn.basins.slice")
+    FL = importlib.import_module("geardyn.flow")
+    MD = importlib.import_module("geardyn.diagram.model_diagram")  # the module, not the function
+
+    whole, _ = stop_run
+    two = {"values = [0.8]": "values = [0.8, 1.0]"}  # two basin slices: one before the kill
+    run_study(load_text(_one_part_of_stop("basins", **two)), tmp_path / "whole",
+              progress="quiet", report=False)
+
+    def dying(fn, n_calls):
+        calls = {"n": 0}
+
+        def wrapped(*a, **k):
+            calls["n"] += 1
+            if calls["n"] > n_calls:
+                raise KeyboardInterrupt
+            return fn(*a, **k)
+        return wrapped, calls
+
+    # (part, module, function, calls before the kill, calls of a whole run): the diagram maps
+    # the 4 grid runs together and each sweep alone at each of its 10 values
+    for name, target, attr, n, total, ref in (
+            ("diagram", MD, "strobe_flow", 15, 30, whole),
+            ("lyapunov", FL, "lyapunov_flow", 1, 2, whole),
+            ("basins", SL, "slice_basins", 1, 2, tmp_path / "whole")):
+        st = load_text(_one_part_of_stop(name, **(two if name == "basins" else {})))
+        out = tmp_path / name
+        with monkeypatch.context() as mp:
+            fn, calls = dying(getattr(target, attr), n)
+            mp.setattr(target, attr, fn)
+            with pytest.raises(KeyboardInterrupt):
+                run_study(st, out, progress="quiet", report=False)
+        with monkeypatch.context() as mp:  # only the unfinished pieces are computed now
+            fn, calls = dying(getattr(target, attr), 10**6)
+            mp.setattr(target, attr, fn)
+            res = run_study(st, out, progress="quiet", report=False)
+        assert [(o.name, o.status) for o in res.outcomes] == [(name, "resumed")]
+        assert calls["n"] == total - n, (name, calls["n"])
+        a = json.loads((out / "parts" / name / "results.json").read_text())
+        b = json.loads((ref / "parts" / name / "results.json").read_text())
+        assert a == b, name

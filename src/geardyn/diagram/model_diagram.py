@@ -8,7 +8,13 @@ is detected on every pair of state coordinates with the diagrams' rule
 the sweeps' largest Lyapunov exponent is averaged over ``lle_periods`` periods
 (``geardyn.flow.lyapunov_flow``), and each periodic run is labelled ``n-c1-c2-...`` by the
 model's label events over one cycle.  The gear pair's own diagram engine
-(``geardyn.diagram.sweep``: early settling, resumable stores, census) is its fast path.
+(``geardyn.diagram.sweep``: early settling, census) is its fast path.
+
+With ``store`` the mapped runs are checkpointed in a resumable ``geardyn.storage.ChunkStore``
+as they finish: one piece per parameter value for the grid runs, and one per value and sweep
+(whose end state, in the piece's metadata, starts the sweep's next value).  A run interrupted
+at any moment resumes at its first unfinished piece, and the result is bitwise the one of an
+uninterrupted run; the store's chunks are verified by their hashes when it is reopened.
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ import numpy as np
 import xarray as xr
 
 from .. import _checks
+from .._version import __version__
 from ..floquet import is_stable, multipliers
 from ..flow import (
     DEFAULT_BOUND,
@@ -29,6 +36,7 @@ from ..flow import (
     strobe_flow,
 )
 from ..shooting import model_label
+from ..storage import ChunkStore, canonical
 from . import census as C
 from .classify import CHAOS_MARGIN, PERIOD_TOL, detect_period, motion_codes, motion_names
 from .sweep import check_values, rest_starts
@@ -66,7 +74,8 @@ def model_diagram(model, param: str = "Omega", values=None, *, ics=None,
                   sweeps=("up", "down"), sweep_start=None, transient: int = 300,
                   record: int = 64, lle_periods: int = 0, max_period: int = 32,
                   period_tol: float = PERIOD_TOL, chaos_margin: float = CHAOS_MARGIN,
-                  observable: str | None = None, bound: float = DEFAULT_BOUND) -> xr.Dataset:
+                  observable: str | None = None, bound: float = DEFAULT_BOUND, store=None,
+                  overwrite: bool = False) -> xr.Dataset:
     """Bifurcation diagram of any model over ``param`` = ``values`` (see the module docstring).
 
     ``ics`` (m, d) initial conditions (default: none; the sweeps only), ``sweep_start`` the
@@ -76,7 +85,9 @@ def model_diagram(model, param: str = "Omega", values=None, *, ics=None,
     Dataset with dimensions (``param``, ``run``, ``point``, ``state``): ``poincare`` (all
     coordinates), the observable by its name, ``period``, ``label``, ``lle`` (sweeps; NaN for
     grid runs), ``status``, ``motion``, ``attractor`` (index per value, ``run_attractors``) and
-    the ``kind`` of each run (grid / up / down).
+    the ``kind`` of each run (grid / up / down).  ``store``: a directory for the resumable
+    checkpoint store (see the module docstring; ``overwrite`` starts afresh when it holds other
+    settings).
     """
     require_pwl_model(model)
     if values is None:
@@ -110,26 +121,36 @@ def model_diagram(model, param: str = "Omega", values=None, *, ics=None,
     status = np.zeros((n_vals, n_runs), dtype=np.int64)
     lle = np.full((n_vals, n_runs), np.nan)
     models = [model.replace(**{param: float(v)}) for v in vals]
+    ck = _Checkpoint(store, overwrite, {
+        "kind": "model_diagram", "model": model, "param": param, "values": vals,
+        "ics": grid, "sweeps": sweeps, "starts": starts, "transient": transient,
+        "record": record, "lle_periods": lle_periods, "bound": bound, "engine": engine()},
+        n_vals, len(grid), len(sweeps), record, d)
     for j, m in enumerate(models):
         if len(grid):
-            res = strobe_flow(m, grid, transient + record, record=record, bound=bound)
-            poin[j, : len(grid)] = res.poincare
-            status[j, : len(grid)] = res.status
+            got = ck.grid(j)
+            if got is None:
+                res = strobe_flow(m, grid, transient + record, record=record, bound=bound)
+                got = ck.put_grid(j, res.poincare, res.status)
+            poin[j, : len(grid)], status[j, : len(grid)] = got
     for q, kind in enumerate(sweeps):
         col = len(grid) + q
         start = starts[q]
         state = start.copy()
         order = range(n_vals) if kind == "up" else range(n_vals - 1, -1, -1)
         for j in order:
-            res = strobe_flow(models[j], state, transient + record, record=record, bound=bound)
-            poin[j, col], status[j, col] = res.poincare, int(res.status)
-            if res.status != 0:
-                state = start.copy()  # a diverged sweep restarts from its first state
-                continue
-            state = res.y
-            if lle_periods:
-                ex, st = lyapunov_flow(models[j], state, lle_periods, 0, bound=bound)
-                lle[j, col] = ex[0] if st == 0 else np.nan
+            got = ck.sweep(q, j)
+            if got is None:
+                res = strobe_flow(models[j], state, transient + record, record=record,
+                                  bound=bound)
+                exponent = math.nan
+                if res.status == 0 and lle_periods:
+                    ex, st = lyapunov_flow(models[j], res.y, lle_periods, 0, bound=bound)
+                    exponent = ex[0] if st == 0 else math.nan
+                got = ck.put_sweep(q, j, res.poincare, int(res.status), exponent, res.y)
+            poin[j, col], status[j, col], lle[j, col], end = got
+            # a diverged sweep restarts from its first state
+            state = start.copy() if status[j, col] != 0 else end
     period = np.zeros((n_vals, n_runs), dtype=np.int64)
     label = np.full((n_vals, n_runs), "", dtype=object)
     for j, m in enumerate(models):
@@ -163,3 +184,76 @@ def model_diagram(model, param: str = "Omega", values=None, *, ics=None,
                "transient": transient, "record": record, "lle_periods": lle_periods,
                "max_period": max_period, "period_tol": period_tol,
                "chaos_margin": chaos_margin})
+
+
+def engine() -> str:
+    """Digest of the generic flow's numerics (the diagram engine's fingerprint plus the
+    generic kernels, the flow front end and this module): part of every store's settings."""
+    import hashlib
+    from pathlib import Path
+
+    from .sweep import engine_fingerprint
+
+    pkg = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256(engine_fingerprint().encode())
+    for f in sorted((pkg / "kernels" / "pwl").glob("*.py")) + [pkg / "flow.py",
+                                                                Path(__file__)]:
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+class _Checkpoint:
+    """The pieces of a ``model_diagram`` in a ``ChunkStore`` (or nothing without a store):
+    arrays ``grid_poincare`` (values, grid runs, record, d) and ``grid_status``, and per sweep
+    ``q`` ``sweep{q}_poincare`` (values, record, d), ``sweep{q}_status``, ``sweep{q}_lle`` and
+    ``sweep{q}_end`` (the end state), each chunked by value, so that no two pieces share a
+    chunk."""
+
+    def __init__(self, path, overwrite, settings, n_vals, n_grid, n_sweeps, record, d):
+        self.store = None
+        if path is None:
+            return
+        settings = canonical({**settings, "geardyn": __version__})
+        self.store = st = ChunkStore(path, settings, overwrite=overwrite)
+        self.corrupt = list(st.corrupt)
+        if n_grid:
+            st.require_array("grid_poincare", (n_vals, n_grid, record, d),
+                             (1, n_grid, record, d), "f8", np.nan)
+            st.require_array("grid_status", (n_vals, n_grid), (1, n_grid), "i8", 0)
+        for q in range(n_sweeps):
+            st.require_array(f"sweep{q}_poincare", (n_vals, record, d), (1, record, d), "f8",
+                             np.nan)
+            st.require_array(f"sweep{q}_status", (n_vals,), (1,), "i8", 0)
+            st.require_array(f"sweep{q}_lle", (n_vals,), (1,), "f8", np.nan)
+            st.require_array(f"sweep{q}_end", (n_vals, d), (1, d), "f8", np.nan)
+
+    def grid(self, j):
+        if self.store is None or not self.store.is_done(f"grid/{j}"):
+            return None
+        return (self.store.read("grid_poincare", j), self.store.read("grid_status", j))
+
+    def put_grid(self, j, poincare, status):
+        if self.store is not None:
+            self.store.write("grid_poincare", j, poincare)
+            self.store.write("grid_status", j, np.asarray(status, dtype=np.int64))
+            self.store.mark_done(f"grid/{j}")
+        return poincare, status
+
+    def sweep(self, q, j):
+        if self.store is None or not self.store.is_done(f"sweep{q}/{j}"):
+            return None
+        st = self.store
+        return (st.read(f"sweep{q}_poincare", j), int(st.read(f"sweep{q}_status", j)),
+                float(st.read(f"sweep{q}_lle", j)), st.read(f"sweep{q}_end", j))
+
+    def put_sweep(self, q, j, poincare, status, lle, end):
+        end = np.asarray(end, dtype=float)
+        if self.store is not None:
+            st = self.store
+            st.write(f"sweep{q}_poincare", j, poincare)
+            st.write(f"sweep{q}_status", j, np.int64(status))
+            st.write(f"sweep{q}_lle", j, np.float64(lle))
+            st.write(f"sweep{q}_end", j, end)
+            st.mark_done(f"sweep{q}/{j}")
+        return poincare, status, lle, end

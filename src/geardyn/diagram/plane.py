@@ -28,6 +28,7 @@ from .. import _checks, limits
 from ..storage import ChunkStore, canonical
 from . import census as C
 from .classify import CHAOS_MARGIN, PERIOD_TOL
+from .model_diagram import engine as model_engine
 from .sweep import (
     DEFAULT_BOUND,
     MAX_TRANSIENT,
@@ -413,7 +414,7 @@ def model_plane(model, x_param: str = "Omega", x_values=None, y_param: str | Non
         scaleout._check_workers(workers, threads_per_worker)
     settings = {"kind": "model_plane", "model": type(model).__name__, "rows": rows,
                 "x_param": x_param, "x_values": xv, "y_param": y_param, "observable": obs,
-                "options": kw, "engine": _model_engine()}
+                "options": kw, "engine": model_engine()}
     sink = MemorySink() if store is None else ChunkStore(store, settings, overwrite=overwrite)
     recomputed = report_corrupt(sink)
     t0 = time.perf_counter()
@@ -470,19 +471,3 @@ def model_plane(model, x_param: str = "Omega", x_values=None, y_param: str | Non
         "model_json": json.dumps(canonical(model), sort_keys=True),
     })
     return ds
-
-
-def _model_engine() -> str:
-    """Digest of the generic flow's numerics (the diagram engine's fingerprint plus the
-    generic kernels and the flow front end)."""
-    import hashlib
-    from pathlib import Path
-
-    pkg = Path(__file__).resolve().parent.parent
-    h = hashlib.sha256(engine_fingerprint().encode())
-    for f in sorted((pkg / "kernels" / "pwl").glob("*.py")) + [pkg / "flow.py",
-                                                                Path(__file__).parent /
-                                                                "model_diagram.py"]:
-        h.update(f.name.encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()

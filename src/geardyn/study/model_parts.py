@@ -19,6 +19,13 @@ model from the part's settings (``geardyn.study.spec.build_model``):
 * ``model_basins``: ``geardyn.basins.slice_basins`` at each value of ``param`` on the 2-D slice,
   its labels stored, the basin fractions (the census on the slice) and attractors tabulated,
   figure drawn.
+
+The diagram, Lyapunov and basin parts are resumable (``RESUMABLE``): their work directory keeps
+a ``geardyn.storage.ChunkStore`` of the finished pieces (the diagram's per value and sweep; the
+Lyapunov spectra and the basins per parameter value, each basin piece with the size and SHA-256
+of the files it wrote), so a killed run restarts at its first unfinished piece and a changed,
+truncated or missing stored piece is recomputed.  A continuation is one branch: it restarts
+whole.
 """
 
 from __future__ import annotations
@@ -29,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..storage import atomic_write_text, write_zarr
+from ..storage import ChunkStore, atomic_write_text, check_record, file_record, write_zarr
 from .parts import _records, _rel
 from .spec import build_model
 
@@ -71,6 +78,13 @@ def _tag(v: float) -> str:
     return _key(v).replace(".", "p").replace("-", "m")
 
 
+def _pieces(work: Path, part) -> ChunkStore:
+    """The resumable store of a part's per-value pieces (settings: the part's kind and
+    settings; a store of other settings is started afresh)."""
+    return ChunkStore(work / "pieces", {"kind": part.kind, "settings": part.settings},
+                      overwrite=True)
+
+
 def _surface_names(model) -> list[str]:
     return [s.name or f"surface {k}" for k, s in enumerate(model.surfaces())]
 
@@ -94,7 +108,8 @@ def run_model_diagram_part(part, work: Path, progress):
         ds = model_diagram(model, p, vals, ics=ics, sweeps=tuple(s["sweeps"]),
                            sweep_start=s["sweep_start"], transient=s["transient"],
                            record=s["record"], lle_periods=s["lle_periods"],
-                           max_period=s["max_period"], observable=obs)
+                           max_period=s["max_period"], observable=obs,
+                           store=work / "store.zarr", overwrite=True)
     task.done()
     ds.attrs["model_kind"] = s["model"]["kind"]
     write_zarr(ds, work / "diagram.zarr")
@@ -198,15 +213,20 @@ def run_model_lyapunov_part(part, work: Path, progress):
     model = build_model(s["model"])
     p = s["param"]
     rows = []
+    pieces = _pieces(work, part)
     for v in _values(model, s):
-        m = model.replace(**{p: v})
-        task = progress.task(f"Lyapunov spectrum of {type(model).__name__}, {p} = {v:g}")
-        ex, st = lyapunov_flow(m, s["y0"], s["periods"], s["transient"])
-        task.done()
-        ok = int(st) == 0
-        rows.append({"value": v, "status": "ok" if ok else STATUS_TEXT.get(int(st), "failed"),
-                     "exponents": [float(x) for x in ex] if ok else None,
-                     "sum": float(np.sum(ex)) if ok else None, "trace": _common_trace(m)})
+        key = f"value/{v!r}"
+        if not pieces.is_done(key):
+            m = model.replace(**{p: v})
+            task = progress.task(f"Lyapunov spectrum of {type(model).__name__}, {p} = {v:g}")
+            ex, st = lyapunov_flow(m, s["y0"], s["periods"], s["transient"])
+            task.done()
+            ok = int(st) == 0
+            pieces.mark_done(key, {
+                "value": v, "status": "ok" if ok else STATUS_TEXT.get(int(st), "failed"),
+                "exponents": [float(x) for x in ex] if ok else None,
+                "sum": float(np.sum(ex)) if ok else None, "trace": _common_trace(m)})
+        rows.append(pieces.meta(key))
     return {"model": s["model"], "param": p, "y0": s["y0"], "periods": s["periods"],
             "transient": s["transient"], "state_names": list(model.state_names),
             "spectra": rows}, []
@@ -267,7 +287,17 @@ def run_model_basins_part(part, work: Path, progress):
     names = list(model.state_names)
     axes = tuple(names.index(a) for a in s["axes"])
     files, out, figures = [], {}, []
+    pieces = _pieces(work, part)
     for v in _values(model, s):
+        key = f"value/{v!r}"
+        if pieces.is_done(key) and all(
+                check_record(work / rel, rec) is None
+                for rel, rec in pieces.meta(key)["files"].items()):
+            done = pieces.meta(key)
+            files += list(done["files"])
+            figures.append(done["summary"]["figure"])
+            out[_key(v)] = done["summary"]
+            continue
         m = model.replace(**{p: v})
         task = progress.task(f"basins of {type(model).__name__}, {p} = {v:g} "
                              f"({s['resolution'][0]} x {s['resolution'][1]} cells on "
@@ -283,11 +313,11 @@ def run_model_basins_part(part, work: Path, progress):
         ds = sb.to_dataset()
         ds.attrs.update({"param": p, "value": v, "model_kind": s["model"]["kind"]})
         write_zarr(ds, work / f"basins_{tag}.zarr")
-        files.append(f"basins_{tag}.zarr")
         fig = _slice_figure(sb, f"{type(model).__name__}, {p} = {v:g}: basins on the slice "
                                 f"({s['axes'][0]}, {s['axes'][1]})")
-        files += _rel(work, save_figure(fig, work / f"basins_{tag}", formats=s["formats"],
-                                        dpi=150))
+        mine = [f"basins_{tag}.zarr"] + _rel(work, save_figure(
+            fig, work / f"basins_{tag}", formats=s["formats"], dpi=150))
+        files += mine
         figures.append(f"basins_{tag}.png")
         n = sb.labels.size
         atts = []
@@ -301,6 +331,9 @@ def run_model_basins_part(part, work: Path, progress):
         out[_key(v)] = {"value": v, "fractions": sb.fractions, "attractors": atts,
                         "cells": int(n), "periods_mapped": int(sb.periods_mapped),
                         "dataset": f"basins_{tag}.zarr", "figure": f"basins_{tag}.png"}
+        pieces.mark_done(key, {"summary": out[_key(v)],
+                               "files": {rel: file_record(work / rel) for rel in mine}})
+        out[_key(v)] = pieces.meta(key)["summary"]  # as a resumed run reads it back
     results = {"model": s["model"], "param": p, "axes": s["axes"], "window": s["window"],
                "fixed": s["fixed"], "resolution": s["resolution"], "slices": out,
                "figures": figures}
@@ -311,5 +344,5 @@ RUNNERS = {"model_diagram": run_model_diagram_part,
            "model_continuation": run_model_continuation_part,
            "model_lyapunov": run_model_lyapunov_part, "model_basins": run_model_basins_part}
 
-#: none of these parts keeps a resumable store: each is recomputed whole when interrupted
-RESUMABLE: tuple = ()
+#: the parts whose work directory keeps resumable pieces (see the module docstring)
+RESUMABLE: tuple = ("model_diagram", "model_lyapunov", "model_basins")
