@@ -411,7 +411,8 @@ def any_model_options(f):
     wrapper = click.option("--model", "model_name", default=None, metavar="NAME",
                            help="gear_pair (default), multi_harmonic_gear, one_sided_stop, "
                                 "impact_pair, two_clearance, lateral_torsional, "
-                                "axial_lateral_torsional, or a user's "
+                                "axial_lateral_torsional, coulomb_oscillator, "
+                                "clutch_drivetrain, or a user's "
                                 "'package.module:ClassName'")(wrapper)
     return limit_options(wrapper)
 

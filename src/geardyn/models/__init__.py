@@ -6,16 +6,33 @@ same interface.
 """
 
 from .base import Description, LinearField, PiecewiseLinearModel, Reset, Surface, describe
+from .clutch_drivetrain import ClutchDrivetrain, clutch_drivetrain
+from .coulomb_oscillator import CoulombOscillator, coulomb_oscillator
 from .gear_pair import MultiHarmonicGear
 from .impact_pair import ImpactPair, impact_pair
 from .lateral_torsional import AxialLateralTorsionalGear, LateralTorsionalGear
+from .mechanical import (
+    Clearance,
+    Clutch,
+    Force,
+    Friction,
+    MechanicalModel,
+    Modulation,
+    Spring,
+    Stop,
+    assemble,
+    mechanical,
+)
 from .one_sided_stop import OneSidedStop, one_sided_stop
 from .two_clearance import TwoClearance
 
-__all__ = ["AxialLateralTorsionalGear", "Description", "ImpactPair", "LateralTorsionalGear",
-           "LinearField", "MultiHarmonicGear", "OneSidedStop",
-           "PiecewiseLinearModel", "Reset", "Surface", "TwoClearance", "describe",
-           "impact_pair", "model_class", "one_sided_stop", "shipped_models"]
+__all__ = ["AxialLateralTorsionalGear", "Clearance", "Clutch", "ClutchDrivetrain",
+           "CoulombOscillator", "Description", "Force", "Friction", "ImpactPair",
+           "LateralTorsionalGear", "LinearField", "MechanicalModel", "Modulation",
+           "MultiHarmonicGear", "OneSidedStop", "PiecewiseLinearModel", "Reset", "Spring", "Stop",
+           "Surface", "TwoClearance", "assemble", "clutch_drivetrain", "coulomb_oscillator",
+           "describe", "impact_pair", "mechanical", "model_class", "one_sided_stop",
+           "shipped_models"]
 
 
 def shipped_models() -> dict:
@@ -26,7 +43,8 @@ def shipped_models() -> dict:
     return {"gear_pair": GearModel, "multi_harmonic_gear": MultiHarmonicGear,
             "one_sided_stop": OneSidedStop, "impact_pair": ImpactPair,
             "two_clearance": TwoClearance, "lateral_torsional": LateralTorsionalGear,
-            "axial_lateral_torsional": AxialLateralTorsionalGear}
+            "axial_lateral_torsional": AxialLateralTorsionalGear,
+            "coulomb_oscillator": CoulombOscillator, "clutch_drivetrain": ClutchDrivetrain}
 
 
 def model_class(name: str):

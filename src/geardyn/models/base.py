@@ -199,8 +199,11 @@ class PiecewiseLinearModel:
     # -- parameters -----------------------------------------------------------------------------
     def __post_init__(self):
         name = type(self).__name__
-        if not dataclasses.is_dataclass(self):
-            raise TypeError(f"{name} must be a frozen dataclass")
+        params = getattr(type(self), "__dataclass_params__", None)
+        if not dataclasses.is_dataclass(self) or not params.frozen:
+            raise TypeError(f"{name} must be a frozen dataclass (@dataclass(frozen=True)): the "
+                            "analyses hash and cache models by their parameters, so a model "
+                            "must be immutable; change parameters with model.replace(...)")
         if "Omega" not in self.parameters:
             raise TypeError(f"{name} must have a parameter 'Omega' (the forcing frequency)")
         for f in self.parameters:
