@@ -327,3 +327,17 @@ def test_study_model_table():
     assert tab["class"] == "CoulombOscillator" and tab["parameters"]["stops"] == 2
     with pytest.raises(ValueError, match=r"mu = -1.0 violates"):
         model_settings("coulomb_oscillator", {"mu": -1.0})
+
+
+def test_the_worked_example_of_the_docs():
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "models.md").read_text()
+    section = text.split("## Building a model from mechanical parts")[1]
+    code = section.split("```python\n")[1].split("```")[0]
+    namespace = {}
+    exec(compile(code, "docs/models.md", "exec"), namespace)
+    orbit, branch = namespace["orbit"], namespace["branch"]
+    assert orbit.converged and orbit.label == "1-1" and orbit.stable
+    assert abs(namespace["X"] - namespace["X_den_hartog"]) <= 1e-9
+    assert branch.end_reason.startswith("reached stop") and len(branch) >= 5
