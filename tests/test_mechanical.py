@@ -263,6 +263,9 @@ def test_parameters_are_named_fields():
     assert pickle.loads(pickle.dumps(model)) == model
     attrs = json.loads(json.dumps(ModelProblem(model, "mu").attrs()))
     assert problem_from_attrs(attrs).model == model
+    from geardyn.basins.result import _model_attrs, _model_from_attrs
+
+    assert _model_from_attrs(json.loads(json.dumps(_model_attrs(changed)))) == changed
 
 
 def test_continuation_in_a_friction_level():
@@ -337,6 +340,10 @@ BAD = [
     (dict(stiffness=[Modulation(np.eye(2))]), ValueError, r"stiffness\[0\] matrix must have "
      r"shape \(1, 1\)"),
     (dict(Omega=0.0), ValueError, r"Omega > 0"),
+    (dict(elements=[Friction(["a"], 0.1)]), TypeError, r"elements\[0\] Friction.direction "
+     r"must be a coordinate name or 1 real numbers"),
+    (dict(forcing=[Force("q1", 1.0, order=1.5)]), TypeError, r"forcing\[0\] Force.order must "
+     r"be an integer"),
 ]
 
 

@@ -795,15 +795,24 @@ def _record(group: str, part, names: dict) -> tuple:
                 scalar_names.append((a, names[a]))
             else:
                 spec.append((a, 0.0))  # a constant force's phase
-        elif a in ("direction", "matrix"):
+        elif a in ("direction", "matrix"):   # validated by assemble before
             spec.append((a, v if isinstance(v, str) else _tuples(np.asarray(v, float).tolist())))
-        else:
-            spec.append((a, v))
+        else:                                # order, side: validated integers
+            spec.append((a, int(v)))
     for a, v in names.items():
         if a.startswith(("chi", "psi")):
             scalar_names.append((a, v))
     spec.append(("scalars", tuple(scalar_names)))
     return (group, type(part).__name__, tuple(spec))
+
+
+def _numeric(part, names: dict, values: dict):
+    """``part`` with the parameters' values in place of its scalars."""
+    changes = {a: values[names[a]] for a in part.scalars if a in names}
+    if isinstance(part, Clearance):
+        changes["modulation"] = tuple((values[names[f"chi{j}"]], values[names[f"psi{j}"]])
+                                      for j in range(1, len(part.modulation) + 1))
+    return dataclasses.replace(part, **changes)
 
 
 def mechanical(M, C, K, *, forcing=(), stiffness=(), elements=(), Omega=1.0, parameters=None,
@@ -919,14 +928,18 @@ def mechanical(M, C, K, *, forcing=(), stiffness=(), elements=(), Omega=1.0, par
     unused = set(params) - used
     if unused:
         raise ValueError(f"{owner}: parameters {sorted(unused)} are used by no element or term")
+    # validate the whole system with its numbers first (errors naming the part and parameter)
+    numeric = {group: [_numeric(part, per_part.get((group, j), {}), values)
+                       for j, part in enumerate(parts)] for group, parts in groups}
+    labels = {(f"{group}[{j}]", attr): name for (group, j), names_ in per_part.items()
+              for attr, name in names_.items()}
+    system = assemble(M, C, K, forcing=numeric["forcing"], stiffness=numeric["stiffness"],
+                      elements=numeric["elements"], names=names, labels=labels, owner=owner)
     field_names = ("Omega",) + tuple(dict.fromkeys(values))
     records = tuple(_record(group, part, per_part.get((group, j), {}))
                     for group, parts in groups for j, part in enumerate(parts))
-    n = _matrix(M, None, f"{owner}: M").shape[0]
-    structure = (_state_names(names, n, owner),
-                 _tuples(_matrix(M, None, f"{owner}: M").tolist()),
-                 _tuples(_matrix(C, n, f"{owner}: C").tolist()),
-                 _tuples(_matrix(K, n, f"{owner}: K").tolist()), records)
+    structure = (system.state_names, _tuples(system.M.tolist()), _tuples(system.C.tolist()),
+                 _tuples(system.K.tolist()), records)
     cls = _built_class(field_names)
     return cls(Omega=_real(Omega, f"{owner}: Omega"), structure=structure,
                **{k: v for k, v in values.items()})
