@@ -81,12 +81,12 @@ class HandDrivetrain(PiecewiseLinearModel):
 
     J: float = 4.0
     spring: float = 0.5
-    capacity: float = 0.3
+    capacity: float = 0.05
     b: float = 0.5
     zeta: float = 0.05
     load: float = 0.1
-    amplitude: float = 0.5
-    Omega: float = 1.0
+    amplitude: float = 1.0
+    Omega: float = 2.0
 
     dimension = 4
     state_names = ("y", "x", "vy", "vx")
@@ -265,10 +265,9 @@ def _drivetrain_reference(p, x0):
 
 
 def test_clutch_drivetrain_non_stop_orbit_against_solve_ivp():
-    p = dict(J=4.0, spring=0.5, capacity=0.05, b=0.5, zeta=0.05, load=0.1, amplitude=1.0,
-             Omega=2.0)
-    model = ClutchDrivetrain(**p)
-    orbit = geardyn.shoot(model, [0.6, 0.74, -0.05, 0.01])
+    model = ClutchDrivetrain()    # the defaults slip both ways every period
+    p = {f: getattr(model, f) for f in model.parameters}
+    orbit = geardyn.shoot(model, model.static_equilibrium)
     assert orbit.converged and orbit.stable and orbit.sticking == 0
     ref = _drivetrain_reference(p, orbit.y0)
     assert np.abs(ref - orbit.y0).max() <= 1e-9

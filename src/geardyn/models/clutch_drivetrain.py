@@ -10,7 +10,10 @@ that carries the load.  Between them the clutch transmits at most ``capacity`` b
 on the slip rate ``x' - y'``, in parallel with the clutch damper's torsion spring ``spring``
 (``spring = 0``: a bare friction clutch, whose twist ``x - y`` is then neutral: a multiplier 1
 and a continuum of rest states).  State ``(y, x, vy, vx)``; surfaces ``y = +-b`` and the slip
-surface ``vx - vy = 0``.  Built with :func:`geardyn.models.mechanical.assemble`.
+surface ``vx - vy = 0``.  Built with :func:`geardyn.models.mechanical.assemble`.  The defaults
+slip in both directions every period (a stable non-stop orbit, label ``1-0-0-1``); a larger
+``capacity`` or a smaller ``amplitude`` makes the clutch stick (Filippov sliding on the slip
+surface).
 """
 
 from __future__ import annotations
@@ -26,12 +29,12 @@ class ClutchDrivetrain(MechanicalModel):
 
     J: float = 4.0
     spring: float = 0.5
-    capacity: float = 0.3
+    capacity: float = 0.05
     b: float = 0.5
     zeta: float = 0.05
     load: float = 0.1
-    amplitude: float = 0.5
-    Omega: float = 1.0
+    amplitude: float = 1.0
+    Omega: float = 2.0
 
     rules = {
         "J": (lambda v: v > 0.0, "J > 0 (an inertia)"),
