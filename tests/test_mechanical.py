@@ -249,6 +249,13 @@ def test_parameters_are_named_fields():
     assert model.parameters == ("Omega", "P", "force_phase1", "amplitude", "force_phase2",
                                 "mu", "normal", "b", "restitution2", "position",
                                 "restitution3")
+    two = mechanical(np.eye(2), 0.1 * np.eye(2), np.eye(2),
+                     stiffness=[Modulation([[1.0, 0.0], [0.0, 0.0]], 0.1)],
+                     elements=[Clearance("q1", 0.3, modulation=((0.1, 0.0),)),
+                               Clearance("q2", 0.2, 2.0, modulation=((0.2, 1.0),))])
+    assert two.parameters == ("Omega", "amplitude", "phase", "gap1", "stiffness1", "damping1",
+                              "chi1_1", "psi1_1", "gap2", "stiffness2", "damping2", "chi1_2",
+                              "psi1_2")
     changed = model.replace(mu=0.35, b=1.2)
     assert changed.mu == 0.35 and changed.surfaces()[1].offset == 1.2
     desc = changed.description

@@ -50,8 +50,9 @@ given as a string names a parameter whose value is in ``mechanical(..., paramete
 name may serve several scalars, e.g. a common gap); a scalar given as a number is a parameter
 named after its attribute (``gap``, ``mu``, ``amplitude``, ``phase``, ``chi1``, ``psi1``...),
 numbered by its element's position (1, 2, ...) where two scalars would share a name:
-``gap1``, ``gap2`` for the gaps of ``elements[0]`` and ``elements[1]``; forcing terms prefix
-``force_`` (``force_amplitude2``) and stiffness terms ``stiffness_`` when numbered.  The matrices
+``gap1``, ``gap2`` for the gaps of ``elements[0]`` and ``elements[1]`` (``chi1_1``, ``chi1_2``
+for their first modulation amplitudes); forcing terms prefix ``force_`` (``force_amplitude2``)
+and stiffness terms ``stiffness_`` when numbered.  The matrices
 ``M``, ``C``, ``K``, directions, orders and sides are structure (a subclass of
 :class:`MechanicalModel` makes any of them a parameter).  The built model's class,
 ``Mechanical[Omega,...]`` in this module, is made once per set of parameter names and is
@@ -919,7 +920,9 @@ def mechanical(M, C, K, *, forcing=(), stiffness=(), elements=(), Omega=1.0, par
             values[name] = params[raw]
         else:
             prefix = {"forcing": "force_", "stiffness": "stiffness_"}.get(group, "")
-            name = attr if counts[attr] == 1 and attr not in taken else f"{prefix}{attr}{j + 1}"
+            sep = "_" if attr[-1].isdigit() else ""     # chi1_2: chi1 of the part number 2
+            name = attr if counts[attr] == 1 and attr not in taken else \
+                f"{prefix}{attr}{sep}{j + 1}"
             if name in taken or name in values:
                 raise ValueError(f"{owner}: {where}: its automatic parameter name {name!r} is "
                                  "taken; name it with a string and parameters={...}")
