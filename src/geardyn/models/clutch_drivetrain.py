@@ -10,7 +10,7 @@ that carries the load.  Between them the clutch transmits at most ``capacity`` b
 on the slip rate ``x' - y'``, in parallel with the clutch damper's torsion spring ``spring``
 (``spring = 0``: a bare friction clutch, whose twist ``x - y`` is then neutral: a multiplier 1
 and a continuum of rest states).  State ``(y, x, vy, vx)``; surfaces ``y = +-b`` and the slip
-surface ``vx - vy = 0``.  Built with :func:`geardyn.models.mechanical.assemble`.  The defaults
+surface ``vx - vy = 0``.  Built with :func:`geardyn.models.assembly.assemble`.  The defaults
 slip in both directions every period (a stable non-stop orbit, label ``1-0-0-1``); a larger
 ``capacity`` or a smaller ``amplitude`` makes the clutch stick (Filippov sliding on the slip
 surface).
@@ -20,7 +20,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .mechanical import Clearance, Clutch, Force, MechanicalModel, assemble
+from .assembly import Clearance, Clutch, Force, assemble
+from .mechanical import MechanicalModel
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ and ``x = -gap``: 0 none, +1 the upper one only, -1 the lower one only, 2 both (
 With ``stop_stiffness = 0`` they are rigid, ``v -> -restitution v`` at each impact (sticking on
 a stop after accumulating impacts); with ``stop_stiffness > 0`` they are soft, one-sided springs
 ``stop_stiffness (x - gap)`` beyond ``x = gap`` (and ``stop_stiffness (x + gap)`` below
-``-gap``).  Built with :func:`geardyn.models.mechanical.assemble`.  Without viscous damping
+``-gap``).  Built with :func:`geardyn.models.assembly.assemble`.  Without viscous damping
 and stops, the non-stop periodic motion has Den Hartog's (1931) closed-form amplitude
 ``X = P sqrt(V^2 - (mu U / P)^2)``, ``V = 1 / (1 - Omega^2)``,
 ``U = sin(pi / Omega) / (Omega (1 + cos(pi / Omega)))``.  Sticking (``|x - offset| <= mu`` at
@@ -18,7 +18,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .mechanical import Force, Friction, MechanicalModel, Spring, Stop, assemble
+from .assembly import Force, Friction, Spring, Stop, assemble
+from .mechanical import MechanicalModel
 
 
 @dataclass(frozen=True)
