@@ -238,6 +238,15 @@ def test_unreachable_regions_are_dropped():
     assert [tuple(s) for s in stop.description.signs] == [(-1, -1)]
 
 
+def test_a_stop_on_a_scaled_direction_is_the_same_stop():
+    # -2 q <= 1 is q >= -0.5: the lower stop at -0.5
+    a = mechanical([[1.0]], [[0.1]], [[1.0]], elements=[Stop([-2.0], 1.0, 0.5)])
+    b = mechanical([[1.0]], [[0.1]], [[1.0]], elements=[Stop("q1", -0.5, 0.5, side=-1)])
+    assert a.surfaces()[0].normal == (1.0, 0.0) and a.surfaces()[0].offset == -0.5
+    assert a.resets() == b.resets() == [geardyn.models.Reset(0, 1, 0.5)]
+    np.testing.assert_array_equal(a.description.signs, b.description.signs)
+
+
 # -- parameters ------------------------------------------------------------------------------------
 def test_parameters_are_named_fields():
     model = mechanical([[1.0]], [[0.1]], [[1.0]],
