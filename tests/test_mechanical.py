@@ -222,6 +222,28 @@ def test_a_phase_shift_is_a_time_shift():
     assert np.abs(y - states[j + n_steps]).max() <= 1e-11
 
 
+def test_a_two_stage_gear_train_in_a_few_lines():
+    """Three inertias (the output on a shaft of stiffness 1), two meshes with backlash on the
+    relative coordinates, phased mesh stiffness and transmission-error harmonics: 16 sign
+    vectors of which 7 are unreachable; the orbit's monodromy obeys Liouville,
+    det = exp(-tr(M^-1 C) T) (a continuous field, no contact damping)."""
+    J = np.diag([1.0, 1.5, 2.0])
+    C = np.diag([0.05, 0.08, 0.1])
+    mesh1, mesh2 = [1.0, -1.0, 0.0], [0.0, 1.0, -1.0]
+    model = mechanical(
+        J, C, np.diag([0.0, 0.0, 1.0]),
+        forcing=[Force("q1", 0.1, order=0), Force(mesh1, 0.05, order=1, phase=0.3),
+                 Force(mesh2, 0.03, order=2, phase=1.1)],
+        elements=[Clearance(mesh1, 0.5, 1.0, modulation=((0.1, 0.0), (0.05, 0.4))),
+                  Clearance(mesh2, 0.4, 1.6, modulation=((0.08, 2.0),))],
+        Omega=1.3)
+    assert model.description.n_regions == 9
+    orbit = geardyn.shoot(model, model.static_equilibrium)
+    assert orbit.converged
+    det = np.linalg.det(orbit.monodromy)
+    assert abs(det - math.exp(-np.trace(np.linalg.solve(J, C)) * model.period)) <= 1e-10
+
+
 # -- regions ---------------------------------------------------------------------------------------
 def test_unreachable_regions_are_dropped():
     gap0 = mechanical([[1.0]], [[0.1]], [[1.0]], elements=[Clearance("q1", 0.0)])
