@@ -5,7 +5,7 @@ import pytest
 
 from geardyn.gears import HelicalPair, OperatingPoint
 from geardyn.gears.compare import compare_with_seed, plot_comparison
-from geardyn.gears.te import Deviations
+from geardyn.gears.te import Deviations, model_scaling
 from geardyn.models import MultiHarmonicGear
 from support.studies import one_part
 
@@ -14,7 +14,7 @@ OP = OperatingPoint(torque_Nm=17.0, speed_rpm=9000.0, backlash_um=8.0, te_amplit
                     bc_um=10.0)
 
 
-def test_compare_runs_both_models_on_one_scaling(tmp_path):
+def test_compare_runs_each_model_on_its_own_scaling(tmp_path):
     rpm = np.linspace(5000.0, 5600.0, 3)
     r = compare_with_seed(PAIR, OP, rpm, order=3, deviations=Deviations.from_grade(PAIR, 5),
                           diagram={"grid": (1, 1), "transient": 20, "record": 8,
@@ -22,11 +22,14 @@ def test_compare_runs_both_models_on_one_scaling(tmp_path):
                           n_roll=32, n_slices=10)
     seed, geo = r["models"]["seed"], r["models"]["geometric"]
     assert isinstance(geo, MultiHarmonicGear) and len(geo.error) == 3
-    assert geo.Wm == seed.Wm and geo.b == seed.b
-    sc = OP.scaling(PAIR)
-    for name in ("seed", "geometric"):
+    assert geo.b == seed.b
+    # the geometric model on the loaded contact's stiffness: Wm ~ 1 / Km, Omega ~ 1 / sqrt(Km)
+    sc, sg = OP.scaling(PAIR), model_scaling(PAIR, OP, geo)
+    assert r["scalings"]["geometric"].Km == sg.Km and sg.Km < 0.5 * sc.Km
+    assert geo.Wm == pytest.approx(seed.Wm * sc.Km / sg.Km, rel=1e-12)
+    for name, s in (("seed", sc), ("geometric", sg)):
         ds = r["datasets"][name]
-        assert np.allclose(ds["Omega"].values, sc.omega_of_rpm(rpm))
+        assert np.allclose(ds["Omega"].values, s.omega_of_rpm(rpm))
         assert set(r[name]) == {"events", "chaos", "hysteresis"}
     for s in r["shifts"]:
         assert s["shift_rpm"] is None or s["geometric_rpm"] - s["rpm"] == pytest.approx(

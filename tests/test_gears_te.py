@@ -5,13 +5,16 @@ import math
 import numpy as np
 import pytest
 
-from geardyn.gears import HelicalPair, OperatingPoint
+from geardyn.gears import Conventions, HelicalPair, OperatingPoint
 from geardyn.gears.te import (
     Deviations,
+    GeometricGear,
     Modifications,
     TipRelief,
     geometric_model,
+    geometric_scaling,
     loaded_te,
+    model_scaling,
 )
 from geardyn.models import MultiHarmonicGear
 
@@ -81,10 +84,11 @@ def test_geometric_model_is_a_multiharmonic_gear_with_phases():
                         modifications=Modifications(
                             pinion=TipRelief(10.0, 3.0), gear=TipRelief(10.0, 3.0)),
                         n_roll=64, n_slices=20)
-    assert isinstance(m, MultiHarmonicGear)
+    assert isinstance(m, MultiHarmonicGear) and isinstance(m, GeometricGear)
     assert len(m.stiffness) == 4 and len(m.error) == 4
-    sc = op.scaling(TABLE2)
+    sc = model_scaling(TABLE2, op, m)
     assert m.Wm == pytest.approx(sc.Wm) and m.Omega == pytest.approx(sc.omega_of_rpm(9000.0))
+    assert sc.Km == pytest.approx(m.stiffness_ratio * op.scaling(TABLE2).Km, rel=1e-14)
     # without modifications: the contact-line harmonics and no error
     m0 = geometric_model(TABLE2, op, order=3, n_roll=64, n_slices=200)
     assert np.allclose([a for a, _ in m0.stiffness],
@@ -92,6 +96,85 @@ def test_geometric_model_is_a_multiharmonic_gear_with_phases():
     assert all(a == 0.0 for a, _ in m0.error)
     m1 = geometric_model(TABLE2, op, order=2, error=((0.3, 1.0),))
     assert m1.error == ((0.3, 1.0),)
+
+
+def _quasi_static_te(model, bc_um, n):
+    """The model's static response over one mesh period with the dynamics removed, from its
+    compiled description alone: at each mesh angle theta the drive-contact field frozen at tau =
+    theta / Omega with Omega -> 0 (no inertia, no forcing We (j Omega)^2), its rest point
+    A y + g = 0 solved for y1; the TE ``bc (y1 - b + e)``, ``e`` the model's kinematic error."""
+    slow = model.replace(Omega=1e-9)
+    d = slow.description
+    region = d.region_of(np.array([slow.b + 1.0, 0.0]))
+    theta = np.arange(n) * 2.0 * math.pi / n
+    y1 = np.empty(n)
+    for i, t in enumerate(theta):
+        m = d.field_at(region, t / slow.Omega)
+        y1[i] = np.linalg.solve(m[:2, :2], -m[:2, 2])[0]
+    e = model.error_mean + sum(a * np.cos(j * theta + ph)
+                               for j, (a, ph) in enumerate(model.error, start=1))
+    return bc_um * (y1 - model.b + e)
+
+
+QS_CASES = {
+    "grade-5 pitch and profile, 17 N m": (17.0, None, Deviations.from_grade(TABLE2, 5,
+                                                                             lead=False)),
+    "grade-5 with lead, 17 N m": (17.0, None, Deviations.from_grade(TABLE2, 5)),
+    "15 um / 4 mm tip relief, 150 N m": (150.0, Modifications(
+        pinion=TipRelief(15.0, 4.0), gear=TipRelief(15.0, 4.0)), None),
+}
+
+
+@pytest.mark.parametrize("conventions", [None, Conventions(projection="base"),
+                                         Conventions(projection="base", load="transverse",
+                                                     stiffness="projected")],
+                         ids=["seed", "base", "base-transverse"])
+@pytest.mark.parametrize("case", list(QS_CASES))
+def test_geometric_model_quasi_static_te_is_the_thin_slice_te(case, conventions):
+    """The geometric model carries the loaded contact (issue 22): its quasi-static TE (the
+    model's own rest point at every mesh angle, dynamics removed) is the thin-slice TE in its
+    mean and first harmonics (complex, i.e. with phases).  Before, the model had ISO's
+    full-contact stiffness level and no mean gap: TE means 1.60 / 1.68 / 8.63 um against
+    8.11 / 16.0 / 12.74 um."""
+    torque, mods, dev = QS_CASES[case]
+    op = OperatingPoint(torque_Nm=torque, speed_rpm=9000.0, backlash_um=8.0, bc_um=10.0)
+    r = loaded_te(TABLE2, torque, mods, dev, n_roll=128, n_slices=40)
+    m = geometric_model(TABLE2, op, order=5, modifications=mods, deviations=dev,
+                        conventions=conventions, n_roll=128, n_slices=40)
+    te = _quasi_static_te(m, op.bc_um, r.te_um.size)
+    c_thin = np.fft.rfft(r.te_um) / r.te_um.size
+    c_model = np.fft.rfft(te) / te.size
+    print(f"{case}: TE mean {te.mean():.4f} (thin slice {r.mean_te_um:.4f}) um, first "
+          f"harmonics {2 * abs(c_model[1]):.4f} / {2 * abs(c_thin[1]):.4f}, "
+          f"{2 * abs(c_model[2]):.4f} / {2 * abs(c_thin[2]):.4f} um")
+    assert te.mean() == pytest.approx(r.mean_te_um, rel=0.005)
+    for j in (1, 2):
+        assert abs(c_model[j] - c_thin[j]) <= 0.03 * abs(c_thin[j])
+
+
+def test_geometric_model_stiffness_level_is_the_loaded_contact():
+    """Table 2 at 17 N m, grade-5 pitch and profile deviations: one pair carries, the loaded
+    mean stiffness is 0.314 of ISO's, and the model's linear resonance moves from 3817 Hz
+    (ISO's full-contact stiffness) to about 2150 Hz of mesh frequency."""
+    op = OperatingPoint(torque_Nm=17.0, speed_rpm=9000.0, backlash_um=8.0, bc_um=10.0)
+    dev = Deviations.from_grade(TABLE2, 5, lead=False)
+    r = loaded_te(TABLE2, 17.0, None, dev)
+    iso = op.scaling(TABLE2)
+    assert r.k_eff_N_per_m / iso.k == pytest.approx(0.3136, abs=5e-4)
+    sc = geometric_scaling(TABLE2, op, r)
+    m = geometric_model(TABLE2, op, deviations=dev)
+    assert model_scaling(TABLE2, op, m).Km == pytest.approx(sc.Km, rel=1e-14)
+    # static deflection along the transverse line of action: the contact's F_bn / (k cos bb)
+    cb = math.cos(TABLE2.beta_b_rad)
+    assert sc.Fm / (sc.Km * sc.cos) == pytest.approx(
+        r.force_N / (r.k_eff_N_per_m * cb), rel=1e-12)
+    f_res = float(sc.mesh_frequency_hz(sc.rpm_linear_resonance))
+    f_iso = float(iso.mesh_frequency_hz(iso.rpm_linear_resonance))
+    print(f"linear resonance {f_res:.1f} Hz (ISO stiffness: {f_iso:.1f} Hz)")
+    assert f_iso == pytest.approx(3817.0, abs=2.0)
+    assert f_res == pytest.approx(f_iso * math.sqrt(0.3136 * cb ** 2 / iso.cos ** 2), rel=1e-3)
+    with pytest.raises(ValueError, match="normal force .* is not that of op.torque_Nm"):
+        geometric_scaling(TABLE2, op.replace(torque_Nm=20.0), r)
 
 
 def test_bad_modifications():

@@ -8,7 +8,9 @@
 * ``geometric_model`` (``order`` harmonics of the loaded stiffness and of the kinematic TE from
   the thin-slice model with the given modifications and deviations),
 
-on the same ``Scaling`` (same ``Wm``, ``b``, ``Omega(rpm)``), and reports for each the events of
+each on its own ``Scaling`` (the same ``b`` and speeds in rpm; the geometric model's ``Km`` is the
+loaded contact's, ``geardyn.gears.te.geometric_scaling``, so its ``Wm`` and ``Omega(rpm)``
+differ from the seed's), and reports for each the events of
 both sweeps (jumps, period changes, grazing; ``geardyn.diagram.events.sweep_events``), the
 chaotic intervals and the hysteresis intervals (run-up and run-down on different attractors),
 all in rpm, and the shift of each seed event to its geometric counterpart: the events of one
@@ -20,8 +22,8 @@ geometric events left over are listed as ``unmatched_geometric``: events farther
 to danger zones as a one-backlash design map would
 (``geardyn.gears.design.line_danger_zones``: chaos, coexisting attractors, back-side impacts,
 divergence), and the zones are paired one-to-one (``match_zones``) with the shift of their
-ends in rpm.  The geometric model runs the seed's grid initial conditions and starts its
-sweeps at the static deflection, as the seed's engine does
+ends in rpm.  The geometric model runs the seed's grid initial conditions (the same box in
+``y = x / bc``) and starts its sweeps at its static deflection, as the seed's engine does
 (``geardyn.gears.design.generic_row_diagram``).  ``plot_comparison`` draws the two
 diagrams side by side against rpm.
 
@@ -37,7 +39,7 @@ import warnings
 import numpy as np
 
 from .._checks import as_positive
-from .te import geometric_model
+from .te import geometric_model, model_scaling
 
 __all__ = ["DEFAULT_MAX_SHIFT_RPM", "compare_with_seed", "match_events", "match_zones",
            "plot_comparison"]
@@ -223,21 +225,23 @@ def compare_with_seed(pair, op, rpm, *, order: int = 5, modifications=None, devi
     rpm = np.asarray(rpm, dtype=float)
     if rpm.ndim != 1 or rpm.size < 2 or np.any(np.diff(rpm) <= 0):
         raise ValueError(f"rpm must be at least two strictly increasing speeds, got {rpm!r}")
-    sc = op.scaling(pair, conventions)
     seed = op.to_model(pair, conventions, rpm=float(rpm[0]))
     geo = geometric_model(pair, op, rpm=float(rpm[0]), order=order,
                           modifications=modifications, deviations=deviations,
                           conventions=conventions, n_roll=n_roll, n_slices=n_slices)
-    omega = np.asarray(sc.omega_of_rpm(rpm), dtype=float)
+    scalings = {"seed": op.scaling(pair, conventions),
+                "geometric": model_scaling(pair, op, geo, conventions)}
     settings = {**DEFAULT_DIAGRAM, **(diagram or {})}
     datasets, summaries, zones = {}, {}, {}
     for name in ("seed", "geometric"):
+        sc = scalings[name]
+        omega = np.asarray(sc.omega_of_rpm(rpm), dtype=float)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             if name == "seed":
                 ds = bifurcation_diagram(seed, "Omega", omega, **settings)
-            else:  # the seed's initial conditions, sweep starts and run lengths
-                rs = make_settings(seed, "Omega", omega, **settings)
+            else:  # the seed's grid initial conditions and run lengths, its own static start
+                rs = make_settings(seed.replace(Wm=geo.Wm), "Omega", omega, **settings)
                 ds = generic_row_diagram(geo, rs)
         datasets[name] = ds
         summaries[name] = _summary(ds, sc)
@@ -249,7 +253,8 @@ def compare_with_seed(pair, op, rpm, *, order: int = 5, modifications=None, devi
             "shifts": shifts, "unmatched_geometric": unmatched,
             "max_shift_rpm": max_shift_rpm, "danger_zones": zones,
             "zone_shifts": match_zones(zones["seed"], zones["geometric"]),
-            "models": {"seed": seed, "geometric": geo}, "datasets": datasets, "rpm": rpm}
+            "models": {"seed": seed, "geometric": geo}, "scalings": scalings,
+            "datasets": datasets, "rpm": rpm}
 
 
 def plot_comparison(result: dict, *, path=None):

@@ -157,16 +157,18 @@ def _one_of(name_a, a, name_b, b, what):
 
 def design_axes(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
                 backlash_um=None, b=None, conventions: Conventions | None = None,
-                chi: float | None = None) -> MapAxes:
+                chi: float | None = None, scaling: Scaling | None = None) -> MapAxes:
     """Validate and convert the axes of a map: speeds in rpm or Omega, backlash in um (of
     ``op.backlash_kind``) or b.  Both ends of both axes go through ``Scaling.model``, so the
     unit checks of ``geardyn.gears`` (with their hints) apply.  ``chi`` overrides the pair's
-    stiffness fluctuation (e.g. 0 for a study without parametric excitation)."""
+    stiffness fluctuation (e.g. 0 for a study without parametric excitation).  ``scaling``
+    (default ``op.scaling(pair, conventions)``) is the map's unit maps, e.g. the loaded
+    contact's of a geometric model (``geardyn.gears.te.model_scaling``)."""
     if not isinstance(pair, HelicalPair):
         raise TypeError(f"pair must be a HelicalPair, got {type(pair).__name__}")
     if not isinstance(op, OperatingPoint):
         raise TypeError(f"op must be an OperatingPoint, got {type(op).__name__}")
-    sc = op.scaling(pair, conventions)
+    sc = op.scaling(pair, conventions) if scaling is None else scaling
     kind, speeds = _one_of("rpm", rpm, "omega", omega, "speed")
     speeds = check_values(np.atleast_1d(np.asarray(speeds, dtype=float))
                           if np.ndim(speeds) == 0 else speeds, kind)
@@ -477,6 +479,14 @@ def design_map(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
         raise ValueError("chi= overrides the seed model's stiffness fluctuation; with "
                          "model='geometric' or a MultiHarmonicGear the stiffness harmonics are "
                          "the model's")
+    if generic is not None:  # the model's own unit maps (a geometric model's loaded stiffness)
+        from .te import model_scaling
+
+        sc_m = model_scaling(pair, op, generic, conventions)
+        if sc_m is not ax.scaling:
+            ax = design_axes(pair, op, rpm=ax.rpm, backlash_um=ax.backlash_um,
+                             conventions=conventions, scaling=sc_m)
+            generic = generic.replace(b=float(ax.b[0]), Omega=float(ax.Omega[0]))
     ics_s = _ics_setting(ics)
     if isinstance(sweeps, str):
         sweeps = (sweeps,)
@@ -522,7 +532,7 @@ def design_map(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
 def _map_model(model, geometry, pair, op, ax: MapAxes, conventions):
     """The generic model of ``design_map``'s ``model=`` (None for the seed's ``GearModel``)."""
     from ..models import MultiHarmonicGear
-    from .te import geometric_model
+    from .te import geometric_model, model_scaling
 
     if isinstance(model, str):
         if model not in ("seed", "geometric"):
@@ -543,8 +553,11 @@ def _map_model(model, geometry, pair, op, ax: MapAxes, conventions):
         if geometry is not None:
             raise ValueError("geometry= applies to model='geometric' only")
         m = model
+        own = model_scaling(pair, op, m, conventions).model(
+            float(ax.rpm[0]), float(ax.backlash_um[0]), 0.0, op.zeta,
+            backlash_kind=op.backlash_kind)
         for name in ("Wm", "zeta", "beta_deg"):
-            mine, theirs = getattr(m, name), getattr(ax.base, name)
+            mine, theirs = getattr(m, name), getattr(own, name)
             if not math.isclose(mine, theirs, rel_tol=1e-9, abs_tol=1e-15):
                 raise ValueError(f"model.{name} = {mine!r} is not this operating point's "
                                  f"{name} = {theirs!r} (build the model from the same pair, "

@@ -222,9 +222,15 @@ class Scaling:
     """Dimensional constants of one pair at one torque, and the linear unit maps.
 
     Attributes (computed): ``cos`` (projection cosine), ``beta_model_deg``, ``line_load``
-    [N/mm], ``load_factor``, ``Km`` [N/m], ``me`` [kg], ``omega_n`` [rad/s], ``Fm`` [N] (the
-    model's right-hand side load), ``F_static`` [N] (the mesh force ``Km f(x)`` at rest,
-    ``Fm / cos``), ``Wm``, ``chi``.
+    [N/mm], ``load_factor``, ``k`` [N/m] (the mesh stiffness in ISO's normal convention),
+    ``Km`` [N/m], ``me`` [kg], ``omega_n`` [rad/s], ``Fm`` [N] (the model's right-hand side
+    load), ``F_static`` [N] (the mesh force ``Km f(x)`` at rest, ``Fm / cos``), ``Wm``, ``chi``.
+
+    ``model_stiffness_N_per_m`` (optional, > 0) gives the model's ``Km`` directly in place of
+    the conventions' map of the ISO 6336-1 mesh stiffness ``k = c_gamma b`` (with its low-load
+    correction), e.g. the loaded thin-slice contact's (``geardyn.gears.te.geometric_scaling``);
+    ``k`` is then the stiffness that map would turn into it (``Km``, or ``Km cos`` with
+    ``stiffness="projected"``).
     """
 
     pair: HelicalPair
@@ -232,6 +238,7 @@ class Scaling:
     bc_um: float
     conventions: Conventions = field(default_factory=Conventions)
     application_factor: float = 1.0
+    model_stiffness_N_per_m: float | None = None
 
     def __post_init__(self):
         if not isinstance(self.pair, HelicalPair):
@@ -261,9 +268,15 @@ class Scaling:
         s(self, "beta_model_deg", beta_m)
         cs = math.cos(math.radians(beta_m))
         s(self, "cos", cs)
-        k = p.mesh_stiffness * g
+        if self.model_stiffness_N_per_m is None:
+            k = p.mesh_stiffness * g
+            km = k if c.stiffness == "mesh" else k / cs
+        else:
+            km = V.in_range("Scaling", "model_stiffness_N_per_m", self.model_stiffness_N_per_m,
+                            0.0, 1e12, "N/m", lo_open=True)
+            s(self, "model_stiffness_N_per_m", km)
+            k = km if c.stiffness == "mesh" else km * cs
         s(self, "k", k)
-        km = k if c.stiffness == "mesh" else k / cs
         s(self, "Km", km)
         s(self, "me", p.equivalent_mass)
         s(self, "omega_n", math.sqrt(km / self.me))

@@ -199,19 +199,23 @@ class Response:
 
 
 def _error(model, tau):
-    """The transmission error ``e(tau)`` of the model (its kinematic excitation)."""
+    """The transmission error ``e(tau)`` of the model (its kinematic excitation, with the mean
+    ``error_mean`` of a ``geardyn.gears.te.GeometricGear``)."""
     tau = np.asarray(tau, dtype=float)
     if hasattr(model, "error"):  # MultiHarmonicGear
         return sum(we * np.cos(j * model.Omega * tau + ph)
-                   for j, (we, ph) in enumerate(model.error, start=1)) + 0.0 * tau
+                   for j, (we, ph) in enumerate(model.error, start=1)) + 0.0 * tau + \
+            getattr(model, "error_mean", 0.0)
     return model.We * np.cos(model.Omega * tau + model.phi)
 
 
 def measured_te(traj: Trajectory, scaling: Scaling):
     """The transmission error an encoder measures [um] at the trajectory's samples:
-    ``bc (y1 - b + e(tau))``, the mesh deflection plus the kinematic error ``e = sum We_j
-    cos(j Omega tau + phi_j)`` (the model's forcing ``We (j Omega)^2 cos`` is ``-e''``), zero
-    for perfect, rigid teeth in drive-flank contact."""
+    ``bc (y1 - b + e(tau))``, the mesh deflection plus the kinematic error ``e = e_0 + sum We_j
+    cos(j Omega tau + phi_j)`` (the model's forcing ``We (j Omega)^2 cos`` is ``-e''``; ``e_0``
+    the ``error_mean`` of a geometric model, else 0), zero for perfect, rigid teeth in
+    drive-flank contact.  ``scaling`` is the model's (``geardyn.gears.te.model_scaling`` for a
+    geometric model)."""
     m = traj.model
     return scaling.bc_um * (traj.y[:, 0] - m.b + _error(m, traj.tau))
 

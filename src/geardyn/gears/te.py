@@ -40,12 +40,30 @@ force.  Reported along the transverse line of action (the model's coordinate): t
 static TE ``te = delta / cos(beta_b)`` (the measured TE, ``x + e``), its split into the elastic
 part ``F_bn / k_t(s)`` and the kinematic part ``e = sum_loaded w g / sum_loaded w`` (the
 stiffness-weighted mean gap of the loaded springs), with ``k_t(s) = sum_loaded c_l dl`` the
-tangent mesh stiffness.  ``geometric_model`` puts the harmonics of ``k_t / mean(k_t)`` into
-``MultiHarmonicGear.stiffness`` and those of ``e / bc`` into ``error``: the model's quasi-static
-``x + e`` is then this TE (up to the truncation of the harmonics).  Without gaps ``e = 0`` and
-``te = F_bn / (c_l L(s))``.  The load-dependent effective contact ratio is
-``mean(L_loaded) cos(beta_b) / b`` (``eps_alpha`` without modifications) and the effective
-stiffness ``mean(k_t)``.
+tangent mesh stiffness.
+
+The model built from it (``geometric_model``, a ``GeometricGear``) carries the loaded contact at
+the operating load: its stiffness harmonics are those of ``kappa = k_t / mean(k_t)``, its error
+harmonics those of ``e / bc``, its ``error_mean`` the mean ``mean(e) / bc`` (the mean gap of the
+deviations shifts the drive contact: it moves the measured TE, not the motion, since the
+model's one TE moves both flanks), and its stiffness level is the loaded contact's mean
+``mean(k_t)`` in place of ISO's full-contact ``k`` (0.314 of it for Table 2 at 17 N m with
+grade-5 pitch and profile deviations, where one pair carries): ``geometric_scaling`` sets the
+model's ``Km`` so that its static deflection ``Fm / (Km cos)`` is the contact's, ``F_bn /
+(mean(k_t) cos(beta_b))`` along the transverse line of action,
+
+    Km = mean(k_t) (Fm / F_bn) cos(beta_b) / cos,
+
+i.e. ``mean(k_t)`` with ``Conventions(projection="base")`` and the seed's load, ``mean(k_t)
+cos^2(beta_b) / cos^2(beta)`` (1.7 % above it for Table 2) with the seed's conventions, and
+``mean(k_t) cos(beta_b)`` with ``projection="base", load="transverse"`` (then also ``Km cos =
+mean(k_t) cos^2(beta_b)``, the transverse stiffness of the physical equation); ``omega_n``,
+``Omega(rpm)`` and ``Wm`` follow (``Conventions.stiffness`` does not apply).  Its quasi-static
+response (the dynamics removed: ``y1 = b + Wm / (cos kappa)``) then gives the thin-slice TE,
+``bc (y1 - b + e) = F_bn / (cos(beta_b) k_t) + e``, up to the truncation of the harmonics
+(tested to 0.5 % in the mean and the first harmonics).  Without gaps ``e = 0`` and ``te = F_bn /
+(c_l L(s))``.  The load-dependent effective contact ratio is ``mean(L_loaded) cos(beta_b) / b``
+(``eps_alpha`` without modifications) and the effective stiffness ``mean(k_t)``.
 """
 
 from __future__ import annotations
@@ -55,13 +73,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..models.gear_pair import MultiHarmonicGear
 from . import _validate as V
 from .fluctuation import sampled_harmonics
 from .geometry import HelicalPair
 from .iso import iso1328_deviations, iso1328_lead
+from .operating import Scaling
 
-__all__ = ["Deviations", "LoadedTE", "Modifications", "TipRelief", "geometric_model",
-           "loaded_te"]
+__all__ = ["Deviations", "GeometricGear", "LoadedTE", "Modifications", "TipRelief",
+           "geometric_model", "geometric_scaling", "loaded_te", "model_scaling"]
 
 _SHAPES = {"linear": 1.0, "parabolic": 2.0}
 _NO_CONTACT = 1e30
@@ -333,34 +353,100 @@ def loaded_te(pair: HelicalPair, torque_Nm: float, modifications: Modifications 
                     force_N=f_bn, z_mm=0.5 * (z0 + z1), face_load_N=face)
 
 
+@dataclass(frozen=True)
+class GeometricGear(MultiHarmonicGear):
+    """The ``MultiHarmonicGear`` built from the loaded contact (``geometric_model``; module
+    docstring), with what its harmonics cannot hold:
+
+    ``error_mean``
+        the mean kinematic TE ``mean(e) / bc`` (the mean gap of the loaded springs): a constant
+        shift of the drive-flank contact that enters the measured TE ``bc (y1 - b + e)``
+        (``geardyn.gears.outputs.measured_te``) but not the motion (the model's TE moves both
+        flanks alike);
+    ``stiffness_ratio``
+        the model's ``Km`` on the loaded contact (``geometric_scaling``) over the ``Km`` of
+        ISO's full-contact stiffness at this load and with these conventions (> 0): the model's
+        ``omega_n``, ``Omega(rpm)`` and ``Wm`` are those of ``Km = stiffness_ratio Km_ISO``
+        (``model_scaling``).
+
+    Neither enters the equation of motion, which is ``MultiHarmonicGear``'s.
+    """
+
+    error_mean: float = 0.0
+    stiffness_ratio: float = 1.0
+
+    rules = {**MultiHarmonicGear.rules,
+             "stiffness_ratio": (lambda v: v > 0.0, "stiffness_ratio > 0")}
+
+
+def geometric_scaling(pair: HelicalPair, op, loaded: LoadedTE, conventions=None) -> Scaling:
+    """The ``Scaling`` of ``op`` (an ``OperatingPoint``) on the loaded contact ``loaded`` (a
+    ``LoadedTE`` at ``op.torque_Nm``): the model's ``Km = mean(k_t) (Fm / F_bn) cos(beta_b) /
+    cos`` (module docstring: the model's static deflection ``Fm / (Km cos)`` is the contact's
+    ``F_bn / (mean(k_t) cos(beta_b))``), with ``omega_n = sqrt(Km / me)``, ``Omega(rpm)`` and
+    ``Wm = Fm / (Km bc)`` from it and the ``conventions``."""
+    if not isinstance(loaded, LoadedTE):
+        raise TypeError(f"geometric_scaling needs a LoadedTE, got {type(loaded).__name__}")
+    iso = op.scaling(pair, conventions)
+    f_bn = _load(pair, op.torque_Nm)[0]
+    if not math.isclose(loaded.force_N, f_bn, rel_tol=1e-12):
+        raise ValueError(f"the LoadedTE's normal force {loaded.force_N:.6g} N is not that of "
+                         f"op.torque_Nm = {op.torque_Nm:g} N m ({f_bn:.6g} N)")
+    km = loaded.k_eff_N_per_m * abs(iso.Fm) / f_bn * math.cos(pair.beta_b_rad) / iso.cos
+    return Scaling(pair, op.torque_Nm, op.bc_um, iso.conventions, op.application_factor,
+                   model_stiffness_N_per_m=km)
+
+
+def model_scaling(pair: HelicalPair, op, model, conventions=None) -> Scaling:
+    """The ``Scaling`` a gear-pair ``model`` of ``pair`` at ``op`` is built on: ``op``'s (ISO
+    stiffness), or for a ``GeometricGear`` the one with ``Km = stiffness_ratio Km_ISO``."""
+    sc = op.scaling(pair, conventions)
+    if not isinstance(model, GeometricGear):
+        return sc
+    return Scaling(pair, op.torque_Nm, op.bc_um, sc.conventions, op.application_factor,
+                   model_stiffness_N_per_m=model.stiffness_ratio * sc.Km)
+
+
 def geometric_model(pair: HelicalPair, op, *, rpm: float | None = None, order: int = 5,
                     modifications: Modifications | None = None,
                     deviations: Deviations | None = None, conventions=None,
                     stiffness=None, error=None, contact_damping: bool = False,
-                    n_roll: int = 128, n_slices: int = 40):
-    """The ``MultiHarmonicGear`` of ``pair`` at ``op`` (an ``OperatingPoint``) with the mesh
-    stiffness and transmission error from the geometry: ``stiffness`` = the first ``order``
-    harmonics (with phases) of the loaded tangent stiffness ``k_t(s) / mean``, ``error`` = those
-    of the kinematic TE ``e(s) / bc`` (module docstring), both against the mesh angle
-    ``Omega tau``.  ``Wm``, ``b``, ``Omega``, ``zeta`` and ``beta_deg`` are the
-    ``Scaling``'s (``conventions``, default the seed's); ``stiffness`` / ``error`` given
-    explicitly override the geometric ones; ``op.te_amplitude_um`` is not used.
-    """
-    from ..models import MultiHarmonicGear
+                    n_roll: int = 128, n_slices: int = 40) -> GeometricGear:
+    """The gear-pair model of ``pair`` at ``op`` (an ``OperatingPoint``) built from the loaded
+    contact of the thin-slice model (module docstring): a ``GeometricGear`` on
+    ``geometric_scaling`` (stiffness level ``mean(k_t)``: ``Wm``, ``Omega`` at ``rpm``, ``b``,
+    ``zeta``, ``beta_deg`` from it, ``conventions`` default the seed's) with ``stiffness`` = the
+    first ``order`` harmonics (with phases) of ``k_t(s) / mean(k_t)``, ``error`` = those of the
+    kinematic TE ``e(s) / bc``, both against the mesh angle ``Omega tau``, ``error_mean`` =
+    ``mean(e) / bc`` and ``stiffness_ratio`` = ``Km / Km_ISO``.  Its quasi-static TE ``bc (y1
+    - b + e)``, ``y1 = b + Wm / (cos kappa)``, is the thin-slice TE up to the truncation of the
+    harmonics.  ``stiffness`` / ``error`` given
+    explicitly override the geometric harmonics (not the level or the mean);
+    ``op.te_amplitude_um`` is not used.
 
-    sc = op.scaling(pair, conventions)
+    Examples
+    --------
+    >>> from geardyn.gears import HelicalPair, OperatingPoint
+    >>> pair = HelicalPair.seed_table2()
+    >>> op = OperatingPoint(torque_Nm=150.0, speed_rpm=9000.0, backlash_um=100.0, bc_um=10.0)
+    >>> m = geometric_model(pair, op, order=3, n_roll=32, n_slices=10)
+    >>> len(m.stiffness), round(m.stiffness_ratio, 3)
+    (3, 1.017)
+    """
     if rpm is None:
         if np.ndim(op.speed_rpm) != 0:
             raise ValueError("OperatingPoint.speed_rpm is a range: pass rpm=...")
         rpm = op.speed_rpm
+    r = loaded_te(pair, op.torque_Nm, modifications, deviations, n_roll=n_roll,
+                  n_slices=n_slices)
+    sc = geometric_scaling(pair, op, r, conventions)
     base = sc.model(rpm, op.backlash_um, 0.0, op.zeta, backlash_kind=op.backlash_kind)
-    if stiffness is None or error is None:
-        r = loaded_te(pair, op.torque_Nm, modifications, deviations, n_roll=n_roll,
-                      n_slices=n_slices)
-        if stiffness is None:
-            stiffness = r.stiffness_harmonics(order)
-        if error is None:
-            error = tuple((a / op.bc_um, ph) for a, ph in r.gap_harmonics(order))
-    return MultiHarmonicGear(zeta=base.zeta, Wm=base.Wm, beta_deg=base.beta_deg, b=base.b,
-                             Omega=base.Omega, stiffness=tuple(stiffness), error=tuple(error),
-                             contact_damping=contact_damping)
+    if stiffness is None:
+        stiffness = r.stiffness_harmonics(order)
+    if error is None:
+        error = tuple((a / op.bc_um, ph) for a, ph in r.gap_harmonics(order))
+    return GeometricGear(zeta=base.zeta, Wm=base.Wm, beta_deg=base.beta_deg, b=base.b,
+                         Omega=base.Omega, stiffness=tuple(stiffness), error=tuple(error),
+                         contact_damping=contact_damping,
+                         error_mean=float(r.gap_um.mean()) / op.bc_um,
+                         stiffness_ratio=sc.Km / op.scaling(pair, conventions).Km)
