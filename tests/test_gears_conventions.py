@@ -28,13 +28,14 @@ def test_linear_resonance_is_at_sqrt_cos_beta():
     assert np.max(np.abs(lam.imag)) == pytest.approx(sc.omega_linear_resonance, rel=1e-14)
 
 
-def test_mesh_deflection_excludes_half_the_backlash_and_forces_are_named():
+def test_dte_excludes_half_the_backlash_and_forces_are_named():
     op = OperatingPoint(torque_Nm=150.0, speed_rpm=3000.0, backlash_um=100.0, bc_um=10.0)
     sc = op.scaling(PAIR)
     model = op.to_model(PAIR)
     out = response(simulate(model, transient=50, periods=4), sc)
     half = sc.transverse_backlash_um(100.0) / 2
-    assert out.mesh_deflection_mean_um == pytest.approx(out.dte_mean_um - half, rel=1e-12)
+    assert out.dte_mean_um == pytest.approx(out.displacement_mean_um - half, rel=1e-12)
+    assert out.mesh_deflection_mean_um == out.dte_mean_um
     # quasi-static, in contact: the deflection is Fm / (Km cos) (seed convention)
     assert out.mesh_deflection_mean_um == pytest.approx(
         sc.Fm / (sc.Km * sc.cos) * 1e6, rel=0.02)
@@ -42,8 +43,9 @@ def test_mesh_deflection_excludes_half_the_backlash_and_forces_are_named():
     assert out.transverse_force_static_N == pytest.approx(150.0 / rb1, rel=1e-14)
     assert out.normal_force_static_N == pytest.approx(
         150.0 / rb1 / math.cos(PAIR.beta_b_rad), rel=1e-14)
-    assert out.force_static_N == pytest.approx(150.0 / rb1 / math.cos(math.radians(21)) ** 2,
-                                               rel=1e-12)
+    assert out.force_static_N == out.normal_force_static_N
+    assert out.model_force_static_N == pytest.approx(
+        150.0 / rb1 / math.cos(math.radians(21)) ** 2, rel=1e-12)
 
 
 def test_measured_te_is_deflection_plus_error():

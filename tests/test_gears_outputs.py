@@ -49,7 +49,8 @@ def test_permanent_contact_against_closed_form(omega):
 
 
 def test_physical_outputs_permanent_contact():
-    """x = bc y, Fd = Km kappa f + Cm x', x_mean = B / 2 + F_static / Km in micrometres."""
+    """x = bc y, Fd = Km kappa f + Cm x', x_mean = B / 2 + F_model / Km in micrometres; the DTE
+    without the backlash offset; forces in newtons are the normal mesh force."""
     op = OperatingPoint(torque_Nm=150.0, speed_rpm=6000.0, backlash_um=40.0,
                         te_amplitude_um=1.0, zeta=0.05, bc_um=1.0)
     sc = op.scaling(PAIR)
@@ -58,12 +59,20 @@ def test_physical_outputs_permanent_contact():
     cb = math.cos(math.radians(21.0))
     f_static = 150.0 / (PAIR.db1 / 2000) / cb**2  # seed load, mesh force Km f at rest
     jbt = 40.0 / math.cos(PAIR.beta_b_rad)
-    assert sc.F_static == pytest.approx(f_static, rel=1e-13)
-    assert r.force_static_N == pytest.approx(f_static, rel=1e-12)
-    assert r.dte_mean_um == pytest.approx(jbt / 2 + f_static / sc.Km * 1e6, rel=1e-9)
+    assert sc.F_model == pytest.approx(f_static, rel=1e-13)
+    assert r.model_force_static_N == pytest.approx(f_static, rel=1e-12)
+    assert r.displacement_mean_um == pytest.approx(jbt / 2 + f_static / sc.Km * 1e6, rel=1e-9)
+    assert r.dte_mean_um == pytest.approx(f_static / sc.Km * 1e6, rel=1e-9)
     amp = linear_amplitude(m)
     assert r.dte_pp_um == pytest.approx(2 * amp * 1.0, rel=1e-9)
-    assert r.force_max_N == pytest.approx(r.Kv * f_static, rel=1e-12)
+    assert r.model_force_max_N == pytest.approx(r.Kv * f_static, rel=1e-12)
+    # hand calculation, ISO 6336-1: F_t = 2000 T1 / d1, F_bn = F_t / (cos alpha_n cos beta)
+    d1 = 25 * 3.0 / math.cos(math.radians(21.0))  # 80.33587 mm
+    f_bn = 2000.0 * 150.0 / d1 / (math.cos(math.radians(20.0)) * math.cos(math.radians(21.0)))
+    assert f_bn == pytest.approx(4256.71, abs=0.01)
+    assert r.model_force_static_N / f_bn == pytest.approx(1.080, abs=5e-4)  # seed: 8.0 % high
+    assert r.force_static_N == pytest.approx(f_bn, rel=1e-12)
+    assert r.force_max_N == pytest.approx(r.Kv * f_bn, rel=1e-12)
     assert r.impact_velocity_max_m_s == 0.0
     with pytest.raises(ValueError, match="need a Scaling"):
         _ = response(simulate(m, transient=1, periods=1)).dte_mean_um
@@ -126,7 +135,7 @@ def test_speed_sweep_in_engineering_units():
     assert np.allclose(up.Omega, sc.omega_of_rpm(op.speeds))
     phys = up.physical()
     assert np.all(np.isfinite(phys["dte_pp_um"])) and np.all(phys["force_max_N"] > 0)
-    assert np.allclose(phys["force_max_N"], up.Kv * sc.F_static)
+    assert np.allclose(phys["force_max_N"], up.Kv * sc.F_normal)
     assert np.all((up.separation_fraction >= 0) & (up.separation_fraction <= 1))
     single = speed_sweep(PAIR, op, rpm=[9000.0], periods=8, transient=150)
     assert single.values["Kv"].shape == (1,)

@@ -224,7 +224,11 @@ class Scaling:
     Attributes (computed): ``cos`` (projection cosine), ``beta_model_deg``, ``line_load``
     [N/mm], ``load_factor``, ``k`` [N/m] (the mesh stiffness in ISO's normal convention),
     ``Km`` [N/m], ``me`` [kg], ``omega_n`` [rad/s], ``Fm`` [N] (the model's right-hand side
-    load), ``F_static`` [N] (the mesh force ``Km f(x)`` at rest, ``Fm / cos``), ``Wm``, ``chi``.
+    load), ``F_model`` [N] (the model's static mesh force ``Km f(x)`` at rest, ``Fm / cos``, the
+    reference of ``Kv``: with the seed's conventions ``T1 / (rb1 cos^2 beta)``, 14.7 % above
+    the transverse force and 8.0 % above the normal force for beta = 21 deg, not a physical
+    force), ``F_transverse`` [N] (``F_bt = T1 / rb1``, along the transverse line of action),
+    ``F_normal`` [N] (``F_bn = T1 / (rb1 cos(beta_b))``, normal to the flanks), ``Wm``, ``chi``.
 
     ``model_stiffness_N_per_m`` (optional, > 0) gives the model's ``Km`` directly in place of
     the conventions' map of the ISO 6336-1 mesh stiffness ``k = c_gamma b`` (with its low-load
@@ -283,7 +287,9 @@ class Scaling:
         rb1 = p.db1 / 2000.0
         fm = self.torque_Nm / rb1 / (cs if c.load == "seed" else 1.0)
         s(self, "Fm", fm)
-        s(self, "F_static", fm / cs)
+        s(self, "F_model", fm / cs)
+        s(self, "F_transverse", self.torque_Nm / rb1)
+        s(self, "F_normal", self.torque_Nm / rb1 / math.cos(p.beta_b_rad))
         s(self, "chi", p.fluctuation(c.chi))
         s(self, "bc", self.bc_um * 1e-6)
         s(self, "Wm", fm / (km * self.bc))

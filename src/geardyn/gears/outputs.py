@@ -10,14 +10,18 @@ Dimensionless outputs (``Response``), with ``f`` the dead zone and ``kappa = 1 +
 tau)``:
 
 * relative displacement ``y1`` along the transverse line of action (physically ``x = bc y1``,
-  from the middle of the backlash; the seed's "DTE"); the mesh (tooth) deflection is
-  ``x - B/2`` (``mesh_deflection_mean_um``) and the TE an encoder measures is ``x - B/2 + e``
-  (``measured_te``);
+  from the middle of the backlash, ``displacement_mean_um``); the dynamic transmission error
+  (DTE) is the displacement from the drive-flank contact position, ``x - B/2`` (the mesh
+  deflection; ``dte_mean_um``, ``dte_pp_um``, ``dte_rms_um``), and the TE an encoder measures is
+  ``x - B/2 + e`` (``measured_te``);
 * dynamic mesh force ``Fd / (Km bc) = kappa f(y1) + 2 zeta y2`` (physically
   ``Fd = Km kappa f(x) + Cm x'``; the seed's bracket, i.e. the force before the projection by
   ``cos``), its elastic part ``kappa f(y1)``, the static value ``Wm / cos`` (the mesh force at
   rest: ``cos Km f = Fm``);
-* dynamic factor ``Kv = max Fd / F_static`` with and without the damping part;
+* dynamic factor ``Kv = max Fd / (Fm / cos)`` with and without the damping part (the model's
+  static mesh force is its reference, so ``Kv`` does not depend on the conventions' force
+  scale); in newtons the normal mesh force ``Kv F_bn``, ``F_bn = T1 / (rb1 cos(beta_b))``
+  (``force_max_N``, ``force_static_N``);
 * fractions of time in separation (``|y1| <= b``) and back-side contact (``y1 < -b``), exact
   from the crossing times;
 * impacts per mesh cycle (one excitation period is one mesh cycle) on the drive (``y1 = b``
@@ -30,7 +34,6 @@ With a ``Scaling`` the same quantities are available in physical units (``*_um``
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -136,18 +139,24 @@ class Response:
         return self.scaling
 
     @property
-    def dte_mean_um(self) -> float:
+    def displacement_mean_um(self) -> float:
         """``bc mean(y1)`` [um]: the mean relative displacement ``x`` along the line of action,
-        measured from the middle of the backlash (so it includes half the backlash ``B / 2``).
-        Kept under its old name; the tooth deflection is ``mesh_deflection_mean_um`` and the TE
-        an encoder measures is ``measured_te`` (``x - B/2 + e``)."""
+        measured from the middle of the backlash (so it includes half the backlash ``B / 2``)."""
         return self._need().bc_um * self.y_mean
 
     @property
-    def mesh_deflection_mean_um(self) -> float:
-        """Mean mesh (tooth) deflection on the drive flank ``bc (mean(y1) - b)`` [um] (the
-        displacement minus half the backlash; negative while the mean is in separation)."""
+    def dte_mean_um(self) -> float:
+        """Mean dynamic transmission error ``bc (mean(y1) - b)`` [um]: the mean displacement
+        from the drive-flank contact position, i.e. the mean mesh (tooth) deflection on the
+        drive flank, without the backlash offset (negative while the mean is in separation; the
+        displacement from the middle of the backlash is ``displacement_mean_um``, the TE an
+        encoder measures ``measured_te``)."""
         return self._need().bc_um * (self.y_mean - self.model.b)
+
+    @property
+    def mesh_deflection_mean_um(self) -> float:
+        """Mean mesh (tooth) deflection on the drive flank [um]: ``dte_mean_um``."""
+        return self.dte_mean_um
 
     @property
     def dte_pp_um(self) -> float:
@@ -161,30 +170,40 @@ class Response:
 
     @property
     def force_max_N(self) -> float:
-        """Largest dynamic mesh force ``Km kappa f(x) + Cm x'`` [N]."""
-        s = self._need()
-        return s.Km * s.bc * self.force_max
+        """Largest dynamic normal mesh force ``Kv F_bn`` [N]: the model's force ratio ``max Fd /
+        F_model`` applied to the normal force ``F_bn = T1 / (rb1 cos(beta_b))``."""
+        return self.Kv * self.force_static_N
 
     @property
     def force_static_N(self) -> float:
-        """The seed's static mesh force ``Fm / cos`` [N], the reference of ``Kv``: with the
-        default conventions ``T1 / (rb1 cos^2 beta)``, neither the transverse force
-        (``transverse_force_static_N``) nor the normal force (``normal_force_static_N``)."""
-        s = self._need()
-        return s.Km * s.bc * self.force_static
+        """Static normal mesh force ``F_bn = T1 / (rb1 cos(beta_b))`` [N] (ISO 6336-1's ``F_bn =
+        F_t / (cos alpha_n cos beta)``), the physical reference of ``Kv``."""
+        return self._need().F_normal
+
+    @property
+    def normal_force_static_N(self) -> float:
+        """``force_static_N``: the normal mesh force ``F_bn`` [N]."""
+        return self.force_static_N
 
     @property
     def transverse_force_static_N(self) -> float:
         """Transverse mesh force along the line of action ``F_bt = T1 / rb1`` [N]."""
-        s = self._need()
-        return s.torque_Nm / (s.pair.db1 / 2000.0)
+        return self._need().F_transverse
 
     @property
-    def normal_force_static_N(self) -> float:
-        """Normal mesh force ``F_bn = T1 / (rb1 cos beta_b)`` [N] (ISO 6336-1's ``F_bn =
-        F_t / (cos alpha_n cos beta)``)."""
+    def model_force_max_N(self) -> float:
+        """Largest dynamic mesh force of the model ``Km kappa f(x) + Cm x'`` [N], in the
+        conventions' force scale (``model_force_static_N`` at rest)."""
         s = self._need()
-        return self.transverse_force_static_N / math.cos(s.pair.beta_b_rad)
+        return s.Km * s.bc * self.force_max
+
+    @property
+    def model_force_static_N(self) -> float:
+        """The model's static mesh force ``Fm / cos`` [N] (``Scaling.F_model``), the reference of
+        the dimensionless ``Kv``: with the seed's conventions ``T1 / (rb1 cos^2 beta)``, 14.7 %
+        above the transverse and 8.0 % above the normal force for beta = 21 deg."""
+        s = self._need()
+        return s.Km * s.bc * self.force_static
 
     @property
     def impact_velocity_max_m_s(self) -> float:
@@ -285,7 +304,8 @@ class SpeedSweep:
 
     def physical(self) -> dict[str, np.ndarray]:
         """``dte_mean_um, dte_pp_um, dte_rms_um, force_max_N, force_static_N,
-        impact_velocity_max_m_s`` over the sweep (needs scalings)."""
+        impact_velocity_max_m_s, back_impact_velocity_max_m_s`` over the sweep (needs
+        scalings)."""
         names = ("dte_mean_um", "dte_pp_um", "dte_rms_um", "force_max_N", "force_static_N",
                  "impact_velocity_max_m_s", "back_impact_velocity_max_m_s")
         return {n: np.array([getattr(r, n) for r in self.responses]) for n in names}
