@@ -79,10 +79,31 @@ def test_identities():
     assert p.alpha_wt_deg == p.alpha_t_deg  # no profile shift
     assert p.tip_clearance == pytest.approx(0.25 * p.mn, rel=1e-12)
     assert p.c_gamma_beta == pytest.approx(0.85 * p.c_gamma_alpha)
-    assert p.natural_frequency_hz == pytest.approx(p.omega_n / (2 * math.pi))
+    assert p.scale_frequency_hz == pytest.approx(p.omega_n / (2 * math.pi))
     s = p.summary()
     assert s["eps_gamma"] == pytest.approx(p.eps_alpha + p.eps_beta)
     assert all(math.isfinite(v) for v in s.values())
+
+
+def test_speed_scale_resonance_and_iso_resonance_are_three_named_quantities():
+    """Issue 22: 5046 Hz is the Omega = 1 scale, not the model's resonance (4875.5 Hz, from the
+    contact region's eigenvalues) nor ISO 6336-1's n_E1 (12340 rpm at 150 N m)."""
+    from geardyn import GearModel
+    from geardyn.gears import OperatingPoint
+    from geardyn.gears.iso import resonance_speed_rpm
+
+    p = HelicalPair.seed_table2()
+    assert p.scale_frequency_hz == pytest.approx(5046.0, abs=0.1)
+    assert p.linear_resonance_hz == pytest.approx(4875.5, abs=0.1)
+    m = GearModel(zeta=0.0, Wm=0.1, We=0.0, chi=0.0, beta_deg=p.beta_deg, b=0.5, Omega=1.0)
+    lam = np.linalg.eigvals(np.asarray(m.field((1, 1)).A[0]))  # in units of omega_n
+    assert p.linear_resonance_hz == pytest.approx(
+        np.max(np.abs(lam.imag)) * p.scale_frequency_hz, rel=1e-14)
+    sc = OperatingPoint(torque_Nm=150.0, speed_rpm=9000.0, backlash_um=100.0).scaling(p)
+    assert float(sc.mesh_frequency_hz(sc.rpm_linear_resonance)) == pytest.approx(
+        p.linear_resonance_hz, rel=1e-12)
+    assert sc.rpm_resonance == pytest.approx(12110.0, abs=1.0)
+    assert resonance_speed_rpm(p, 150.0) == pytest.approx(12340.0, abs=5.0)
 
 
 def test_profile_shift_centre_distance():

@@ -600,13 +600,26 @@ class HelicalPair:
 
     @property
     def omega_n(self) -> float:
-        """Natural frequency ``sqrt(k / me)`` [rad/s] (full-load stiffness, ``Km = k``; the
-        operating point's value, with its conventions, is ``Scaling.omega_n``)."""
+        """The seed's ``omega_n = sqrt(k / me)`` [rad/s] at full load (``Km = k``, line loads
+        >= 100 N/mm): the time scale of the nondimensionalisation, ``Omega = 1`` where the mesh
+        frequency equals it.  Not a resonance: the model's linear mesh resonance is at ``Omega =
+        sqrt(cos beta)`` (``linear_resonance_hz``), and ISO 6336-1's resonance speed ``n_E1``
+        (``geardyn.gears.iso``) uses another mass model.  The operating point's value, with its
+        conventions and low-load correction, is ``Scaling.omega_n``."""
         return math.sqrt(self.mesh_stiffness / self.equivalent_mass)
 
     @property
-    def natural_frequency_hz(self) -> float:
+    def scale_frequency_hz(self) -> float:
+        """``omega_n / (2 pi)`` [Hz]: the mesh frequency at ``Omega = 1`` (full load, seed
+        conventions; 5046.0 Hz for Table 2), the speed scale, not a resonance."""
         return self.omega_n / (2.0 * math.pi)
+
+    @property
+    def linear_resonance_hz(self) -> float:
+        """Mesh frequency [Hz] of the seed model's primary linear resonance at full load (seed
+        conventions: contact stiffness ``k cos(beta)``): ``sqrt(cos beta) omega_n / (2 pi)``
+        (4875.5 Hz for Table 2; ``Scaling.rpm_linear_resonance`` at an operating point)."""
+        return math.sqrt(math.cos(self.beta_rad)) * self.scale_frequency_hz
 
     @property
     def min_backlash_um(self) -> float:
@@ -627,7 +640,7 @@ class HelicalPair:
                  "eps_gamma", "zn1", "zn2", "q_prime", "c_th", "C_R", "C_B", "E_R", "c_prime",
                  "c_gamma_alpha", "c_gamma_beta", "mesh_stiffness", "mean_contact_line_length",
                  "chi", "inertia1", "inertia2", "equivalent_mass", "omega_n",
-                 "natural_frequency_hz"]
+                 "scale_frequency_hz", "linear_resonance_hz"]
         out = {n: float(getattr(self, n)) for n in names}
         out["chi_peak"] = self.fluctuation("peak")
         return out
