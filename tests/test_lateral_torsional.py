@@ -140,6 +140,31 @@ def test_axial_option_decouples_for_spur_gears():
     assert np.abs(a - b[:6]).max() <= 1e-12 and np.abs(b[6:]).max() == 0.0
 
 
+def test_axial_force_uses_the_base_helix_angle_of_the_geometry():
+    """Issue 22: the axial component of the normal mesh force is tan(beta_b) times the
+    transverse one (tan(beta) is 7.3 % above it for Table 2).  The rest point of the model's mean
+    field (solved here from its description, not from static_equilibrium): the radial bearing
+    carries the transverse force Wm (u1 = -Wm / k1), the thrust bearing the axial force
+    (z1 = -tan(beta_b) Wm / ka1), beta_b from the pair's ISO 21771 geometry."""
+    from geardyn.gears import HelicalPair
+
+    pair = HelicalPair.seed_table2()
+    m = AxialLateralTorsionalGear(beta_deg=pair.beta_deg, alpha_n_deg=pair.alpha_n_deg,
+                                  Wm=0.15, k1=2.0, ka1=3.0, stiffness=((0.0, 0.0),),
+                                  error=((0.0, 0.0),))
+    d = m.description
+    x_guess = np.array(m.static_equilibrium)
+    h = d.harmonics[d.region_of(x_guess), 0, 0]  # constant harmonic, augmented [[A, g], [0, 0]]
+    x = np.linalg.solve(h[:10, :10], -h[:10, 10])
+    ratio = (x[6] / m.ka1 ** -1) / (x[2] / m.k1 ** -1)
+    assert ratio == pytest.approx(math.tan(pair.beta_b_rad), rel=1e-12)
+    assert m.beta_b_deg == pytest.approx(pair.beta_b_deg, rel=1e-12)
+    # tan(beta_b) = tan(beta) cos(alpha_t): tan(beta) is 1 / cos(alpha_t) - 1 = 7.3 % too high
+    assert math.tan(pair.beta_rad) / ratio - 1 == pytest.approx(0.0733, abs=5e-4)
+    assert ratio == pytest.approx(math.tan(pair.beta_rad) * math.cos(pair.alpha_t_rad),
+                                  rel=1e-12)
+
+
 @pytest.mark.parametrize("cls, changes, match", [
     (LateralTorsionalGear, {"k1": 0.0}, r"LateralTorsionalGear.k1 = 0.0 violates the rule k1 > 0"),
     (LateralTorsionalGear, {"k2": -1.0}, r"k2 = -1.0 violates the rule k2 > 0"),

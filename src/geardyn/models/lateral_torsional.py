@@ -4,31 +4,35 @@ Dimensional model (Kahraman-Singh type).  Along the transverse line of action th
 the wheel move laterally by ``u1``, ``u2`` on bearings of stiffness ``kb_i``, damping ``cb_i``
 and radial half-clearance ``C_i`` (a dead zone ``h_C(u) = u - C, 0, u + C``); the relative
 torsional displacement is ``x = rb1 theta1 - rb2 theta2 - e(t)``.  The mesh deflection along the
-line of action is ``delta = x + u1 - u2`` (plus ``tan(beta) (z1 - z2)`` with the axial option,
+line of action is ``delta = x + u1 - u2`` (plus ``tan(beta_b) (z1 - z2)`` with the axial option,
 ``z_i`` the axial displacements on thrust bearings ``ka_i``, ``ca_i``), and the mesh force is the
-seed's ``F = cos(beta) [Km kappa(t) f_B(delta) + Cm delta']``.  With the equivalent mass
+seed's ``F = cos(beta) [Km kappa(t) f_B(delta) + Cm delta']``.  The axial coupling uses the base
+helix angle ``beta_b`` (``sin(beta_b) = sin(beta) cos(alpha_n)``): the normal mesh force lies in
+the plane of action, inclined at ``beta_b`` to the transverse plane, so its axial component is
+``tan(beta_b) = tan(beta) cos(alpha_t)`` times its transverse one (``tan(beta)`` is 7.3 %
+above it for beta = 21 deg, alpha_n = 20 deg).  With the equivalent mass
 ``me`` of the torsional mode and the gear masses ``m_i``::
 
     me x''  = Fm - F + me (-e'')                  (torsion, the seed's equation for delta = x)
     m1 u1'' = -F          - cb1 u1' - kb1 h_C1(u1)
     m2 u2'' = +F          - cb2 u2' - kb2 h_C2(u2)
-    m1 z1'' = -F tan(b)   - ca1 z1' - ka1 z1       (axial option; the helical axial force)
-    m2 z2'' = +F tan(b)   - ca2 z2' - ka2 z2
+    m1 z1'' = -F tan(bb)  - ca1 z1' - ka1 z1       (axial option; the helical axial force)
+    m2 z2'' = +F tan(bb)  - ca2 z2' - ka2 z2
 
 Scaling: the seed's (``tau = omega_n t``, ``omega_n = sqrt(Km / me)``, lengths over ``bc``), and
 ``mu_i = me / m_i`` (mass ratios), ``k_i = kb_i / Km`` (bearing over mean mesh stiffness),
 ``zeta_i = cb_i / (2 sqrt(kb_i m_i))`` (bearing damping ratios), ``c_i = C_i / bc``
 (dimensionless radial half-clearances), and ``ka_i``, ``zeta_a_i`` alike for the thrust
 bearings.  The state is ``(delta, delta', u1, u1', u2, u2'[, z1, z1', z2, z2'])``: ``x`` is
-eliminated (``x = delta - u1 + u2 - tan(beta)(z1 - z2)``), so the first coordinate is the mesh
+eliminated (``x = delta - u1 + u2 - tan(beta_b)(z1 - z2)``), so the first coordinate is the mesh
 deflection and its surfaces are the seed's ``delta = +-b``.  With ``-F~`` the mesh term of the
 gear pair (``geardyn.models.gear_pair.gear_pair_field``: stiffness harmonics
 ``kappa = 1 + sum chi_j cos(j Omega tau + psi_j)``, damping ``2 zeta cos(beta)`` in every region
 or only in contact) and ``B_i = k_i mu_i h_ci(u_i) + 2 zeta_i sqrt(k_i mu_i) u_i'``::
 
-    u1'' = mu1 (-F~) - B1,   u2'' = -mu2 (-F~) - B2,   (z_i alike with tan(beta) mu_i, ka_i)
+    u1'' = mu1 (-F~) - B1,   u2'' = -mu2 (-F~) - B2,   (z_i alike with tan(beta_b) mu_i, ka_i)
     delta'' = Wm + sum_j We_j (j Omega)^2 cos(j Omega tau + phi_j)
-              + (1 + (mu1 + mu2)(1 + tan^2 beta)) (-F~) - B1 + B2 - tan(beta) (Bz1 - Bz2).
+              + (1 + (mu1 + mu2)(1 + tan^2 beta_b)) (-F~) - B1 + B2 - tan(beta_b) (Bz1 - Bz2).
 
 With rigid bearings (``k_i -> infinity``) ``u_i -> 0`` and ``delta`` obeys the torsional gear
 pair's equation (``MultiHarmonicGear``; ``GearModel`` with one harmonic), to ``O(1 / k)``.
@@ -231,13 +235,17 @@ class LateralTorsionalGear(PiecewiseLinearModel):
 class AxialLateralTorsionalGear(LateralTorsionalGear):
     """``LateralTorsionalGear`` with the helical axial component: 10 states, the thrust bearings
     ``ka1, ka2`` (axial stiffness / mean mesh stiffness, > 0) and ``zeta_a1, zeta_a2`` (their
-    damping ratios); the mesh deflection gains ``tan(beta) (z1 - z2)`` and each gear the axial
-    force ``-+F tan(beta)`` (see the module docstring)."""
+    damping ratios); the mesh deflection gains ``tan(beta_b) (z1 - z2)`` and each gear the axial
+    force ``-+F tan(beta_b)``, with the base helix angle ``sin(beta_b) = sin(beta) cos(alpha_n)``
+    from ``beta_deg`` (the reference helix angle) and ``alpha_n_deg`` (the normal pressure angle,
+    default 20 deg; see the module docstring).  Where ``beta_deg`` already is the base helix
+    angle (``geardyn.gears.Conventions(projection="base")``) pass ``alpha_n_deg=0``."""
 
     ka1: float = 2.0
     ka2: float = 2.0
     zeta_a1: float = 0.05
     zeta_a2: float = 0.05
+    alpha_n_deg: float = 20.0
 
     dimension = 10
     state_names = ("delta", "delta'", "u1", "u1'", "u2", "u2'", "z1", "z1'", "z2", "z2'")
@@ -245,14 +253,21 @@ class AxialLateralTorsionalGear(LateralTorsionalGear):
              "ka1": (_POSITIVE, "ka1 > 0 (thrust bearing stiffness)"),
              "ka2": (_POSITIVE, "ka2 > 0 (thrust bearing stiffness)"),
              "zeta_a1": (_NONNEG, "zeta_a1 >= 0"),
-             "zeta_a2": (_NONNEG, "zeta_a2 >= 0")}
+             "zeta_a2": (_NONNEG, "zeta_a2 >= 0"),
+             "alpha_n_deg": (lambda v: 0.0 <= v < 90.0, "0 <= alpha_n_deg < 90")}
 
     def _bearings(self):
         return super()._bearings() + [(6, self.ka1, self.mu1, self.zeta_a1, 0.0),
                                       (8, self.ka2, self.mu2, self.zeta_a2, 0.0)]
 
+    @property
+    def beta_b_deg(self) -> float:
+        """Base helix angle [deg]: ``asin(sin(beta) cos(alpha_n))``."""
+        return math.degrees(math.asin(math.sin(math.radians(self.beta_deg))
+                                      * math.cos(math.radians(self.alpha_n_deg))))
+
     def _coupling(self):
-        t = math.tan(math.radians(self.beta_deg))
+        t = math.tan(math.radians(self.beta_b_deg))
         return [1.0, -1.0, t, -t]
 
 
