@@ -194,6 +194,8 @@ def test_report_section(small_map):
     text = D.report_section(small_map, zones, figures=["design_map.png"])
     assert text.startswith("## Design map and danger zones")
     assert "| from [rpm] |" in text and "![design_map.png](design_map.png)" in text
+    assert "Model: the seed's one-harmonic gear-pair model" in text
+    assert "Omega = 1 at" in text and "the speed scale" in text
 
 
 def test_response_classes_say_unresolved_not_quasi_periodic():
@@ -246,7 +248,7 @@ def test_geometric_map_zones_equal_the_comparison():
     geo = D.design_map(PAIR, OP, rpm=rpm, backlash_um=[8.0], scheduler="serial", ics=(2, 2),
                        model="geometric", geometry={"order": 3, "deviations": dev,
                                                     "n_roll": 64, "n_slices": 20}, **FAST)
-    assert geo.attrs["model_class"] == "MultiHarmonicGear"
+    assert geo.attrs["model_class"] == "GeometricGear"
     assert len(json.loads(geo.attrs["stiffness"])) == 3
     r = compare_with_seed(PAIR, OP, rpm, order=3, deviations=dev, n_roll=64, n_slices=20,
                           diagram={"grid": (2, 2), **FAST})

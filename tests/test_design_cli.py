@@ -103,3 +103,13 @@ def test_design_with_the_geometric_model_equals_the_api(tmp_path):
     np.testing.assert_array_equal(line["label"].values, ref["label"].values)
     assert [z["rpm_lo"] for z in data["danger_zones"]] == \
         [z.rpm_lo for z in D.danger_zones(ref)]
+    # the report says what was run (issue 22): the geometric model, its grade and harmonics,
+    # the loaded stiffness; not the unused TE amplitude, not "We, chi" for the harmonics
+    report = (tmp_path / "g" / "design_report.md").read_text()
+    assert "stiffness and transmission error from the geometry" in report
+    assert "grade-5 pitch and profile deviations" in report and "3 harmonics" in report
+    assert "transmission-error amplitude 1.5 um" not in report
+    assert "We = " not in report and "chi = " not in report
+    assert "chi_j = " in report and "We_j = " in report
+    ratio = ref.attrs["stiffness_ratio"]
+    assert 0.2 < ratio < 0.5 and f"({ratio:.3f} of the ISO 6336-1 value" in report

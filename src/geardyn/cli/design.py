@@ -234,6 +234,9 @@ def design(z1, z2, mn, alpha_n, beta, width, torque, te_um, zeta, bc_um, backlas
                                           resolution=(basin_resolution, basin_resolution))
     except (ValueError, TypeError) as exc:
         _fail(exc)
+    if map_model == "geometric":  # the report says which flanks the geometric model has
+        for ds in (dm, line):
+            ds.attrs["accuracy_grade"] = "none" if grade is None else int(grade)
     zones = D.danger_zones(line)
     if not as_json:
         click.echo(D.format_danger_zones(zones, line))

@@ -69,6 +69,7 @@ points that belong to its basin, against r.
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -630,7 +631,6 @@ def _assemble_map(ax: MapAxes, settings: MapSettings, s0, sink, op, pair, stats,
     ds["worst_response"].attrs["classes"] = list(RESPONSES)
     c = sc.conventions
     m = ax.base
-    import json
 
     from ..storage import canonical
 
@@ -659,7 +659,9 @@ def _assemble_map(ax: MapAxes, settings: MapSettings, s0, sink, op, pair, stats,
             "model_class": type(g).__name__, "chi": g.stiffness[0][0] if g.stiffness else 0.0,
             "We": g.error[0][0] if g.error else 0.0, "phi": g.error[0][1] if g.error else 0.0,
             "stiffness": json.dumps([list(h) for h in g.stiffness]),
-            "error": json.dumps([list(h) for h in g.error]),
+            "error": json.dumps([list(h) for h in g.error]), "harmonics": len(g.stiffness),
+            "stiffness_ratio": float(getattr(g, "stiffness_ratio", 1.0)),
+            "error_mean_um": float(getattr(g, "error_mean", 0.0)) * sc.bc_um,
             "contact_damping": int(bool(g.contact_damping))})  # 0 / 1: netCDF has no bool
     return ds
 
@@ -969,12 +971,40 @@ def report_section(ds, zones, *, curves=None, robustness=None, figures=()) -> st
     """A short markdown section: the design, the map's content, the danger zones."""
     a = ds.attrs
     lines = ["## Design map and danger zones", ""]
-    lines.append(f"Operating point: torque {a['torque_Nm']:g} N m, transmission-error amplitude "
-                 f"{a['te_amplitude_um']:g} um, damping ratio {a['zeta']:g}, design backlash "
-                 f"{a['design_backlash_um']:g} um ({a['backlash_kind']}); bc = {a['bc_um']:g} um. "
-                 f"Dimensionless: Wm = {a['Wm']:.4g}, We = {a['We']:.4g}, chi = {a['chi']:.4g}, "
-                 f"zeta = {a['zeta']:g}, beta = {a['beta_deg']:.4g} deg; Omega = 1 at "
-                 f"{a['rpm_resonance']:.0f} rpm (omega_n = {a['omega_n_rad_s']:.0f} rad/s).")
+    res = (f"Omega = 1 at {a['rpm_resonance']:.0f} rpm (omega_n = {a['omega_n_rad_s']:.0f} "
+           f"rad/s, the speed scale; the linear mesh resonance is at Omega = sqrt(cos beta))")
+    if a.get("model", "seed") == "geometric":
+        grade = a.get("accuracy_grade")
+        flanks = ("perfect flanks" if grade is None or grade == "none" else
+                  f"ISO 1328-1 grade-{grade} pitch and profile deviations")
+        if "accuracy_grade" not in a:
+            flanks = "the flank modifications and deviations it was given"
+        lines.append(f"Model: stiffness and transmission error from the geometry "
+                     f"({a['model_class']}, geardyn.gears.te.geometric_model: the thin-slice "
+                     f"loaded contact with {flanks}), {a['harmonics']} harmonics of the loaded "
+                     f"mesh stiffness and of the kinematic TE; mesh stiffness Km "
+                     f"{a['Km_N_per_m']:.4g} N/m ({a.get('stiffness_ratio', 1.0):.3f} of the ISO "
+                     f"6336-1 value at this load), mean kinematic TE "
+                     f"{a.get('error_mean_um', 0.0):.3g} um.")
+        st = json.loads(a["stiffness"])
+        er = json.loads(a["error"])
+        lines.append(f"Operating point: torque {a['torque_Nm']:g} N m, damping ratio "
+                     f"{a['zeta']:g}, design backlash {a['design_backlash_um']:g} um "
+                     f"({a['backlash_kind']}); bc = {a['bc_um']:g} um (the operating point's "
+                     f"transmission-error amplitude is not used: the TE is the geometry's). "
+                     f"Dimensionless: Wm = {a['Wm']:.4g}, zeta = {a['zeta']:g}, beta = "
+                     f"{a['beta_deg']:.4g} deg, stiffness harmonics chi_j = "
+                     f"{', '.join(f'{h[0]:.4g}' for h in st)}, TE harmonics We_j = "
+                     f"{', '.join(f'{h[0]:.4g}' for h in er)} (phases in the map's attributes); "
+                     f"{res}.")
+    else:
+        lines.append("Model: the seed's one-harmonic gear-pair model (GearModel).")
+        lines.append(f"Operating point: torque {a['torque_Nm']:g} N m, transmission-error "
+                     f"amplitude {a['te_amplitude_um']:g} um, damping ratio {a['zeta']:g}, "
+                     f"design backlash {a['design_backlash_um']:g} um ({a['backlash_kind']}); "
+                     f"bc = {a['bc_um']:g} um. Dimensionless: Wm = {a['Wm']:.4g}, We = "
+                     f"{a['We']:.4g}, chi = {a['chi']:.4g}, zeta = {a['zeta']:g}, beta = "
+                     f"{a['beta_deg']:.4g} deg; {res}.")
     lines.append("")
     rpm = ds["rpm"].values
     bl = ds["backlash_um"].values
