@@ -89,11 +89,13 @@ def test_outputs_of_a_run_up():
     r = run_up(SEED, SpeedRamp(0.6, 0.7, 5e-4))
     assert r.status == 0 and len(r) == len(r.x_max) == len(r.states) - 1
     assert np.all(r.x_max >= r.x_min)
-    np.testing.assert_allclose(r.dynamic_factor, (r.x_max - SEED.b) * SEED.cos_beta / SEED.Wm)
+    np.testing.assert_allclose(r.deflection_factor,
+                               (r.x_max - SEED.b) * SEED.cos_beta / SEED.Wm)
     # an entry into drive-flank contact follows every separation of a periodic contact loss
     assert np.all(np.abs(r.impacts - r.separations) <= 1)
     ds = r.to_dataset()
-    assert ds.sizes["period"] == len(r) and "dynamic_factor" in ds
+    assert ds.sizes["period"] == len(r) and "deflection_factor" in ds
+    assert not hasattr(r, "dynamic_factor")  # Response.Kv is the dynamic factor (issue 22)
 
 
 def test_ramp_from_rpm():
@@ -103,6 +105,23 @@ def test_ramp_from_rpm():
     assert ramp.Omega_start == pytest.approx(float(sc.omega_of_rpm(8000.0)))
     # 1000 rpm at 500 rpm/s take 2 s, i.e. 2 omega_n in tau
     assert ramp.duration == pytest.approx(2.0 * sc.omega_n)
+
+
+def test_ramp_rate_in_rpm_per_s():
+    """Issue 22: the docs' "slow" rate 1e-4 in rpm/s, against the hand conversion rate omega_n^2
+    60 / (2 pi z1) with the docs' omega_n of Table 2 (31704.9 rad/s at full load)."""
+    pair = geardyn.gears.HelicalPair.seed_table2()
+    full = geardyn.gears.Scaling(pair, 150.0, 10.0)
+    ramp = SpeedRamp(0.55, 0.75, 1e-4)
+    assert ramp.rpm_per_s(full) == pytest.approx(1e-4 * 31704.9 ** 2 * 60 / (2 * math.pi * 25),
+                                                 rel=1e-5)
+    assert ramp.rpm_per_s(full) == pytest.approx(38396.0, abs=5.0)
+    light = geardyn.gears.Scaling(pair, 17.0, 10.0)
+    assert ramp.rpm_per_s(light) == pytest.approx(23540.0, abs=20.0)
+    back = SpeedRamp.from_rpm(light, 5000.0, 6000.0, ramp.rpm_per_s(light))
+    assert back.rate == pytest.approx(ramp.rate, rel=1e-13)
+    assert SpeedRamp.from_rpm(light, 6000.0, 5000.0, -1000.0).rpm_per_s(light) == \
+        pytest.approx(-1000.0, rel=1e-13)
 
 
 @pytest.mark.parametrize("args, match", [
@@ -132,7 +151,7 @@ def test_run_up_of_the_lateral_torsional_pair_counts_bearing_impacts():
     # as on the steady orbit the ramp starts from
     assert r.crossings.shape == (2, 6, 2) and list(r.impacts) == [5, 5]
     assert list(r.separations) == [5, 5]
-    assert r.dynamic_factor is not None and np.all(r.dynamic_factor > 1.0)
+    assert r.deflection_factor is not None and np.all(r.deflection_factor > 1.0)
 
 
 def test_a_model_without_a_surface_on_its_first_coordinate_is_refused():

@@ -22,8 +22,19 @@ Per period the outputs are exact: the extrema of the first coordinate (the mesh 
 the gear models; from a switching surface on that coordinate, e.g. ``y1 = b``), the crossings of
 every surface, the impacts (the model's label events: entries into contact on either flank for
 the gear pairs), the separations (the label-event surfaces crossed the other way: contact lost),
-and for the gear models the dynamic factor ``(max delta - b) / (Wm / cos beta)``, the largest
-elastic mesh deflection over the static one (``max Km f(x) / F_static`` at the mean stiffness).
+and for the gear models the deflection factor ``(max delta - b) / (Wm / cos beta)``, the largest
+elastic mesh deflection over the static one.  It is not the dynamic factor ``Kv`` of
+``geardyn.gears.Response`` (``max (kappa f(y1) + 2 zeta y2) / (Wm / cos beta)``, the largest
+mesh force with the stiffness fluctuation and the damping force over the static one, from a
+sampled steady state): the deflection factor is the mesh force at the mean stiffness, without
+damping, and is exact per period.
+
+Ramp rates.  ``rate`` is dimensionless (dOmega/dtau, ``tau = omega_n t``); in rpm/s it is
+``rate omega_n / (dOmega/drpm) = rate omega_n^2 60 / (2 pi z1)`` (``SpeedRamp.from_rpm`` and
+``SpeedRamp.rpm_per_s`` convert with a ``geardyn.gears.Scaling``).  For the Table 2 pair
+``rate = 1e-4`` is about 23,500 rpm/s at 17 N m (38,400 rpm/s above 120.5 N m, ISO's full
+stiffness), so real run-ups (tens to a few thousand rpm/s) have rates of 1e-8 to 1e-5:
+quasi-static in the sense of ``docs/runup.md``.
 """
 
 from __future__ import annotations
@@ -90,6 +101,20 @@ class SpeedRamp:
         return cls(float(scaling.omega_of_rpm(rpm_start)), float(scaling.omega_of_rpm(rpm_end)),
                    float(rpm_per_s) * per_rpm / float(scaling.omega_n))
 
+    def rpm_per_s(self, scaling) -> float:
+        """The ramp's rate in rpm/s for a pair at one torque (``scaling``, as in ``from_rpm``):
+        ``rate omega_n / omega_of_rpm(1)``, i.e. ``rate omega_n^2 60 / (2 pi z1)``.
+
+        Examples
+        --------
+        >>> from geardyn.gears import HelicalPair, OperatingPoint
+        >>> sc = OperatingPoint(torque_Nm=17.0, speed_rpm=6000.0,
+        ...                     backlash_um=8.0).scaling(HelicalPair.seed_table2())
+        >>> round(SpeedRamp(0.55, 0.75, 1e-4).rpm_per_s(sc), -2)
+        23500.0
+        """
+        return self.rate * float(scaling.omega_n) / float(scaling.omega_of_rpm(1.0))
+
     def schedule(self) -> tuple[np.ndarray, np.ndarray]:
         """``(tau_k, Omega_k)``: the start time and the mean frequency of every excitation
         period until ``Omega(tau)`` reaches ``Omega_end`` (the last period starts before it)."""
@@ -124,7 +149,9 @@ class RunUp:
     scaling was given, else None), ``states`` (n + 1, d): the state at every period boundary
     (the stroboscopic points along the ramp), ``x_max``, ``x_min``: extrema of the first
     coordinate over the period, ``crossings`` (n, m, 2) per surface and direction,
-    ``impacts``, ``separations`` (n,), ``dynamic_factor`` (n,; gear models, else None);
+    ``impacts``, ``separations`` (n,), ``deflection_factor`` (n,; gear models, else None: the
+    largest elastic mesh deflection over the static one, ``(x_max - b) / (Wm / cos beta)``, not
+    ``geardyn.gears.Response.Kv``; module docstring);
     ``status`` (0: ok) and ``message``: where a period failed the arrays end before it.
     """
 
@@ -138,7 +165,7 @@ class RunUp:
     crossings: np.ndarray
     impacts: np.ndarray
     separations: np.ndarray
-    dynamic_factor: np.ndarray | None
+    deflection_factor: np.ndarray | None
     status: int
     message: str
 
@@ -153,8 +180,8 @@ class RunUp:
                 "x_min": ("period", self.x_min), "impacts": ("period", self.impacts),
                 "separations": ("period", self.separations),
                 "state": (("period", "coordinate"), self.states[:-1])}
-        if self.dynamic_factor is not None:
-            data["dynamic_factor"] = ("period", self.dynamic_factor)
+        if self.deflection_factor is not None:
+            data["deflection_factor"] = ("period", self.deflection_factor)
         if self.rpm is not None:
             data["rpm"] = ("period", self.rpm)
         return xr.Dataset(data, coords={"Omega": ("period", self.Omega)},
@@ -227,5 +254,5 @@ def run_up(model, ramp: SpeedRamp, y0=None, *, scaling=None,
     return RunUp(ramp=ramp, tau=taus[:done], Omega=omegas[:done], rpm=rpm,
                  states=states[: done + 1], x_max=x_max[:done], x_min=x_min[:done],
                  crossings=crossings, impacts=np.asarray(impacts, dtype=np.int64),
-                 separations=np.asarray(separations, dtype=np.int64), dynamic_factor=dyn,
+                 separations=np.asarray(separations, dtype=np.int64), deflection_factor=dyn,
                  status=status, message=message)
