@@ -112,6 +112,9 @@ def test_study_part_reports_both_models_danger_zones(tmp_path):
                    f"{z['lo_shift_rpm']:+.0f} | {z['hi_shift_rpm']:+.0f} |" in md
     assert "Zones that move: " in md and "Geometric events with no seed counterpart: " in md
     assert "paired one-to-one" in md
+    geo = res["geometric_model"]  # the loaded contact's level, said in the report (issue 22)
+    assert geo["stiffness_ratio"] == pytest.approx(r["models"]["geometric"].stiffness_ratio)
+    assert f"on the loaded contact's mesh stiffness ({geo['stiffness_ratio']:.3f} of" in md
     assert res["max_shift_rpm"] == 1000.0
     assert "of the same kind and sweep at most 1000 rpm away" in md
     assert "events farther apart are not paired: each exists in one model only" in md

@@ -45,15 +45,16 @@ __all__ = ["DEFAULT_MAX_SHIFT_RPM", "compare_with_seed", "match_events", "match_
            "plot_comparison"]
 
 #: the largest rpm distance at which a seed event and a geometric event of the same sweep and
-#: kind still count as one event that moved (``match_events``).  1000 rpm: the shifts of the
-#: same event between the two models of the Table 2 pair are 200-400 rpm for the jumps of the
-#: primary resonance (900 rpm for a grazing with the same labels, docs/gears.md), while 1000
-#: rpm is under half the width of its coexistence zone (5300-7600 rpm): an end that moved
-#: farther has left the zone it bounded.  It is about 10 % of the speeds of the events
+#: kind still count as one event that moved (``match_events``).  1000 rpm: under half the width
+#: of the seed model's primary coexistence zone of the Table 2 pair (5300-7600 rpm): an end that
+#: moved farther has left the zone it bounded.  It is about 10 % of the speeds of the events
 #: (6000-12000 rpm), the resonance shift of a 20 % change of mean mesh stiffness (natural
 #: frequency ~ sqrt(k)), and 2.5 steps of the quick study's 400 rpm grid, so the speed grid's
 #: quantisation (an event's position is a midpoint between two speeds, +- step / 2) does not
-#: split a real pair; on grids coarser than about 400 rpm pass a larger cap.
+#: split a real pair; on grids coarser than about 400 rpm pass a larger cap.  The geometric
+#: model on the loaded contact of Table 2 at 17 N m (0.32 of ISO's stiffness) resonates
+#: 1000-3000 rpm below the seed's model (docs/gears.md): most of its events are then reported
+#: as existing in one model only, which they are.
 DEFAULT_MAX_SHIFT_RPM = 1000.0
 
 DEFAULT_DIAGRAM = {"grid": (2, 2), "transient": 200, "record": 32, "lle_periods": 100,

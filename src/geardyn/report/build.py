@@ -658,7 +658,8 @@ def _seed_vs_geometry_section(doc: Doc, run: Path, res):
           f"{res['rpm_points']} speeds ({step:.0f} rpm steps): the seed's one-harmonic model "
           f"(chi = {sm['chi']:.4f}, We = {sm['We']:.4f}, Wm = {sm['Wm']:.4f}, b = {sm['b']:.4f}, "
           f"{_phi(sm)}) next to the model with {res['order']} harmonics of the loaded stiffness "
-          f"and of the kinematic TE from the geometry (ISO 1328-1 grade-{res['grade']} "
+          f"and of the kinematic TE from the geometry{_loaded(res.get('geometric_model', {}))}"
+          f" (ISO 1328-1 grade-{res['grade']} "
           f"{'pitch, profile and lead' if res.get('lead_deviations') else 'pitch and profile'}"
           f" deviations{'' if res.get('lead_deviations') else '; no lead deviations'}), same "
           f"multi-IC diagram with run-up and run-down sweeps "
@@ -700,6 +701,15 @@ def _seed_vs_geometry_section(doc: Doc, run: Path, res):
           f"{'; '.join(extra) or 'none'}.")
     if "danger_zones" in res:
         _seed_vs_geometry_zones(doc, res, step)
+
+
+def _loaded(geo: dict) -> str:
+    """The geometric model's loaded-contact level, for results that hold it (issue 22)."""
+    if "stiffness_ratio" not in geo:
+        return ""
+    return (f", on the loaded contact's mesh stiffness ({geo['stiffness_ratio']:.3f} of the ISO "
+            f"6336-1 value: Wm = {geo['Wm']:.4f}, Omega = 1 at {geo['rpm_resonance']:.0f} rpm) "
+            f"with its mean kinematic TE {geo['error_mean_um']:.3g} um")
 
 
 def _seed_vs_geometry_zones(doc: Doc, res, step: float):

@@ -579,7 +579,11 @@ def run_seed_vs_geometry_part(part, work: Path, progress):
                               "Wm": float(seed.Wm), "b": float(seed.b),
                               "phi": float(seed.phi)},
                "geometric_model": {"Wm": float(geo.Wm), "b": float(geo.b),
-                                   "harmonics": int(s["order"])},
+                                   "harmonics": int(s["order"]),
+                                   "stiffness_ratio": float(geo.stiffness_ratio),
+                                   "error_mean_um": float(geo.error_mean) * op.bc_um,
+                                   "rpm_resonance": float(
+                                       r["scalings"]["geometric"].rpm_resonance)},
                "seed": r["seed"], "geometric": r["geometric"], "shifts": r["shifts"],
                "unmatched_geometric": r["unmatched_geometric"],
                "max_shift_rpm": r["max_shift_rpm"],
