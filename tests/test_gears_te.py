@@ -304,3 +304,28 @@ def test_lead_deviations_of_a_grade_are_iso_1328_2013():
 def test_bad_lead_deviations(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def test_slow_run_of_the_geometric_model_measures_the_thin_slice_te():
+    """The measured TE ``bc (y1 - b + e)`` (``outputs.measured_te``, with the geometric model's
+    mean gap) of an exact trajectory at 300 rpm (Omega = 0.056: quasi-static) on the model's
+    own scaling is the thin-slice TE: mean and first harmonic within 0.5 % (Table 2, 17 N m,
+    grade-5 pitch and profile deviations).  Without the mean gap the mean would be 3.08 um
+    lower."""
+    from geardyn.gears.outputs import measured_te
+    from geardyn.trajectory import simulate as dense_trajectory
+
+    dev = Deviations.from_grade(TABLE2, 5, lead=False)
+    op = OperatingPoint(torque_Nm=17.0, speed_rpm=300.0, backlash_um=8.0, bc_um=10.0,
+                        zeta=0.1)
+    m = geometric_model(TABLE2, op, order=5, deviations=dev, n_roll=128, n_slices=40)
+    traj = dense_trajectory(m, np.array(m.static_equilibrium), 1, samples_per_period=128,
+                            transient=3)
+    assert traj.ok
+    te = measured_te(traj, model_scaling(TABLE2, op, m))[:-1]
+    r = loaded_te(TABLE2, 17.0, None, dev, n_roll=128, n_slices=40)
+    assert te.mean() == pytest.approx(r.mean_te_um, rel=0.005)
+    assert m.error_mean * op.bc_um == pytest.approx(3.08, abs=0.01)
+    c = 2 * np.fft.rfft(te)[1] / te.size
+    c_thin = 2 * np.fft.rfft(r.te_um)[1] / r.te_um.size
+    assert abs(c - c_thin) <= 0.005 * abs(c_thin)
