@@ -175,6 +175,11 @@ def test_geometric_model_stiffness_level_is_the_loaded_contact():
     assert f_res == pytest.approx(f_iso * math.sqrt(0.3136 * cb ** 2 / iso.cos ** 2), rel=1e-3)
     with pytest.raises(ValueError, match="normal force .* is not that of op.torque_Nm"):
         geometric_scaling(TABLE2, op.replace(torque_Nm=20.0), r)
+    with pytest.raises(TypeError, match="geometric_scaling needs a LoadedTE"):
+        geometric_scaling(TABLE2, op, 0.3)
+    with pytest.raises(ValueError, match="stiffness_ratio = 0.0 violates the rule "
+                                         "stiffness_ratio > 0"):
+        m.replace(stiffness_ratio=0.0)
 
 
 def test_bad_modifications():
