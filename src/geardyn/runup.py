@@ -33,7 +33,7 @@ Ramp rates.  ``rate`` is dimensionless (dOmega/dtau, ``tau = omega_n t``); in rp
 ``rate omega_n / (dOmega/drpm) = rate omega_n^2 60 / (2 pi z1)`` (``SpeedRamp.from_rpm`` and
 ``SpeedRamp.rpm_per_s`` convert with a ``geardyn.gears.Scaling``).  For the Table 2 pair
 ``rate = 1e-4`` is about 23,500 rpm/s at 17 N m (38,400 rpm/s above 120.5 N m, ISO's full
-stiffness), so real run-ups (tens to a few thousand rpm/s) have rates of 1e-8 to 1e-5:
+stiffness), so real run-ups (tens to a few thousand rpm/s) have rates of 3e-8 to 1e-5:
 quasi-static in the sense of ``docs/runup.md``.
 """
 
