@@ -36,6 +36,11 @@ def test_map_layout_and_coordinates(small_map):
     np.testing.assert_allclose(dm["mesh_frequency_hz"].values, 25 * dm["rpm"].values / 60)
     assert list(dm["kind"].values) == ["grid"] * 9 + ["up", "down"]
     assert dm.attrs["Wm"] == pytest.approx(sc.Wm) and dm.attrs["torque_Nm"] == 17.0
+    # DTE extrema without the backlash offset: bc (y1 - b), b per row (issue 22)
+    np.testing.assert_allclose(dm["dte_max_um"].values,
+                               (dm["y1_max"] - dm["b"]).values * OP.bc_um, rtol=1e-14)
+    np.testing.assert_allclose(dm["dte_min_um"].values,
+                               (dm["y1_min"] - dm["b"]).values * OP.bc_um, rtol=1e-14)
     # the point reductions agree with the runs
     for j in range(2):
         for i in range(14):

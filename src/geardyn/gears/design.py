@@ -598,8 +598,10 @@ def _assemble_map(ax: MapAxes, settings: MapSettings, s0, sink, op, pair, stats,
     for k in s0.sweeps:
         data[f"label_{k}"] = (("b", "Omega"), labels[..., kinds.index(k)])
     sc = ax.scaling
-    data["dte_min_um"] = (("b", "Omega", "run"), data["y1_min"][1] * sc.bc_um)
-    data["dte_max_um"] = (("b", "Omega", "run"), data["y1_max"][1] * sc.bc_um)
+    # the DTE: displacement from the drive-flank contact position, bc (y1 - b) (issue 22)
+    half = np.asarray(ax.b, dtype=float)[:, None, None]
+    data["dte_min_um"] = (("b", "Omega", "run"), (data["y1_min"][1] - half) * sc.bc_um)
+    data["dte_max_um"] = (("b", "Omega", "run"), (data["y1_max"][1] - half) * sc.bc_um)
     # grid ICs per row (the default box depends on b; sweeps start from the static state)
     from ..diagram.sweep import initial_conditions
 

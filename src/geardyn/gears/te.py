@@ -38,9 +38,9 @@ The normal approach ``delta`` at each ``s`` solves ``sum c_l dl max(delta - g, 0
 exactly (sorted gaps, piecewise linear), ``F_bn = T1 / (rb1 cos(beta_b))`` the normal mesh
 force.  Reported along the transverse line of action (the model's coordinate): the loaded
 static TE ``te = delta / cos(beta_b)`` (the measured TE, ``x + e``), its split into the elastic
-part ``F_bn / (k_t(s) cos(beta_b))`` and the kinematic part ``e = sum_loaded w g / (sum_loaded w
-cos(beta_b))`` (the stiffness-weighted mean gap of the loaded springs), with ``k_t(s) = sum_loaded c_l dl`` the
-tangent mesh stiffness.
+part ``F_bn / (k_t(s) cos(beta_b))`` and the kinematic part ``e = sum_loaded w g /
+(sum_loaded w cos(beta_b))`` (the stiffness-weighted mean gap of the loaded springs), with
+``k_t(s) = sum_loaded c_l dl`` the tangent mesh stiffness.
 
 The model built from it (``geometric_model``, a ``GeometricGear``) carries the loaded contact at
 the operating load: its stiffness harmonics are those of ``kappa = k_t / mean(k_t)``, its error
