@@ -69,6 +69,7 @@ points that belong to its basin, against r.
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -157,16 +158,18 @@ def _one_of(name_a, a, name_b, b, what):
 
 def design_axes(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
                 backlash_um=None, b=None, conventions: Conventions | None = None,
-                chi: float | None = None) -> MapAxes:
+                chi: float | None = None, scaling: Scaling | None = None) -> MapAxes:
     """Validate and convert the axes of a map: speeds in rpm or Omega, backlash in um (of
     ``op.backlash_kind``) or b.  Both ends of both axes go through ``Scaling.model``, so the
     unit checks of ``geardyn.gears`` (with their hints) apply.  ``chi`` overrides the pair's
-    stiffness fluctuation (e.g. 0 for a study without parametric excitation)."""
+    stiffness fluctuation (e.g. 0 for a study without parametric excitation).  ``scaling``
+    (default ``op.scaling(pair, conventions)``) is the map's unit maps, e.g. the loaded
+    contact's of a geometric model (``geardyn.gears.te.model_scaling``)."""
     if not isinstance(pair, HelicalPair):
         raise TypeError(f"pair must be a HelicalPair, got {type(pair).__name__}")
     if not isinstance(op, OperatingPoint):
         raise TypeError(f"op must be an OperatingPoint, got {type(op).__name__}")
-    sc = op.scaling(pair, conventions)
+    sc = op.scaling(pair, conventions) if scaling is None else scaling
     kind, speeds = _one_of("rpm", rpm, "omega", omega, "speed")
     speeds = check_values(np.atleast_1d(np.asarray(speeds, dtype=float))
                           if np.ndim(speeds) == 0 else speeds, kind)
@@ -477,6 +480,14 @@ def design_map(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
         raise ValueError("chi= overrides the seed model's stiffness fluctuation; with "
                          "model='geometric' or a MultiHarmonicGear the stiffness harmonics are "
                          "the model's")
+    if generic is not None:  # the model's own unit maps (a geometric model's loaded stiffness)
+        from .te import model_scaling
+
+        sc_m = model_scaling(pair, op, generic, conventions)
+        if sc_m is not ax.scaling:
+            ax = design_axes(pair, op, rpm=ax.rpm, backlash_um=ax.backlash_um,
+                             conventions=conventions, scaling=sc_m)
+            generic = generic.replace(b=float(ax.b[0]), Omega=float(ax.Omega[0]))
     ics_s = _ics_setting(ics)
     if isinstance(sweeps, str):
         sweeps = (sweeps,)
@@ -522,7 +533,7 @@ def design_map(pair: HelicalPair, op: OperatingPoint, *, rpm=None, omega=None,
 def _map_model(model, geometry, pair, op, ax: MapAxes, conventions):
     """The generic model of ``design_map``'s ``model=`` (None for the seed's ``GearModel``)."""
     from ..models import MultiHarmonicGear
-    from .te import geometric_model
+    from .te import geometric_model, model_scaling
 
     if isinstance(model, str):
         if model not in ("seed", "geometric"):
@@ -543,8 +554,11 @@ def _map_model(model, geometry, pair, op, ax: MapAxes, conventions):
         if geometry is not None:
             raise ValueError("geometry= applies to model='geometric' only")
         m = model
+        own = model_scaling(pair, op, m, conventions).model(
+            float(ax.rpm[0]), float(ax.backlash_um[0]), 0.0, op.zeta,
+            backlash_kind=op.backlash_kind)
         for name in ("Wm", "zeta", "beta_deg"):
-            mine, theirs = getattr(m, name), getattr(ax.base, name)
+            mine, theirs = getattr(m, name), getattr(own, name)
             if not math.isclose(mine, theirs, rel_tol=1e-9, abs_tol=1e-15):
                 raise ValueError(f"model.{name} = {mine!r} is not this operating point's "
                                  f"{name} = {theirs!r} (build the model from the same pair, "
@@ -584,8 +598,10 @@ def _assemble_map(ax: MapAxes, settings: MapSettings, s0, sink, op, pair, stats,
     for k in s0.sweeps:
         data[f"label_{k}"] = (("b", "Omega"), labels[..., kinds.index(k)])
     sc = ax.scaling
-    data["dte_min_um"] = (("b", "Omega", "run"), data["y1_min"][1] * sc.bc_um)
-    data["dte_max_um"] = (("b", "Omega", "run"), data["y1_max"][1] * sc.bc_um)
+    # the DTE: displacement from the drive-flank contact position, bc (y1 - b) (issue 22)
+    half = np.asarray(ax.b, dtype=float)[:, None, None]
+    data["dte_min_um"] = (("b", "Omega", "run"), (data["y1_min"][1] - half) * sc.bc_um)
+    data["dte_max_um"] = (("b", "Omega", "run"), (data["y1_max"][1] - half) * sc.bc_um)
     # grid ICs per row (the default box depends on b; sweeps start from the static state)
     from ..diagram.sweep import initial_conditions
 
@@ -617,7 +633,6 @@ def _assemble_map(ax: MapAxes, settings: MapSettings, s0, sink, op, pair, stats,
     ds["worst_response"].attrs["classes"] = list(RESPONSES)
     c = sc.conventions
     m = ax.base
-    import json
 
     from ..storage import canonical
 
@@ -646,7 +661,9 @@ def _assemble_map(ax: MapAxes, settings: MapSettings, s0, sink, op, pair, stats,
             "model_class": type(g).__name__, "chi": g.stiffness[0][0] if g.stiffness else 0.0,
             "We": g.error[0][0] if g.error else 0.0, "phi": g.error[0][1] if g.error else 0.0,
             "stiffness": json.dumps([list(h) for h in g.stiffness]),
-            "error": json.dumps([list(h) for h in g.error]),
+            "error": json.dumps([list(h) for h in g.error]), "harmonics": len(g.stiffness),
+            "stiffness_ratio": float(getattr(g, "stiffness_ratio", 1.0)),
+            "error_mean_um": float(getattr(g, "error_mean", 0.0)) * sc.bc_um,
             "contact_damping": int(bool(g.contact_damping))})  # 0 / 1: netCDF has no bool
     return ds
 
@@ -956,12 +973,40 @@ def report_section(ds, zones, *, curves=None, robustness=None, figures=()) -> st
     """A short markdown section: the design, the map's content, the danger zones."""
     a = ds.attrs
     lines = ["## Design map and danger zones", ""]
-    lines.append(f"Operating point: torque {a['torque_Nm']:g} N m, transmission-error amplitude "
-                 f"{a['te_amplitude_um']:g} um, damping ratio {a['zeta']:g}, design backlash "
-                 f"{a['design_backlash_um']:g} um ({a['backlash_kind']}); bc = {a['bc_um']:g} um. "
-                 f"Dimensionless: Wm = {a['Wm']:.4g}, We = {a['We']:.4g}, chi = {a['chi']:.4g}, "
-                 f"zeta = {a['zeta']:g}, beta = {a['beta_deg']:.4g} deg; Omega = 1 at "
-                 f"{a['rpm_resonance']:.0f} rpm (omega_n = {a['omega_n_rad_s']:.0f} rad/s).")
+    res = (f"Omega = 1 at {a['rpm_resonance']:.0f} rpm (omega_n = {a['omega_n_rad_s']:.0f} "
+           f"rad/s, the speed scale; the linear mesh resonance is at Omega = sqrt(cos beta))")
+    if a.get("model", "seed") == "geometric":
+        grade = a.get("accuracy_grade")
+        flanks = ("perfect flanks" if grade is None or grade == "none" else
+                  f"ISO 1328-1 grade-{grade} pitch and profile deviations")
+        if "accuracy_grade" not in a:
+            flanks = "the flank modifications and deviations it was given"
+        lines.append(f"Model: stiffness and transmission error from the geometry "
+                     f"({a['model_class']}, geardyn.gears.te.geometric_model: the thin-slice "
+                     f"loaded contact with {flanks}), {a['harmonics']} harmonics of the loaded "
+                     f"mesh stiffness and of the kinematic TE; mesh stiffness Km "
+                     f"{a['Km_N_per_m']:.4g} N/m ({a.get('stiffness_ratio', 1.0):.3f} of the ISO "
+                     f"6336-1 value at this load), mean kinematic TE "
+                     f"{a.get('error_mean_um', 0.0):.3g} um.")
+        st = json.loads(a["stiffness"])
+        er = json.loads(a["error"])
+        lines.append(f"Operating point: torque {a['torque_Nm']:g} N m, damping ratio "
+                     f"{a['zeta']:g}, design backlash {a['design_backlash_um']:g} um "
+                     f"({a['backlash_kind']}); bc = {a['bc_um']:g} um (the operating point's "
+                     f"transmission-error amplitude is not used: the TE is the geometry's). "
+                     f"Dimensionless: Wm = {a['Wm']:.4g}, zeta = {a['zeta']:g}, beta = "
+                     f"{a['beta_deg']:.4g} deg, stiffness harmonics chi_j = "
+                     f"{', '.join(f'{h[0]:.4g}' for h in st)}, TE harmonics We_j = "
+                     f"{', '.join(f'{h[0]:.4g}' for h in er)} (phases in the map's attributes); "
+                     f"{res}.")
+    else:
+        lines.append("Model: the seed's one-harmonic gear-pair model (GearModel).")
+        lines.append(f"Operating point: torque {a['torque_Nm']:g} N m, transmission-error "
+                     f"amplitude {a['te_amplitude_um']:g} um, damping ratio {a['zeta']:g}, "
+                     f"design backlash {a['design_backlash_um']:g} um ({a['backlash_kind']}); "
+                     f"bc = {a['bc_um']:g} um. Dimensionless: Wm = {a['Wm']:.4g}, We = "
+                     f"{a['We']:.4g}, chi = {a['chi']:.4g}, zeta = {a['zeta']:g}, beta = "
+                     f"{a['beta_deg']:.4g} deg; {res}.")
     lines.append("")
     rpm = ds["rpm"].values
     bl = ds["backlash_um"].values
