@@ -169,3 +169,59 @@ def test_models_without_the_observable():
         nvh.observable(stop, stop.state_names[0], sc)
     with pytest.raises(ValueError, match="not the two flanks"):
         nvh.contact_loss(stop, Omega=[1.0])
+
+
+def test_dimensionless_views_of_a_bare_model():
+    """Without a scaling: speed Omega, time tau, frequency in cycles per tau; order 1 of the
+    seed model's run-up at Omega / (2 pi)."""
+    m = geardyn.GearModel.seed_study(b=0.6)
+    r = geardyn.run_up(m, geardyn.SpeedRamp(0.30, 0.34, 2e-5))
+    s = nvh.runup_signal(m, r, observable="y1", samples_per_period=16)
+    wf = nvh.waterfall(s, window=400.0, orders=[1])
+    assert "rpm" not in wf.coords and wf["time"].attrs["units"] == "1"
+    f = wf["frequency"].values
+    df = wf.attrs["frequency_resolution"]
+    assert df == pytest.approx(1 / 400.0, rel=1e-2)
+    om = 0.30 + 2e-5 * wf["time"].values  # the ramp's law Omega(tau)
+    peak = f[np.argmax(wf["amplitude"].values[:, 1:], axis=1) + 1]
+    assert np.all(np.abs(peak - om / (2 * math.pi)) <= df)
+    sp = nvh.dte_spectrum(m, Omega=0.3, periods=4)
+    assert sp["frequency"].attrs["units"] == "1/tau" and sp.attrs["speed_name"] == "Omega"
+
+
+def test_figures(table2, runup):
+    """Every view draws on the Agg canvas with its units on the axes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from geardyn.plots import nvh as P
+
+    pair, sc, model = table2
+    r, s = runup
+    wf = nvh.waterfall(s, window=0.01, orders=[1, 2, 3])
+    fig = P.plot_waterfall(wf, db=True)
+    ax = fig.axes[0]
+    assert "[rpm]" in ax.get_xlabel() and "[Hz]" in ax.get_ylabel()
+    assert len(ax.get_lines()) == 3  # the order lines
+    fig.canvas.draw()
+    cuts = P.plot_order_cuts(nvh.order_cuts(wf))
+    assert "[um]" in cuts.axes[0].get_ylabel() and len(cuts.axes[0].get_lines()) == 3
+    sp = nvh.dte_spectrum(model, rpm=9000.0, scaling=sc, periods=4)
+    for axis, unit in (("order", "mesh order"), ("frequency", "[Hz]")):
+        assert unit in P.plot_spectrum(sp, axis=axis, max_order=5).axes[0].get_xlabel()
+    with pytest.raises(ValueError, match="axis = 'rpm' is not"):
+        P.plot_spectrum(sp, axis="rpm")
+    cl = nvh.contact_loss(model, rpm=[4000.0, 9000.0], scaling=sc, periods=4)
+    fig = P.plot_contact_loss(cl)
+    assert len(fig.axes) == 2 and "[rpm]" in fig.axes[1].get_xlabel()
+    fig.canvas.draw()
+
+
+def test_docstring_examples_run():
+    import doctest
+
+    from geardyn.nvh import contact, orders, signal, spectrum, waterfall
+
+    for mod in (contact, orders, signal, spectrum, waterfall):
+        res = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
+        assert res.failed == 0 and res.attempted > 0, mod.__name__

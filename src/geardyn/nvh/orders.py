@@ -119,9 +119,9 @@ def order_track(signal, periods_per_block: int = 16, orders=None):
     >>> import geardyn
     >>> from geardyn.nvh import order_track, runup_signal
     >>> m = geardyn.GearModel.seed_study(b=0.6)
-    >>> r = geardyn.run_up(m, geardyn.SpeedRamp(0.55, 0.56, 1e-3))
-    >>> order_track(runup_signal(m, r, observable="y1"), 4, orders=[1, 2]).amplitude.shape
-    (4, 2)
+    >>> r = geardyn.run_up(m, geardyn.SpeedRamp(0.55, 0.6, 1e-3))
+    >>> order_track(runup_signal(m, r, observable="y1"), 2, orders=[1, 2]).amplitude.shape
+    (2, 2)
     """
     import xarray as xr
 

@@ -85,6 +85,11 @@ class Units:
             return {"units": "s", "long_name": "time"}
         return {"units": "1", "long_name": "dimensionless time tau"}
 
+    @property
+    def time_unit(self) -> str:
+        """The time unit as message text: ``"s"`` or ``"(tau)"``."""
+        return "s" if self.physical else "(tau)"
+
     def time(self, tau):
         """Time of ``tau``: seconds (``tau / omega_n``) with a scaling, else ``tau``."""
         t = np.asarray(tau, dtype=float)

@@ -80,7 +80,7 @@ def waterfall(signal, *, window: float, overlap: float = 0.5, orders=(1, 2, 3, 4
     >>> m = geardyn.GearModel.seed_study(b=0.6)
     >>> r = geardyn.run_up(m, geardyn.SpeedRamp(0.55, 0.6, 1e-3))
     >>> wf = waterfall(runup_signal(m, r, observable="y1"), window=20.0)
-    >>> float(wf.attrs["frequency_resolution"])
+    >>> round(wf.attrs["frequency_resolution"], 4)
     0.05
     """
     import xarray as xr
@@ -99,12 +99,12 @@ def waterfall(signal, *, window: float, overlap: float = 0.5, orders=(1, 2, 3, 4
     if not (math.isfinite(window) and window > 0.0):
         raise ValueError(f"window = {window!r} violates the rule window > 0")
     if window > float(length):
-        raise ValueError(f"window = {window:g} {units.time_attrs['units']} is longer than the "
-                         f"run ({float(length):.6g} {units.time_attrs['units']}): shorten the "
+        raise ValueError(f"window = {window:g} {units.time_unit} is longer than the "
+                         f"run ({float(length):.6g} {units.time_unit}): shorten the "
                          "window or run longer")
     nperseg = int(round(float(units.tau(window)) / h))
     if nperseg < 8:
-        raise ValueError(f"window = {window:g} {units.time_attrs['units']} spans {nperseg} "
+        raise ValueError(f"window = {window:g} {units.time_unit} spans {nperseg} "
                          f"samples, fewer than 8: lengthen the window")
     nperseg = min(nperseg, x.size)
     hop = max(1, int(round(nperseg * (1.0 - overlap))))
@@ -113,7 +113,7 @@ def waterfall(signal, *, window: float, overlap: float = 0.5, orders=(1, 2, 3, 4
     p0 = sft.lower_border_end[1]  # the slices p0 <= p < p1 lie wholly inside the run
     p1 = sft.upper_border_begin(x.size)[1]
     if p1 <= p0:
-        raise ValueError(f"window = {window:g} {units.time_attrs['units']} leaves no window "
+        raise ValueError(f"window = {window:g} {units.time_unit} leaves no window "
                          "wholly inside the run: shorten it")
     spec = np.abs(sft.stft_detrend(x, "constant", p0, p1))
     tau_c = sft.t(x.size, p0, p1) + float(signal["tau"].values.flat[0])  # centres p hop h
