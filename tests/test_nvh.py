@@ -219,9 +219,9 @@ def test_figures(table2, runup):
 
 def test_docstring_examples_run():
     import doctest
+    import importlib
 
-    from geardyn.nvh import contact, orders, signal, spectrum, waterfall
-
-    for mod in (contact, orders, signal, spectrum, waterfall):
+    for name in ("contact", "orders", "signal", "spectrum", "waterfall"):
+        mod = importlib.import_module(f"geardyn.nvh.{name}")
         res = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
         assert res.failed == 0 and res.attempted > 0, mod.__name__
