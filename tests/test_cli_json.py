@@ -152,6 +152,13 @@ def test_design(capsys, tmp_path):
     assert d["files"] and all(isinstance(p, str) for p in d["files"])
 
 
+def test_nvh_views(capsys):
+    d = _json(capsys, ["nvh", "spectrum", "--rpm", "9000", "--periods", "2", "--json"])
+    assert d["units"] == "um" and d["lines"]
+    d = _json(capsys, ["nvh", "contact-loss", "--points", "2", "--periods", "2", "--json"])
+    assert len(d["separation_fraction"]) == 2
+
+
 def test_every_command_is_covered():
     tested = {name.split("_")[1] for name in globals() if name.startswith("test_")}
     tested |= {"report"}  # with study
