@@ -45,6 +45,24 @@ def test_runup_signal_reproduces_the_runup(table2, runup):
     assert s["value"].attrs["units"] == "um" and s["time"].attrs["units"] == "s"
 
 
+def test_runup_contact_loss_per_period_agrees_with_the_runup(table2, runup):
+    """Per period of the ramp: the drive-flank impacts are the run-up's own label counts (the
+    generic flow's crossing counters), and the teeth are apart for a positive time exactly in
+    the periods whose exact minimum of x lies below b."""
+    pair, sc, model = table2
+    r, s = runup
+    imp = s["impacts_per_period"].values
+    # (the gear label events: entries into contact on either flank)
+    np.testing.assert_array_equal(imp + s["back_impacts_per_period"].values, r.impacts)
+    sep = s["separation_fraction"].values
+    b = model.b
+    clear = np.abs(r.x_min - b) > 1e-6  # no decision at a grazing
+    assert clear.sum() > 0.9 * len(r)
+    np.testing.assert_array_equal((sep > 0)[clear], (r.x_min < b)[clear])
+    assert np.all((s["back_contact_fraction"].values > 0) == (r.x_min < -b))
+    assert 0.3 < sep[-50:].mean() < 0.7  # single-sided rattling at the end of the ramp
+
+
 def test_waterfall_shows_the_mesh_orders_at_the_closed_form_frequency(table2, runup):
     """In every window the spectral peak near order k sits at k z1 rpm / 60 (rpm of the
     window's centre time on the ramp's rpm law) to within the frequency resolution."""

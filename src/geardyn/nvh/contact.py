@@ -27,9 +27,22 @@ from .observable import flank_levels
 from .steady import period_of, speeds_to_omega, start_state, steady_trajectory
 from .units import Units
 
-__all__ = ["contact_fractions", "contact_loss"]
+__all__ = ["FIELDS", "FIELD_ATTRS", "contact_fractions", "contact_loss"]
 
 BACK, FREE, CONTACT = 0, 1, 2
+
+#: the fields of ``contact_fractions``, with their Dataset attrs
+FIELDS = ("separation_fraction", "back_contact_fraction", "contact_fraction",
+          "impacts_per_period", "back_impacts_per_period")
+FIELD_ATTRS = {
+    "separation_fraction": {"units": "1", "long_name": "contact-loss fraction (teeth apart, "
+                            "|x| < b)"},
+    "back_contact_fraction": {"units": "1", "long_name": "back-side contact fraction (x < -b)"},
+    "contact_fraction": {"units": "1", "long_name": "drive-flank contact fraction (x > b)"},
+    "impacts_per_period": {"units": "1/mesh period", "long_name": "drive-flank impacts per "
+                           "mesh period"},
+    "back_impacts_per_period": {"units": "1/mesh period", "long_name": "back-side impacts per "
+                                "mesh period"}}
 
 #: the gear pair's crossing events: kind -> (flank: 0 lower / 1 upper, direction)
 _GEAR_KINDS = {L.EV_ENTER_CONTACT: (1, 1), L.EV_LEAVE_CONTACT: (1, -1),
@@ -149,9 +162,7 @@ def contact_loss(model, *, rpm=None, Omega=None, scaling=None, periods: int = 32
     units = Units.of(scaling)
     flank_levels(model, 0)
     speed, om = speeds_to_omega(rpm, Omega, units)
-    names = ("separation_fraction", "back_contact_fraction", "contact_fraction",
-             "impacts_per_period", "back_impacts_per_period")
-    out = {n: np.full(speed.size, np.nan) for n in names}
+    out = {n: np.full(speed.size, np.nan) for n in FIELDS}
     period = np.zeros(speed.size, dtype=np.int64)
     status = np.zeros(speed.size, dtype=np.int64)
     state = start_state(model, y0)
@@ -169,17 +180,7 @@ def contact_loss(model, *, rpm=None, Omega=None, scaling=None, periods: int = 32
             state = start_state(model, y0)
         if progress is not None:
             progress(i + 1, speed.size)
-    attrs = {
-        "separation_fraction": {"units": "1", "long_name": "contact-loss fraction (teeth apart, "
-                                "|x| < b)"},
-        "back_contact_fraction": {"units": "1", "long_name": "back-side contact fraction "
-                                  "(x < -b)"},
-        "contact_fraction": {"units": "1", "long_name": "drive-flank contact fraction (x > b)"},
-        "impacts_per_period": {"units": "1/mesh period", "long_name": "drive-flank impacts per "
-                               "mesh period"},
-        "back_impacts_per_period": {"units": "1/mesh period", "long_name": "back-side impacts "
-                                    "per mesh period"}}
-    data = {n: ("speed", out[n], attrs[n]) for n in names}
+    data = {n: ("speed", out[n], FIELD_ATTRS[n]) for n in FIELDS}
     data["period"] = ("speed", period, {"units": "mesh periods", "long_name": "detected period "
                                         "(0: none up to 16)"})
     data["status"] = ("speed", status, {"long_name": "trajectory status (0 ok)"})

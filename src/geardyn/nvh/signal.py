@@ -10,7 +10,9 @@ reported as ``attrs["boundary_mismatch"]``), sampled at
     tau_kj = tau_k + j T_k / S,     theta_kj = 2 pi (k + j / S),     j = 0 .. S - 1,
 
 so the samples are uniform in the mesh angle ``theta`` (order tracking needs no resampling) and
-uniform in time within each period.
+uniform in time within each period.  For a model with two flanks on its first coordinate (every
+gear model) each period's exact contact fractions and impact counts (``contact_fractions`` of
+the period's events) come along: contact loss against speed along the ramp.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ import numpy as np
 from .. import _checks
 from ..runup import RunUp
 from ..trajectory import simulate
+from .contact import FIELD_ATTRS, FIELDS, contact_fractions
+from .observable import flank_levels
 from .observable import observable as resolve
 from .units import Units
 
@@ -49,8 +53,9 @@ def runup_signal(model, runup: RunUp, *, observable="dte", scaling=None,
     -------
     xarray.Dataset
         dims ``(period, sample)``: ``value`` (the observable), ``time`` (s or tau), ``tau``,
-        ``theta`` (mesh angle, rad); per period ``Omega`` and the speed (``rpm`` or
-        ``Omega``); attrs: the ramp, ``samples_per_period``, ``boundary_mismatch``.
+        ``theta`` (mesh angle, rad); per period ``Omega``, the speed (``rpm`` or
+        ``Omega``) and, for a model with flanks, the ``contact_fractions`` fields; attrs:
+        the ramp, ``samples_per_period``, ``boundary_mismatch``.
 
     Raises
     ------
@@ -82,6 +87,11 @@ def runup_signal(model, runup: RunUp, *, observable="dte", scaling=None,
                          "analyse")
     values = np.empty((n, S))
     taus = np.empty((n, S))
+    try:
+        flank_levels(model, 0)
+        contact = {f: np.empty(n) for f in FIELDS}
+    except ValueError:
+        contact = None
     mismatch = 0.0
     j = np.arange(S)
     for k in range(n):
@@ -98,6 +108,9 @@ def runup_signal(model, runup: RunUp, *, observable="dte", scaling=None,
                              f"by {err:.3g} (> {BOUNDARY_TOL:g}): was the run-up computed for "
                              "this model?")
         mismatch = max(mismatch, err)
+        if contact is not None:
+            for f, v in contact_fractions(tr).items():
+                contact[f][k] = v
         local = tr.tau[:S]
         values[k] = obs.values(mk, local, tr.y[:S])
         taus[k] = runup.tau[k] + local
@@ -107,7 +120,9 @@ def runup_signal(model, runup: RunUp, *, observable="dte", scaling=None,
         {"value": (("period", "sample"), values, obs.attrs),
          "time": (("period", "sample"), units.time(taus), units.time_attrs),
          "tau": (("period", "sample"), taus, {"units": "1", "long_name": "dimensionless time"}),
-         "theta": (("period", "sample"), theta, {"units": "rad", "long_name": "mesh angle"})},
+         "theta": (("period", "sample"), theta, {"units": "rad", "long_name": "mesh angle"}),
+         **({f: ("period", contact[f], FIELD_ATTRS[f]) for f in FIELDS}
+            if contact is not None else {})},
         coords={"Omega": ("period", np.asarray(runup.Omega, dtype=float),
                           {"units": "1", "long_name": "mean mesh frequency ratio of the period"}),
                 units.speed_name: ("period", units.speed(runup.Omega), units.speed_attrs)}
