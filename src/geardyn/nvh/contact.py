@@ -75,7 +75,8 @@ def _crossings(traj, index: int, lo: float, hi: float):
     # the rate is of n . x - c: its sign times the normal's sign is the direction of x
     dr = np.array([int(np.sign(r) * flank_of[int(s)][1]) for s, r in rows[:, 2:4]],
                   dtype=np.int64)
-    return rows[:, 0], fl, dr
+    keep = dr != 0  # a tangency (rate 0) touches the flank without changing the region
+    return rows[keep, 0], fl[keep], dr[keep]
 
 
 def contact_fractions(traj, index: int = 0) -> dict:
