@@ -217,7 +217,7 @@ def test_figures(table2, runup):
     pair, sc, model = table2
     r, s = runup
     wf = nvh.waterfall(s, window=0.01, orders=[1, 2, 3])
-    fig = P.plot_waterfall(wf, db=True)
+    fig = P.plot_waterfall(wf)
     ax = fig.axes[0]
     assert "[rpm]" in ax.get_xlabel() and "[Hz]" in ax.get_ylabel()
     assert len(ax.get_lines()) == 3  # the order lines

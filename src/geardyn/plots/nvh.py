@@ -27,9 +27,11 @@ def _speed(ds):
     return ds[name] if name in ds.coords else ds["Omega"]
 
 
-def plot_waterfall(wf, *, orders=True, db: bool = False, max_frequency=None, figsize=(6.4, 4.2)):
-    """The waterfall as a Campbell map: frequency against speed, colour the amplitude (linear,
-    or dB re the largest with ``db``), the mesh-order lines ``f_k`` dashed and labelled."""
+def plot_waterfall(wf, *, orders=True, db: bool = True, floor_db: float = -60.0,
+                   max_frequency=None, figsize=(6.4, 4.2)):
+    """The waterfall as a Campbell map: frequency against speed, colour the amplitude (dB re
+    the largest, down to ``floor_db``; linear with ``db=False``), the mesh-order lines ``f_k``
+    dashed and labelled at the highest speed."""
     from matplotlib.figure import Figure
 
     with _style():
@@ -43,24 +45,30 @@ def plot_waterfall(wf, *, orders=True, db: bool = False, max_frequency=None, fig
         z = amp[keep]
         if db:
             z = 20.0 * np.log10(np.maximum(z, 1e-300) / max(float(np.nanmax(z)), 1e-300))
-            z = np.maximum(z, -80.0)
+            z = np.maximum(z, float(floor_db))
         mesh = ax.pcolormesh(sp, f[keep], z, shading="nearest", cmap="viridis",
                              rasterized=True)
         cb = fig.colorbar(mesh, ax=ax)
-        cb.set_label("dB re max" if db else _label(wf["amplitude"]))
+        u = wf["amplitude"].attrs.get("units", "")
+        cb.set_label(f"dB re {float(np.nanmax(amp[keep])):.3g} {u}" if db
+                     else _label(wf["amplitude"]))
         if orders:
             for k, line in zip(wf["order"].values, wf["order_frequency"].values, strict=True):
                 if line.min() > top:
                     continue
                 ax.plot(sp, line, ls="--", lw=0.7, color="w", alpha=0.8)
-                j = int(np.searchsorted(line, top)) - 1 if line[-1] > top else len(sp) - 1
-                ax.annotate(f"{k:g}", (sp[max(j, 0)], min(line[max(j, 0)], top)), color="w",
-                            fontsize=7, ha="right", va="bottom")
+                inside = np.flatnonzero(line <= top)
+                j = inside[np.argmax(sp[inside])]
+                ax.annotate(f"{k:g}", (sp[j], line[j]), color="w", fontsize=7, ha="right",
+                            va="bottom")
         ax.set_ylim(f[0], top)
         ax.set_xlabel(_label(_speed(wf)))
         ax.set_ylabel(_label(wf["frequency"]))
-        ax.set_title(f"run-up waterfall, window {wf.attrs['window']:g} "
-                     f"({wf.attrs['window_type']}), df = {wf.attrs['frequency_resolution']:.3g}")
+        tu = "s" if wf.attrs.get("physical") else "(tau)"
+        fu = wf["frequency"].attrs.get("units", "")
+        ax.set_title(f"waterfall, window {wf.attrs['window']:g} {tu} "
+                     f"({wf.attrs['window_type']}), df = "
+                     f"{wf.attrs['frequency_resolution']:.3g} {fu}")
         fig.tight_layout()
     return fig
 
