@@ -233,6 +233,8 @@ def test_figures(table2, runup):
     fig = P.plot_contact_loss(cl)
     assert len(fig.axes) == 2 and "[rpm]" in fig.axes[1].get_xlabel()
     fig.canvas.draw()
+    fig = P.plot_contact_loss(s)  # per mesh period along the run-up
+    assert len(fig.axes[0].get_lines()[0].get_xdata()) == len(r)
 
 
 def test_docstring_examples_run():

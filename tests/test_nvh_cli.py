@@ -28,8 +28,10 @@ def test_waterfall_writes_datasets_and_figures(capsys, tmp_path):
     assert data["units"] == "um" and data["windows"] >= 7
     assert data["frequency_resolution_hz"] == pytest.approx(100.0, rel=1e-3)
     assert set(data["order_max"]) == {"1", "2", "3"}
+    assert 0.3 < data["separation_fraction_max"] <= 1.0
     for name in ("waterfall.nc", "order_cuts.nc", "order_track.nc", "waterfall.png",
-                 "waterfall.svg", "order_cuts.png"):
+                 "waterfall.svg", "order_cuts.png", "runup_contact_loss.nc",
+                 "runup_contact_loss.png"):
         assert (tmp_path / name).is_file(), name
     wf = xr.open_dataset(tmp_path / "waterfall.nc")
     # order 1 sits at z1 rpm / 60 in every window of the file

@@ -121,8 +121,9 @@ def nvh():
               help="exact samples per mesh period (orders up to samples / 2)")
 @click.option("--block", type=click.IntRange(1, 100_000), default=16, show_default=True,
               help="mesh periods per order-tracking block (order resolution 1 / block)")
-@out_option(help_text="write waterfall.nc, order_cuts.nc, order_track.nc and the figures "
-                      "waterfall / order_cuts (png, svg) here")
+@out_option(help_text="write waterfall.nc, order_cuts.nc, order_track.nc, "
+                      "runup_contact_loss.nc (per mesh period) and their figures (png, svg) "
+                      "here")
 @progress_option
 @json_option
 def waterfall_cmd(pair, op, scaling, model, observable, rpm_from, rpm_to, rate, window,
@@ -133,7 +134,7 @@ def waterfall_cmd(pair, op, scaling, model, observable, rpm_from, rpm_to, rate, 
     import geardyn
     from geardyn import nvh as N
 
-    from ..plots.nvh import plot_order_cuts, plot_waterfall
+    from ..plots.nvh import plot_contact_loss, plot_order_cuts, plot_waterfall
 
     for name, v in (("--from", rpm_from), ("--to", rpm_to), ("--rate", rate),
                     ("--window", window)):
@@ -180,17 +181,23 @@ def waterfall_cmd(pair, op, scaling, model, observable, rpm_from, rpm_to, rate, 
             "order1_max": float(a1[j]), "order1_max_rpm": float(cuts["rpm"].values[j]),
             "order_max": {f"{k:g}": float(cuts["amplitude"].sel(order=float(k)).max())
                           for k in orders}}
+    per_period = sig.drop_vars(["value", "time", "tau", "theta"])  # the period axis
+    data["separation_fraction_max"] = float(per_period["separation_fraction"].max())
+    data["back_impacts"] = int(round(float(per_period["back_impacts_per_period"].sum())))
     if out is not None:
         data["files"] = _write(out, (("waterfall", wf), ("order_cuts", cuts),
-                                     ("order_track", track)),
+                                     ("order_track", track), ("runup_contact_loss", per_period)),
                                (("waterfall", plot_waterfall(wf)),
-                                ("order_cuts", plot_order_cuts(cuts))))
+                                ("order_cuts", plot_order_cuts(cuts)),
+                                ("runup_contact_loss", plot_contact_loss(per_period))))
     text = "\n".join(
         [f"run-up {rpm_from:g} -> {rpm_to:g} rpm at {rate:g} rpm/s: {len(r)} mesh periods, "
          f"{data['windows']} windows of {window:g} s (df = "
          f"{data['frequency_resolution_hz']:.4g} Hz)",
          f"  order 1 of the {observable}: largest {a1[j]:.4g} {units} at "
-         f"{data['order1_max_rpm']:.0f} rpm"]
+         f"{data['order1_max_rpm']:.0f} rpm",
+         f"  contact loss per mesh period: up to {data['separation_fraction_max']:.3f} of the "
+         f"time apart; {data['back_impacts']} back-flank impacts"]
         + [f"  order {k}: max {v:.4g} {units}" for k, v in data["order_max"].items()]
         + ([f"  files: {', '.join(data['files'])}"] if out is not None else []))
     emit(as_json, data, text)
