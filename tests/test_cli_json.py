@@ -87,10 +87,42 @@ def _json(capsys, argv, codes=(0,)):
 
 TINY_MODEL = ["--omega", "0.61"]
 
+#: the one status vocabulary (``cli.common.STATUS_NAMES`` plus ``not_converged``)
+STATUSES = {"ok", "diverged", "event_overflow", "forbidden_region", "not_converged"}
+
+
+def _status_ok(d, expected="ok"):
+    """``status`` is a name of the vocabulary, ``status_code`` the kernel's integer."""
+    assert d["status"] in STATUSES and d["status"] == expected, d["status"]
+    assert isinstance(d["status_code"], int) and not isinstance(d["status_code"], bool)
+
 
 def test_orbit(capsys):
     d = _json(capsys, ["orbit", *TINY_MODEL, "--guess", "0.8,0", "--json"])
     assert len(d["multipliers"]) == 2 and d["max_abs_multiplier"] < 1
+    _status_ok(d)
+
+
+def test_orbit_keys_are_one_set_for_every_model(capsys):
+    """The gear pair's orbit JSON and another model's have the same keys; its p, q and y1
+    range are the per-surface values of its flanks (issue 23 item 7)."""
+    gear = _json(capsys, ["orbit", *TINY_MODEL, "--guess", "0.8,0", "--json"])
+    other = _json(capsys, ["orbit", "--model", "one_sided_stop", "--omega", "0.8", "--guess",
+                           "0.2,0.5", "--json"], codes=(0, 1))
+    assert set(gear) == set(other)
+    assert gear["label_counts"] == [int(c) for c in gear["label"].lstrip("U").split("-")[1:]]
+    assert gear["crossings"][0][1] == gear["label_counts"][0]
+    assert abs(gear["liouville_det"] - abs(gear["multipliers"][0]["re"]
+                                           * gear["multipliers"][1]["re"]
+                                           - gear["multipliers"][0]["im"]
+                                           * gear["multipliers"][1]["im"])) < 1e-9
+
+
+def test_not_converged_orbit_is_not_ok(capsys):
+    d = _json(capsys, ["orbit", *TINY_MODEL, "--guess", "0.8,0", "--max-iter", "1", "--tol",
+                       "1e-15", "--json"], codes=(1,))
+    _status_ok(d, "not_converged")
+    assert d["converged"] is False
 
 
 def test_continue_special_points_carry_numeric_multipliers(capsys):
@@ -110,6 +142,7 @@ def test_lyapunov(capsys):
     d = _json(capsys, ["lyapunov", *TINY_MODEL, "--periods", "5", "--transient", "0",
                        "--json"])
     assert len(d["exponents"]) == 2
+    _status_ok(d)
 
 
 def test_basins_named_entropy_and_multipliers(capsys):
@@ -127,6 +160,7 @@ def test_simulate(capsys):
     d = _json(capsys, ["simulate", *TINY_MODEL, "--transient", "2", "--periods", "1",
                        "--samples", "16", "--section", "4", "--json"], codes=(0, 1))
     assert d["section_points"] == 4
+    _status_ok(d)
 
 
 def test_study_and_report(capsys, tmp_path):

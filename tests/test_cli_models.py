@@ -326,7 +326,8 @@ def test_simulate_of_a_trajectory_that_fails_in_its_transient(capsys):
     data, _ = _json_of(capsys, ["simulate", "--model", "impact_pair", "--y0", "2,0",
                                 "--periods", "2", "--samples", "16", "--section", "4", "--json"],
                        codes=(1,))
-    assert data["status"] == 3 and data["section_points"] == 0
+    assert data["status"] == "forbidden_region" and data["status_code"] == 3
+    assert data["section_points"] == 0
     assert data["section_status"] is None and data["period_detected"] is None
     assert data["classification"].startswith("unclassified: reached a region")
     assert run(["simulate", "--model", "impact_pair", "--y0", "2,0", "--periods", "2",

@@ -258,6 +258,21 @@ def model_dict(model) -> dict:
                                            "phi")}
 
 
+#: the one status vocabulary of every command's JSON (``status``, with the kernel's integer
+#: ``status_code`` beside it), the gear pair's flow and the generic flow alike; a shot orbit
+#: whose map worked but whose Newton did not converge is ``not_converged``
+STATUS_NAMES = {0: "ok", 1: "diverged", 2: "event_overflow", 3: "forbidden_region"}
+
+
+def status_fields(code, converged: bool = True) -> dict:
+    """``{"status": name, "status_code": code}`` (``STATUS_NAMES``; ``not_converged`` when the
+    map worked but Newton did not converge)."""
+    code = int(code)
+    name = "not_converged" if code == 0 and not converged else STATUS_NAMES.get(
+        code, f"failed_{code}")
+    return {"status": name, "status_code": code}
+
+
 def model_line(model) -> str:
     """One line naming the model's parameter values."""
     from ..model import GearModel

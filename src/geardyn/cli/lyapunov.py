@@ -13,6 +13,7 @@ from .common import (
     model_line,
     out_option,
     start_state,
+    status_fields,
     transient_option,
     y0_option,
 )
@@ -50,7 +51,7 @@ def lyapunov_cmd(model, y0, periods, transient, out, as_json):
     data = {"model": model_dict(model), "y0": list(y), "exponents": res.exponents.tolist(),
             "lle": lle, "per_period": (res.exponents * res.period).tolist(),
             "sum_rule_error": res.sum_rule_error, "trace": res.trace, "periods": res.periods,
-            "transient": res.transient, "status": res.status, "p": res.p, "q": res.q,
+            "transient": res.transient, **status_fields(res.status), "p": res.p, "q": res.q,
             "y_end": res.y_end.tolist(), "classification": verdict}
     if out is not None:
         from ..storage import atomic_write_json
@@ -83,7 +84,7 @@ def _spectrum(model, y, periods, transient, out, as_json) -> int:
                f"unclassified: {STATUS_TEXT.get(status, status)}")
     data = {"model": model_dict(model), "y0": list(y), "exponents": ex.tolist(),
             "lle": float(ex[0]), "sum": float(ex.sum()), "periods": periods,
-            "transient": transient, "status": status, "classification": verdict}
+            "transient": transient, **status_fields(status), "classification": verdict}
     if out is not None:
         from ..storage import atomic_write_json
         from .common import _jsonable

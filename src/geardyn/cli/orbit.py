@@ -17,6 +17,7 @@ from .common import (
     model_line,
     out_option,
     start_state,
+    status_fields,
 )
 
 
@@ -55,15 +56,7 @@ def orbit(model, guess, period, tol, max_iter, out, as_json):
         return _model_orbit(model, y0, orb, out, as_json)
     failed = orb.status != 0  # diverged / chattering: no orbit, no multipliers, no stability
     mults = None if failed else [complex(z) for z in orb.multipliers]
-    data = {"model": model_dict(model), "guess": list(y0), "period": orb.period,
-            "label": orb.label, "status": "ok" if not failed else orb.label,
-            "y0": orb.y0.tolist(), "stable": bool(orb.stable), "multipliers": mults,
-            "max_abs_multiplier": None if failed else max(abs(z) for z in mults),
-            "p": orb.p, "q": orb.q, "grazing_plus": orb.grazing_plus,
-            "grazing_minus": orb.grazing_minus, "y1_min": orb.y1_min, "y1_max": orb.y1_max,
-            "converged": bool(orb.converged), "iterations": orb.iterations,
-            "residual": orb.residual, "message": orb.message,
-            "liouville_det": model.liouville_det(orb.period)}
+    data = orbit_data(model, y0, orb)
     if out is not None:
         from ..storage import atomic_write_json
         from .common import _jsonable
@@ -90,22 +83,66 @@ def orbit(model, guess, period, tol, max_iter, out, as_json):
     return 0 if orb.converged else 1
 
 
-def _model_orbit(model, y0, orb, out, as_json) -> int:
-    """Print (and with ``--out`` write) the orbit of a model other than the gear pair."""
-    import dataclasses
+def orbit_data(model, y0, orb) -> dict:
+    """The JSON of a shot orbit, one key set for every model.
+
+    The model (``model_dict``), the status (``status_fields``), the label and its counts, the
+    multipliers, and per switching surface its name, crossings (down, up), grazing distance
+    and the range of ``n . x - c``.  ``liouville_det`` is Liouville's ``exp(integral of tr A)``
+    where every region shares one trace and there are no resets (else null).  The gear pair's
+    ``p``, ``q``, ``y1`` extrema and ``grazing_plus`` / ``grazing_minus`` are these
+    per-surface values of its two flanks ``y1 = +-b``.
+    """
+    from ..model import GearModel
 
     failed = orb.status != 0
     mults = None if failed else [complex(z) for z in orb.multipliers]
     names = [s.name or f"surface {i}" for i, s in enumerate(model.surfaces())]
-    data = {"model": type(model).__name__, "parameters": dataclasses.asdict(model),
-            "guess": list(y0), "period": orb.period, "label": orb.label,
-            "status": "ok" if not failed else orb.label, "y0": orb.y0.tolist(),
+    if isinstance(model, GearModel):  # a periodic orbit exits each flank as often as it enters
+        offsets = (model.b, -model.b)
+        crossings = [[orb.p, orb.p], [orb.q, orb.q]]
+        grazing = [orb.grazing_plus, orb.grazing_minus]
+        s_min = [orb.y1_min - c for c in offsets]
+        s_max = [orb.y1_max - c for c in offsets]
+        counts = [orb.p, orb.q]
+        sticking = chatter = 0
+        det = model.liouville_det(orb.period)
+    else:
+        crossings, grazing = orb.crossings.tolist(), orb.grazing.tolist()
+        s_min, s_max = orb.s_min.tolist(), orb.s_max.tolist()
+        counts = [int(orb.crossings[i, 0 if d < 0 else 1])
+                  for i, d in model.description.label_events]
+        sticking, chatter = int(orb.sticking), int(orb.chatter_cut)
+        det = _liouville(model, orb.period)
+    return {"model": model_dict(model), "guess": [float(v) for v in y0], "period": orb.period,
+            "label": orb.label, "label_counts": counts, **status_fields(orb.status, orb.converged),
+            "converged": bool(orb.converged), "iterations": orb.iterations,
+            "residual": orb.residual, "message": orb.message, "y0": orb.y0.tolist(),
             "stable": bool(orb.stable), "multipliers": mults,
             "max_abs_multiplier": None if failed else max(abs(z) for z in mults),
-            "surfaces": names, "crossings": orb.crossings.tolist(),
-            "grazing": orb.grazing.tolist(), "sticking": orb.sticking,
-            "chatter_cut": orb.chatter_cut, "converged": bool(orb.converged),
-            "iterations": orb.iterations, "residual": orb.residual, "message": orb.message}
+            "liouville_det": det, "surfaces": names, "crossings": crossings,
+            "grazing": grazing, "s_min": s_min, "s_max": s_max, "sticking": sticking,
+            "chatter_cut": chatter}
+
+
+def _liouville(model, period: int):
+    """``exp(tr A n T)`` when every region of ``model`` has the same mean trace (and no
+    resets, no sticking): the determinant every n-periodic orbit's monodromy must have."""
+    desc = model.description
+    if (desc.resets >= 0.0).any():
+        return None
+    traces = {round(desc.mean_trace(r), 13) for r in range(desc.harmonics.shape[0])}
+    if len(traces) != 1:
+        return None
+    return math.exp(traces.pop() * period * model.period)
+
+
+def _model_orbit(model, y0, orb, out, as_json) -> int:
+    """Print (and with ``--out`` write) the orbit of a model other than the gear pair."""
+    failed = orb.status != 0
+    mults = None if failed else [complex(z) for z in orb.multipliers]
+    names = [s.name or f"surface {i}" for i, s in enumerate(model.surfaces())]
+    data = orbit_data(model, y0, orb)
     if out is not None:
         from ..storage import atomic_write_json
         from .common import _jsonable

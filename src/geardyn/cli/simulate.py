@@ -14,6 +14,7 @@ from .common import (
     model_line,
     out_option,
     start_state,
+    status_fields,
     transient_option,
     y0_option,
 )
@@ -73,7 +74,7 @@ def simulate(model, y0, transient, periods, samples, section, out, progress, as_
     failed = tr.status != 0 or st.status != 0  # diverged / chattering: not classified
     per = None if failed else _period(pts)
     data = {"model": model_dict(model), "y0": list(y), "transient": transient,
-            "periods": periods, "samples_per_period": samples, "status": tr.status,
+            "periods": periods, "samples_per_period": samples, **status_fields(tr.status),
             "y1_range": [float(tr.y[:, 0].min()), float(tr.y[:, 0].max())],
             "events": kinds, "section_points": int(len(pts)), "section_status": int(st.status),
             "period_detected": per, "last_section_points": pts[-min(8, len(pts)):].tolist()}
@@ -144,7 +145,7 @@ def _simulate_model(model, y, tr, st, transient, periods, samples, out, as_json)
                f"period {per}" if per else UNRESOLVED_TEXT)
     data = {"model": model_dict(model), "state_names": names, "y0": [float(v) for v in y],
             "transient": transient, "periods": periods, "samples_per_period": samples,
-            "status": int(tr.status), "ranges": ranges, "events": kinds, "surfaces": surfaces,
+            **status_fields(tr.status), "ranges": ranges, "events": kinds, "surfaces": surfaces,
             "sticking": None if fs is None else int(fs.sticking),
             "chatter_cut": None if fs is None else int(fs.chatter_cut),
             "section_points": int(len(pts)),
