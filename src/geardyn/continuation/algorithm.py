@@ -308,8 +308,9 @@ def _special_points(problem: MapProblem, events, opts) -> list[SpecialPoint]:
                           tangent=None if pt.tangent is None else pt.tangent.copy())
         if f.kind == "GR" and f.boundary is not None:
             sp.boundary = float(problem.boundaries_at(pt.mu)[f.boundary])
-        if f.kind == "PD":
-            lam, vec = np.linalg.eig(pt.ev.jac)
+        mono = problem.floquet_matrix(pt.ev)
+        if f.kind == "PD" and mono.shape[0] == problem.dim:
+            lam, vec = np.linalg.eig(mono)
             k = int(np.argmin(np.abs(lam + 1.0)))
             v = np.real(vec[:, k])
             sp.eigenvector = v / np.linalg.norm(v)
@@ -369,7 +370,7 @@ def _arrays(problem: MapProblem, pts: list[ContPoint], scale: float) -> dict:
     out = {
         "param": np.array([p.mu for p in pts]),
         "y0": np.array([p.y for p in pts]).reshape(n, d),
-        "multipliers": np.array([p.mults for p in pts], dtype=complex).reshape(n, d),
+        "multipliers": np.array([p.mults for p in pts], dtype=complex).reshape(n, -1),
         "stable": np.array([p.stable for p in pts], dtype=bool),
         "label": np.array([p.label for p in pts], dtype=object),
         "period": np.full(n, problem.period, dtype=np.int64),

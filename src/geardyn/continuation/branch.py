@@ -276,7 +276,7 @@ class Branch:
                     else np.empty((0, d)))
 
         mult_sp = (np.array([s.multipliers for s in sp], dtype=complex) if n_sp
-                   else np.empty((0, d), complex))
+                   else np.empty((0, self.multipliers.shape[1]), complex))
         data = {
             "param": ("point", self.param),
             "y0": (("point", "state"), self.y0),

@@ -178,11 +178,12 @@ class Corrector:
         return self._point(u, float(mu), ev, 0, res, None)
 
     def _point(self, u, mu, ev, it, res, gmu_hint) -> ContPoint:
-        mults = multipliers(ev.jac)
+        mono = self.problem.floquet_matrix(ev)
+        mults = multipliers(mono)
         st = is_stable(mults)
         return ContPoint(u=u.copy(), mu=mu, ev=ev, gmu=gmu_hint, mults=mults, stable=st,
-                         label=self.problem.label(ev, st), fold=fold_test(ev.jac),
-                         flip=flip_test(ev.jac), ns=ns_test(ev.jac),
+                         label=self.problem.label(ev, st), fold=fold_test(mono),
+                         flip=flip_test(mono), ns=ns_test(mono),
                          complex_pair=has_complex_pair(mults),
                          graze=self.problem.grazing_distances(ev, mu), iterations=it,
                          residual=res)

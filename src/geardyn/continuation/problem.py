@@ -133,6 +133,12 @@ class MapProblem(ABC):
     def label(self, ev: MapEvaluation, stable: bool) -> str:
         return orbit_label(self.period, ev.p, ev.q, stable)
 
+    def floquet_matrix(self, ev: MapEvaluation) -> np.ndarray:
+        """The matrix whose eigenvalues are the orbit's Floquet multipliers (stability and the
+        fold, flip and Neimark-Sacker tests): the map's Jacobian ``D P^n``.  A problem whose
+        unknown is not the section state (harmonic balance) returns its own d x d matrix."""
+        return ev.jac
+
     def dG_dmu(self, y: np.ndarray, mu: float, rel: float = 1e-6) -> np.ndarray:
         """``d(P^n(y; mu) - y)/d mu`` by central differences (one-sided at a domain edge)."""
         eps = rel * max(1.0, abs(mu))
@@ -483,6 +489,10 @@ def problem_from_attrs(attrs: dict) -> MapProblem:
     if kind == "GearProblem":
         model = GearModel(**{n: float(attrs[f"model_{n}"]) for n in PARAMETERS})
         return GearProblem(model, str(attrs["param"]), int(attrs["period"]))
+    if kind == "HBProblem":
+        from ..hb.problem import HBProblem
+
+        return HBProblem.from_attrs(attrs)
     if kind == "LinearForcedProblem":
         return LinearForcedProblem(float(attrs["a"]), float(attrs["omega"]), str(attrs["param"]),
                                    int(attrs["period"]))

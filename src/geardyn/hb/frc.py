@@ -1,0 +1,103 @@
+"""Frequency-response curves by harmonic balance: continuation of ``HBProblem`` solutions.
+
+``frc`` starts from a harmonic-balance solution at the model's parameter value and follows it
+with ``geardyn.continuation``'s pseudo-arclength algorithm (the same options, events and
+``Branch``); ``frc_dataset`` turns the branch into an xarray Dataset of amplitudes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..continuation.algorithm import continue_problem
+from . import basis
+from .problem import HB_INVALID, HBProblem
+from .residual import evaluate
+from .solution import HBSolution, observable, solve
+
+#: the default validity tolerance of ``frc`` (relative truncation estimate)
+DEFAULT_MAX_ERROR = 0.05
+
+
+def frc(model, stop: float, *, param: str = "Omega", H: int = 20, start=None, period: int = 1,
+        max_error: float | None = DEFAULT_MAX_ERROR, options=None, **overrides):
+    """The harmonic-balance branch of ``model`` from its value of ``param`` to ``stop``.
+
+    Parameters
+    ----------
+    model : PiecewiseLinearModel without resets (GearModel included).
+    stop : the final parameter value.
+    param : the continued parameter (any of ``model.parameters``).
+    H : harmonics of ``Omega / period`` (>= 1).
+    start : None (``geardyn.hb.solve`` from the static equilibrium), an ``HBSolution`` or a
+        coefficient vector (a guess, corrected by Newton).
+    max_error : the validity tolerance: a point whose truncation estimate exceeds
+        ``max_error (1 + max |x|)`` ends the branch (``end_reason`` starts with
+        ``"left harmonic-balance validity"``); None: no check.
+    options, overrides : ``ContinuationOptions`` (e.g. ``max_step``, ``detect``).
+
+    Returns
+    -------
+    geardyn.continuation.Branch whose ``y0`` rows are Fourier coefficient vectors, with Hill
+    multipliers, stability, folds (SN), period doublings (PD) and Neimark-Sacker points (NS).
+
+    Raises
+    ------
+    ValueError / TypeError
+        a bad H, period, stop or parameter; a model with resets; a start that does not converge.
+
+    Examples
+    --------
+    >>> from geardyn.models import OneSidedStop
+    >>> m = OneSidedStop(damping=0.03, stiffness=1.0, stop_stiffness=10.0, gap=1.0,
+    ...                  amplitude=0.1, Omega=0.8)
+    >>> br = frc(m, 1.6, H=10)
+    >>> [sp.kind for sp in br.special_points]
+    ['SN', 'SN']
+    """
+    problem = HBProblem(model, param, H, period, max_error=max_error)
+    if isinstance(start, HBSolution) or start is None:
+        sol = solve(model, H, start, period=period)
+        if not sol.converged:
+            raise ValueError(f"harmonic balance found no start solution at {param} = "
+                             f"{getattr(model, param)!r}: {sol.message}")
+        z0 = sol.z
+    else:
+        z0 = np.asarray(start, dtype=float)
+    br = continue_problem(problem, z0, stop, options=options, **overrides)
+    if HB_INVALID in br.end_reason:
+        br.end_reason = ("left harmonic-balance validity: "
+                         + br.end_reason.split(HB_INVALID + ": ", 1)[-1])
+    return br
+
+
+def frc_dataset(branch, observables=(0,), measures=("max", "min", "rms"), harmonics=(1,),
+                estimate: bool = True):
+    """An xarray Dataset of a harmonic-balance branch: per point the parameter, stability,
+    label, and for each state index in ``observables`` the ``measures``
+    (``geardyn.hb.observable``) and the amplitudes of ``harmonics``; with ``estimate`` the
+    truncation estimate of every point."""
+    import xarray as xr
+
+    problem = branch.problem
+    if not isinstance(problem, HBProblem):
+        raise TypeError(f"frc_dataset takes a harmonic-balance branch (HBProblem), got "
+                        f"{type(problem).__name__}")
+    H, d = problem.H, problem.model.dimension
+    data = {"param": ("point", branch.param), "stable": ("point", branch.stable),
+            "label": ("point", np.array(branch.label, dtype=object))}
+    for i in observables:
+        for m in measures:
+            data[f"x{i}_{m}"] = ("point", np.array([observable(z, H, d, i, m)
+                                                    for z in branch.y0]))
+        for k in harmonics:
+            data[f"x{i}_h{k}"] = ("point", np.array([observable(z, H, d, i, "harmonic", k)
+                                                     for z in branch.y0]))
+    if estimate:
+        est = [evaluate(problem.system_at(float(mu)), z, jacobian=False, estimate=True).estimate
+               for mu, z in zip(branch.param, branch.y0, strict=True)]
+        data["estimate"] = ("point", np.array(est))
+    x0 = np.array([basis.evaluate(z, H, d, [0.0])[0] for z in branch.y0]).reshape(-1, d)
+    data["y0_state"] = (("point", "state"), x0)
+    return xr.Dataset(data, attrs={"param_name": branch.param_name, "H": H,
+                                   "period": problem.period, "end_reason": branch.end_reason})

@@ -1,0 +1,109 @@
+"""Stability of a harmonic-balance solution by Hill's method.
+
+A perturbation ``dx = e^{lambda tau} p(tau)`` of the periodic solution, ``p`` of the solution's
+period, satisfies ``p' + lambda p = A(tau) p`` (the field of the region the orbit is in; the
+moving switching phases add the saltation of a discontinuous field).  Balanced on the same H
+harmonics this is the eigenproblem of the harmonic-balance Jacobian ``J = dR/dz``::
+
+    J v = -lambda v.
+
+Its ``(2 H + 1) d`` eigenvalues approximate the d Floquet exponents, each repeated in the
+family ``lambda + i k w`` (``w = Omega / n``) with its eigenvector shifted by k harmonics.  The d
+exponents kept are those whose eigenvectors are the most *central* (Lanza et al.; Peletan et
+al., "A comparison of stability computational methods for periodic solution of nonlinear
+problems with application to rotordynamics", 2013): with ``P_k`` the complex harmonics of the
+eigenvector, the weight centre ``c = sum_k k |P_k|^2 / sum_k |P_k|^2`` is closest to 0.  Two
+members of one family (equal multipliers ``mu = exp(lambda T)`` within ``1e-7 (1 + |mu|)`` and
+exponents a nonzero multiple of ``i w`` apart, e.g. ``sigma +- i w / 2`` of a negative real
+multiplier) are one exponent: the second is skipped.
+
+The Hill monodromy is ``M = P0 diag(mu) P0^{-1}`` with ``P0`` the Floquet vectors ``p(0)`` of the
+kept exponents (real where ``mu`` is real): a real d x d matrix with the Hill multipliers as
+eigenvalues, comparable with the exact monodromy of shooting.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import basis
+
+
+@dataclass(frozen=True)
+class HillResult:
+    """exponents (d,) complex: the kept Floquet exponents (per unit tau); multipliers (d,):
+    ``exp(lambda T)`` sorted by decreasing modulus; monodromy (d, d): the Hill monodromy;
+    centre (d,): the weight centres of the kept eigenvectors; stable: all ``|mu| < 1``."""
+
+    exponents: np.ndarray
+    multipliers: np.ndarray
+    monodromy: np.ndarray
+    centre: np.ndarray
+    stable: bool
+
+
+def hill(jac: np.ndarray, H: int, d: int, w: float) -> HillResult:
+    """Hill's method on the harmonic-balance Jacobian ``jac`` (``dR/dz``) of ``H`` harmonics of
+    the base frequency ``w`` (module docstring).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geardyn.hb.basis import derivative
+    >>> A = np.array([[0.0, 1.0], [-1.0, -0.1]])     # x'' + 0.1 x' + x = 0, harmonics of w = 2
+    >>> J = 2.0 * derivative(3, 2) - np.kron(np.eye(7), A)
+    >>> r = hill(J, 3, 2, 2.0)
+    >>> bool(np.allclose(np.sort(r.exponents.real), -0.05))
+    True
+    """
+    nu, vec = np.linalg.eig(-np.asarray(jac, dtype=float))
+    N = vec.shape[0]
+    blocks = vec.reshape(2 * H + 1, d, N)
+    coeffs = np.empty((2 * H + 1, d, N), dtype=complex)
+    a, b = blocks[1::2], blocks[2::2]
+    coeffs[H] = blocks[0]
+    coeffs[H + 1:] = 0.5 * (a - 1j * b)
+    coeffs[:H] = (0.5 * (a + 1j * b))[::-1]
+    weight = np.sum(np.abs(coeffs) ** 2, axis=1)              # (2H+1, N)
+    k = np.arange(-H, H + 1)[:, None]
+    centre = np.sum(k * weight, axis=0) / np.maximum(np.sum(weight, axis=0), 1e-300)
+    T = 2.0 * math.pi / w
+    order = np.argsort(np.abs(centre), kind="stable")
+    mu_all = np.exp(nu * T)
+    kept: list[int] = []
+    for j in order:
+        if kept:
+            shift = (nu[j] - nu[kept]).imag / w
+            dup = ((np.abs(mu_all[j] - mu_all[kept]) <= 1e-7 * (1.0 + abs(mu_all[j])))
+                   & (np.abs(np.round(shift)) >= 1) & (np.abs(shift - np.round(shift)) <= 1e-6)
+                   & (np.abs((nu[j] - nu[kept]).real) <= 1e-9 * (1.0 + abs(nu[j]))))
+            if np.any(dup):
+                continue
+        kept.append(int(j))
+        if len(kept) == d:
+            break
+    lam = nu[kept]
+    mus = np.exp(lam * T)
+    p0 = blocks[0][:, kept] + blocks[1::2][:, :, kept].sum(axis=0)     # p(0) = a_0 + sum a_k
+    for c, mu in enumerate(mus):
+        if abs(mu.imag) <= 1e-12 * (1.0 + abs(mu)):
+            v = p0[:, c]
+            piv = v[np.argmax(np.abs(v))]
+            p0[:, c] = (v * np.conj(piv) / abs(piv)).real if piv != 0 else v.real
+            mus[c] = mu.real
+    try:
+        mono = (p0 @ np.diag(mus) @ np.linalg.inv(p0)).real
+    except np.linalg.LinAlgError:
+        mono = np.diag(mus.real)
+    srt = np.argsort(-np.abs(mus), kind="stable")
+    return HillResult(lam[srt], mus[srt], mono, centre[kept][srt],
+                      bool(np.all(np.abs(mus) < 1.0)))
+
+
+def coefficient_weights(z: np.ndarray, H: int, d: int) -> np.ndarray:
+    """``|X_k|`` per harmonic ``k = 0..H`` and state component, shape (H + 1, d)."""
+    X = basis.to_complex(z, H, d)
+    return np.abs(X[H:])

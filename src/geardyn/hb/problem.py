@@ -1,0 +1,169 @@
+"""The harmonic-balance residual as a continuation problem (``HBProblem``).
+
+The continuation algorithm (``geardyn.continuation.algorithm``) follows zeros of
+``G(y; mu) = y_end - y``.  Here ``y = z`` is the Fourier coefficient vector and
+``y_end = z - R(z; mu)``, so ``G = -R`` and the map Jacobian handed over is ``I - dR/dz``: the
+corrector's ``D G = -dR/dz`` is the exact harmonic-balance Jacobian.  Stability and the fold,
+flip and Neimark-Sacker tests use the Hill monodromy (``floquet_matrix``,
+``geardyn.hb.hill``), so the algorithm's events, options and ``Branch`` are those of shooting.
+
+Validity: with ``max_error`` set, a converged point (``max |R| <= 1e-6 (1 + max |z|)``) whose
+truncation estimate (``geardyn.hb.residual``) exceeds ``max_error (1 + max_theta |x|_inf)`` is
+refused (``ok = False`` with a message starting ``HB_INVALID``); the corrector fails there and
+the branch ends at its last valid point with that reason (``geardyn.hb.frc`` reports it).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import json
+import math
+
+import numpy as np
+
+from .. import _checks
+from ..continuation.problem import MapEvaluation, ModelParameterProblem
+from ..flow import require_pwl_model
+from . import basis
+from .hill import hill
+from .residual import evaluate
+from .solution import HBSolution, extrema, finish
+from .system import build_system, check_harmonics, require_no_resets
+
+#: the first word of the message of a point refused for its truncation estimate
+HB_INVALID = "HB_INVALID"
+
+
+def _omega_free(model) -> bool:
+    """Whether ``model``'s field harmonics and surfaces are the same at another Omega."""
+    other = model.replace(Omega=float(model.Omega) * 1.375 + 0.125)
+    a, b = model.description, other.description
+    return bool(a.harmonics.shape == b.harmonics.shape and np.array_equal(a.harmonics, b.harmonics)
+                and np.array_equal(a.normals, b.normals) and np.array_equal(a.offsets, b.offsets))
+
+
+class HBProblem(ModelParameterProblem):
+    """Harmonic-balance solutions of ``model`` with ``H`` harmonics of ``Omega / period`` in the
+    parameter ``param`` (module docstring).  ``max_error``: the validity tolerance (None: no
+    validity check)."""
+
+    boundaries = ()
+
+    def __init__(self, model, param: str, H: int, period: int = 1, *,
+                 max_error: float | None = None):
+        require_pwl_model(model)
+        require_no_resets(model)
+        if not isinstance(param, str):
+            raise TypeError(f"param must be the name of a parameter of {type(model).__name__} "
+                            f"(str), got {param!r}")
+        if param not in model.parameters:
+            raise ValueError(f"unknown parameter name {param!r}; the parameters of "
+                             f"{type(model).__name__} are {list(model.parameters)}")
+        self.model = model
+        self.param = param
+        self.H = check_harmonics(H)
+        self.period = _checks.as_count(period, "period", 1)
+        self.max_error = None if max_error is None else _checks.as_positive(max_error,
+                                                                             "max_error")
+        self.dim = basis.n_coefficients(self.H, model.dimension)
+        self._sys = (None, None)
+        base = build_system(model, self.H, self.period)  # validates H against the memory limit
+        self._omega_free = base if param == "Omega" and _omega_free(model) else None
+
+    def __repr__(self):
+        return (f"HBProblem({self.model!r}, param={self.param!r}, H={self.H}, "
+                f"period={self.period})")
+
+    def system_at(self, mu: float):
+        """The ``HBSystem`` at ``param = mu``.  For ``param = "Omega"`` on a model whose
+        fields and surfaces do not depend on Omega (checked once, at construction) only
+        ``w = Omega / n`` changes and the model is not rebuilt (its ``model`` is then the
+        constructed one: use :meth:`orbit` for a solution)."""
+        if self._sys[0] != mu:
+            if self._omega_free is not None:
+                sys_mu = dataclasses.replace(self._omega_free, w=float(mu) / self.period)
+            else:
+                sys_mu = build_system(self.model_at(mu), self.H, self.period)
+            self._sys = (mu, sys_mu)
+        return self._sys[1]
+
+    def evaluate(self, y, mu, *, jacobian=True, details=True) -> MapEvaluation:
+        y = np.asarray(y, dtype=float)
+        if y.shape != (self.dim,):
+            return MapEvaluation(y, None, False, f"not a {self.dim}-coefficient vector")
+        system = self.system_at(mu)
+        ev = evaluate(system, y, jacobian=jacobian)
+        if not ev.ok:
+            return MapEvaluation(y.copy(), None, False, ev.message)
+        jac = np.eye(self.dim) - ev.jac if jacobian else None
+        out = MapEvaluation(y - ev.residual, jac)
+        out.hb = (system.w, ev.crossings)
+        if not details:
+            return out
+        d, H = system.d, self.H
+        desc = system.model.description
+        cr = ev.crossings
+        counts = tuple(int(np.sum((cr[:, 1] == i) & (cr[:, 2] == s)))
+                       for i, s in desc.label_events) or (0,)
+        Z = y.reshape(2 * H + 1, d)
+        obs = Z @ desc.normals[0] if desc.n_surfaces else Z[:, 0]
+        lo, hi = extrema(obs, H)
+        th = 2.0 * math.pi * np.arange(self.period) / self.period
+        out.poincare = basis.evaluate(y, H, d, th)
+        out.counts, out.p, out.q = counts, counts[0], counts[1] if len(counts) > 1 else 0
+        out.y1_min, out.y1_max = lo, hi
+        scale = 1.0 + float(np.max(np.abs(y)))
+        if self.max_error is not None and np.max(np.abs(ev.residual)) <= 1e-6 * scale:
+            est = evaluate(system, y, jacobian=False, estimate=True).estimate
+            grid = np.linspace(0.0, 2.0 * np.pi, 4 * H + 4, endpoint=False)
+            size = 1.0 + float(np.max(np.abs(basis.evaluate(y, H, d, grid))))
+            if est > self.max_error * size:
+                out.ok = False
+                out.message = (f"{HB_INVALID}: truncation estimate {est:.3g} above max_error "
+                               f"{self.max_error:g} x (1 + max |x|) = {self.max_error * size:.3g}"
+                               f" at {self.param} = {mu:.10g}")
+        return out
+
+    def floquet_matrix(self, ev: MapEvaluation) -> np.ndarray:
+        """The Hill monodromy of the point (``geardyn.hb.hill``), cached on the evaluation."""
+        cached = getattr(ev, "hill", None)
+        if cached is None:
+            w = ev.hb[0]
+            cached = hill(np.eye(self.dim) - ev.jac, self.H, self.model.dimension, w)
+            ev.hill = cached
+        return cached.monodromy
+
+    def label(self, ev: MapEvaluation, stable: bool) -> str:
+        return ("" if stable else "U") + "-".join(str(c) for c in (self.period, *ev.counts))
+
+    def with_period(self, period: int) -> HBProblem:
+        return HBProblem(self.model, self.param, self.H, period, max_error=self.max_error)
+
+    def at(self, mu: float) -> HBProblem:
+        return HBProblem(self.model_at(mu), self.param, self.H, self.period,
+                         max_error=self.max_error)
+
+    def orbit(self, y, mu) -> HBSolution:
+        system = build_system(self.model_at(mu), self.H, self.period)
+        ev = evaluate(system, np.asarray(y, dtype=float))
+        res = float(np.max(np.abs(ev.residual))) if ev.ok else math.inf
+        return finish(system, y, ev, 0, ev.ok and res <= 1e-8 * (1 + np.max(np.abs(y))),
+                      "continuation point")
+
+    def attrs(self) -> dict:
+        cls = type(self.model)
+        fields = {f.name: getattr(self.model, f.name) for f in dataclasses.fields(self.model)}
+        return {"problem": "HBProblem", "param": self.param, "period": self.period,
+                "H": self.H, "max_error": math.nan if self.max_error is None else self.max_error,
+                "model_class": f"{cls.__module__}:{cls.__qualname__}",
+                "model_fields": json.dumps(fields)}
+
+    @classmethod
+    def from_attrs(cls, attrs: dict) -> HBProblem:
+        module, _, name = str(attrs["model_class"]).partition(":")
+        model_cls = getattr(importlib.import_module(module), name)
+        model = model_cls(**json.loads(str(attrs["model_fields"])))
+        err = float(attrs.get("max_error", math.nan))
+        return cls(model, str(attrs["param"]), int(attrs["H"]), int(attrs["period"]),
+                   max_error=None if math.isnan(err) else err)
