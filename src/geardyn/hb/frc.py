@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..continuation.algorithm import continue_problem
+from ..continuation.options import ContinuationOptions
 from . import basis
 from .problem import HB_INVALID, HBProblem
 from .residual import evaluate
@@ -17,6 +18,9 @@ from .solution import HBSolution, observable, solve
 
 #: the default validity tolerance of ``frc`` (relative truncation estimate)
 DEFAULT_MAX_ERROR = 0.05
+#: ``frc``'s continuation options where none are given: Newton on the coefficients converges
+#: in about 4 steps from the tangent predictor, so a step counts as easy up to 4 of them
+DEFAULT_OPTIONS = {"easy_iterations": 4, "max_step": 0.2}
 
 
 def frc(model, stop: float, *, param: str = "Omega", H: int = 20, start=None, period: int = 1,
@@ -34,7 +38,8 @@ def frc(model, stop: float, *, param: str = "Omega", H: int = 20, start=None, pe
     max_error : the validity tolerance: a point whose truncation estimate exceeds
         ``max_error (1 + max |x|)`` ends the branch (``end_reason`` starts with
         ``"left harmonic-balance validity"``); None: no check.
-    options, overrides : ``ContinuationOptions`` (e.g. ``max_step``, ``detect``).
+    options, overrides : ``ContinuationOptions`` (e.g. ``max_step``, ``detect``); default
+        ``DEFAULT_OPTIONS`` (``easy_iterations = 4``, ``max_step = 0.2``).
 
     Returns
     -------
@@ -64,6 +69,8 @@ def frc(model, stop: float, *, param: str = "Omega", H: int = 20, start=None, pe
         z0 = sol.z
     else:
         z0 = np.asarray(start, dtype=float)
+    if options is None:
+        options = ContinuationOptions(**DEFAULT_OPTIONS)
     br = continue_problem(problem, z0, stop, options=options, **overrides)
     if HB_INVALID in br.end_reason:
         br.end_reason = ("left harmonic-balance validity: "

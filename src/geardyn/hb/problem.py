@@ -88,6 +88,14 @@ class HBProblem(ModelParameterProblem):
             self._sys = (mu, sys_mu)
         return self._sys[1]
 
+    def check_value(self, mu: float) -> str | None:
+        if self._omega_free is not None and "Omega" not in self.model.rules:
+            # the model is not rebuilt for Omega (system_at): its one rule on Omega is Omega > 0
+            if math.isfinite(mu) and mu > 0.0:
+                return None
+            return (f"{type(self.model).__name__}.Omega = {mu!r} violates the rule Omega > 0")
+        return super().check_value(mu)
+
     def evaluate(self, y, mu, *, jacobian=True, details=True) -> MapEvaluation:
         y = np.asarray(y, dtype=float)
         if y.shape != (self.dim,):
