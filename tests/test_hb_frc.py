@@ -157,8 +157,10 @@ def test_seed_interval_a_branch_matches_exact_branch():
 
 @pytest.mark.slow
 def test_frc_error_falls_with_H_against_the_exact_frc():
-    """The distance of every HB point (Omega, max x) to the exact FRC of geardyn.continuation,
-    for H = 3, 5, 10, 20, 40: it falls with H and is below 1e-3 of the peak at H = 20."""
+    """H = 3, 5, 10, 20, 40: the error of max x against exact shooting from the HB state (every
+    5th point, away from the folds by 5e-3) falls with H; at H = 20 it is below 1e-3 of the
+    peak, and so is the distance of every HB point (Omega, max x) to the exact FRC of
+    geardyn.continuation (a polyline of its points)."""
     m = nlvib(0.8)
     ex = geardyn.continuation(m, "Omega", [0.0, 0.0], 1.6, max_step=0.01)
     P = np.column_stack((ex.param, ex.y1_max))
@@ -166,8 +168,19 @@ def test_frc_error_falls_with_H_against_the_exact_frc():
     errs = []
     for H in (3, 5, 10, 20, 40):
         br = frc(m, 1.6, H=H, max_error=None)
-        Q = np.column_stack((br.param, [hb.observable(z, H, 2, 0, "max") for z in br.y0]))
-        errs.append(max(_polyline_distance(q, P) for q in Q) / peak)
+        amp = np.array([hb.observable(z, H, 2, 0, "max") for z in br.y0])
+        folds = [sp.value for sp in br.special_points]
+        worst = 0.0
+        for i in range(0, len(br), 5):
+            if min(abs(br.param[i] - f) for f in folds) < 5e-3:
+                continue
+            c = check(br.orbit(i))
+            assert c.converged
+            worst = max(worst, abs(amp[i] - float(c.orbit.s_max[0] + 1.0)))
+        errs.append(worst / peak)
+        if H == 20:
+            dist = max(_polyline_distance(q, P) for q in np.column_stack((br.param, amp)))
+            assert dist <= 1e-3 * peak
     assert all(a > b for a, b in zip(errs, errs[1:], strict=False)), errs
     assert errs[3] <= 1e-3, errs
 

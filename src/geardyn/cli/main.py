@@ -32,6 +32,7 @@ COMMANDS = {
     "reproduce": ("geardyn.cli.reproduce", "reproduce"),
     "report": ("geardyn.cli.report", "report"),
     "design": ("geardyn.cli.design", "design"),
+    "frf": ("geardyn.cli.frf", "frf"),
 }
 
 #: click >= 8.2 raises this for a group called without a command (older versions print help)

@@ -108,3 +108,43 @@ def frc_dataset(branch, observables=(0,), measures=("max", "min", "rms"), harmon
     data["y0_state"] = (("point", "state"), x0)
     return xr.Dataset(data, attrs={"param_name": branch.param_name, "H": H,
                                    "period": problem.period, "end_reason": branch.end_reason})
+
+
+def sweep(model, values, *, param: str = "Omega", index: int = 0, transient: int = 200,
+          samples: int = 256, start=None):
+    """Brute-force up and down sweeps: at each value of ``param`` (ascending for the up sweep,
+    descending for the down sweep, each starting from the previous value's end state) the exact
+    flow runs ``transient`` periods and one more sampled period (``geardyn.simulate``); the
+    maximum and minimum of state ``index`` over that period are recorded.
+
+    Returns
+    -------
+    xarray.Dataset with ``up_max``, ``up_min``, ``down_max``, ``down_min`` over ``param``
+    (NaN where a run diverged).
+    """
+    import xarray as xr
+
+    from .. import _checks
+    from ..trajectory import simulate
+
+    vals = np.sort(_checks.as_float_array(values, "values"))
+    if vals.ndim != 1 or vals.size < 1:
+        raise ValueError("values must be a non-empty 1-d array of parameter values")
+    x0 = np.asarray(start if start is not None else
+                    getattr(model, "static_equilibrium", np.zeros(model.dimension)), float)
+    out = {}
+    for name, order in (("up", vals), ("down", vals[::-1])):
+        x = x0.copy()
+        hi, lo = np.full(vals.size, np.nan), np.full(vals.size, np.nan)
+        for v in order:
+            traj = simulate(model.replace(**{param: float(v)}), x, periods=1,
+                            samples_per_period=samples, transient=transient)
+            j = int(np.searchsorted(vals, v))
+            if traj.status == 0:
+                hi[j], lo[j] = traj.y[:, index].max(), traj.y[:, index].min()
+                x = traj.y[-1]
+            else:
+                x = x0.copy()
+        out[f"{name}_max"], out[f"{name}_min"] = (param, hi), (param, lo)
+    return xr.Dataset(out, coords={param: vals}, attrs={"index": index,
+                                                        "transient": transient})
