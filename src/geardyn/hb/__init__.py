@@ -7,9 +7,12 @@ with the continuation machinery of ``geardyn.continuation``; ``check`` compares 
 the exact periodic orbit from shooting.  See docs/harmonic-balance.md.
 """
 
+from .check import HBCheck, check
+from .frc import frc, frc_dataset, sweep
 from .hill import HillResult, hill
+from .problem import HBProblem
 from .solution import HBSolution, observable, solve
 from .system import HBSystem, build_system
 
-__all__ = ["HBSolution", "HBSystem", "HillResult", "build_system", "hill", "observable",
-           "solve"]
+__all__ = ["HBCheck", "HBProblem", "HBSolution", "HBSystem", "HillResult", "build_system",
+           "check", "frc", "frc_dataset", "hill", "observable", "solve", "sweep"]
