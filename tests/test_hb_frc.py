@@ -191,3 +191,20 @@ def _polyline_distance(q, P):
     t = np.clip(np.einsum("ij,ij->i", q - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab),
                                                               1e-300), 0.0, 1.0)
     return float(np.min(np.linalg.norm(a + t[:, None] * ab - q, axis=1)))
+
+
+def test_seed_period_doubling_and_real_multipliers_match_exact():
+    """The seed's period doubling near Omega = 1.12 (b = 0.6, phi = pi): past the collision of
+    the complex pair on the negative axis Hill keeps one exponent of each conjugate pair
+    sigma +- i w / 2 (the truncation moves them off w / 2 by about 1e-7), so the two distinct
+    real multipliers and the PD point agree with exact continuation."""
+    g = geardyn.GearModel.seed_study(Omega=1.0)
+    br = frc(g, 1.3, H=20)
+    pd = [sp for sp in br.special_points if sp.kind == "PD"]
+    assert len(pd) == 1
+    ex = geardyn.continuation(g, "Omega", list(br.orbit(0).y0), 1.3)
+    epd = [sp.value for sp in ex.special_points if sp.kind == "PD"]
+    assert len(epd) == 1 and abs(pd[0].value - epd[0]) < 1e-3, (pd[0].value, epd)
+    c = check(br.orbit(len(br) - 1))
+    assert np.all(np.abs(c.orbit.multipliers.imag) < 1e-9)          # two real multipliers
+    assert c.multiplier_error < 1e-4 and c.stable_agrees

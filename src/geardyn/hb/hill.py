@@ -13,9 +13,12 @@ exponents kept are those whose eigenvectors are the most *central* (Lanza et al.
 al., "A comparison of stability computational methods for periodic solution of nonlinear
 problems with application to rotordynamics", 2013): with ``P_k`` the complex harmonics of the
 eigenvector, the weight centre ``c = sum_k k |P_k|^2 / sum_k |P_k|^2`` is closest to 0.  Two
-members of one family (equal multipliers ``mu = exp(lambda T)`` within ``1e-7 (1 + |mu|)`` and
-exponents a nonzero multiple of ``i w`` apart, e.g. ``sigma +- i w / 2`` of a negative real
-multiplier) are one exponent: the second is skipped.
+members of one family (exponents a nonzero multiple of ``i w`` apart within
+``FAMILY_TOL w`` in real and imaginary part, the truncation moving them slightly) are one
+exponent: the second is skipped.  Where it is the conjugate of the first (``sigma +- i w / 2``,
+a negative real multiplier) the multiplier is real.  Two distinct modes whose exponents differ
+by ``i k w`` within that tolerance (equal multipliers to about ``2 pi FAMILY_TOL``) would be
+taken for one.
 
 The Hill monodromy is ``M = P0 diag(mu) P0^{-1}`` with ``P0`` the Floquet vectors ``p(0)`` of the
 kept exponents (real where ``mu`` is real): a real d x d matrix with the Hill multipliers as
@@ -30,6 +33,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import basis
+
+#: the tolerance (times w) of "a nonzero multiple of i w apart" in the family test
+FAMILY_TOL = 1e-3
 
 
 @dataclass(frozen=True)
@@ -72,24 +78,31 @@ def hill(jac: np.ndarray, H: int, d: int, w: float) -> HillResult:
     centre = np.sum(k * weight, axis=0) / np.maximum(np.sum(weight, axis=0), 1e-300)
     T = 2.0 * math.pi / w
     order = np.argsort(np.abs(centre), kind="stable")
-    mu_all = np.exp(nu * T)
+    tol = FAMILY_TOL * w
     kept: list[int] = []
+    real_mode: list[bool] = []
     for j in order:
-        if kept:
-            shift = (nu[j] - nu[kept]).imag / w
-            dup = ((np.abs(mu_all[j] - mu_all[kept]) <= 1e-7 * (1.0 + abs(mu_all[j])))
-                   & (np.abs(np.round(shift)) >= 1) & (np.abs(shift - np.round(shift)) <= 1e-6)
-                   & (np.abs((nu[j] - nu[kept]).real) <= 1e-9 * (1.0 + abs(nu[j]))))
-            if np.any(dup):
-                continue
+        dup = False
+        for c, i in enumerate(kept):
+            diff = nu[j] - nu[i]
+            k = round(diff.imag / w)
+            if k != 0 and abs(diff.imag - k * w) <= tol and abs(diff.real) <= tol:
+                dup = True
+                # the conjugate of a kept exponent in its own family: a real multiplier
+                if abs(nu[j] - np.conj(nu[i])) <= 2 * tol:
+                    real_mode[c] = True
+                break
+        if dup:
+            continue
         kept.append(int(j))
+        real_mode.append(False)
         if len(kept) == d:
             break
     lam = nu[kept]
     mus = np.exp(lam * T)
     p0 = blocks[0][:, kept] + blocks[1::2][:, :, kept].sum(axis=0)     # p(0) = a_0 + sum a_k
     for c, mu in enumerate(mus):
-        if abs(mu.imag) <= 1e-12 * (1.0 + abs(mu)):
+        if real_mode[c] or abs(mu.imag) <= 1e-12 * (1.0 + abs(mu)):
             v = p0[:, c]
             piv = v[np.argmax(np.abs(v))]
             p0[:, c] = (v * np.conj(piv) / abs(piv)).real if piv != 0 else v.real

@@ -7,10 +7,11 @@ corrector's ``D G = -dR/dz`` is the exact harmonic-balance Jacobian.  Stability 
 flip and Neimark-Sacker tests use the Hill monodromy (``floquet_matrix``,
 ``geardyn.hb.hill``), so the algorithm's events, options and ``Branch`` are those of shooting.
 
-Validity: with ``max_error`` set, a converged point (``max |R| <= 1e-6 (1 + max |z|)``) whose
-truncation estimate (``geardyn.hb.residual``) exceeds ``max_error (1 + max_theta |x|_inf)`` is
-refused (``ok = False`` with a message starting ``HB_INVALID``); the corrector fails there and
-the branch ends at its last valid point with that reason (``geardyn.hb.frc`` reports it).
+Validity: with ``max_error`` set, a converged point (``max |R| <= DETAILS_RESIDUAL
+(1 + max |z|)``) whose truncation estimate (``geardyn.hb.residual``) exceeds
+``max_error (1 + max_theta |x|_inf)`` is refused (``ok = False`` with a message starting
+``HB_INVALID``); the corrector fails there and the branch ends at its last valid point with that
+reason (``geardyn.hb.frc`` reports it).
 """
 
 from __future__ import annotations
@@ -29,10 +30,14 @@ from . import basis
 from .hill import hill
 from .residual import evaluate
 from .solution import HBSolution, extrema, finish
-from .system import build_system, check_harmonics, require_no_resets
+from .system import build_system, check_harmonics, operators, require_no_resets
 
 #: the first word of the message of a point refused for its truncation estimate
 HB_INVALID = "HB_INVALID"
+#: the orbit details (label counts, extrema, section states, validity) are computed only for
+#: an iterate with ``max |R| <= DETAILS_RESIDUAL (1 + max |z|)``: the corrector keeps only the
+#: evaluation at convergence (its ``tol`` must be below this)
+DETAILS_RESIDUAL = 1e-6
 
 
 def _omega_free(model) -> bool:
@@ -107,7 +112,8 @@ class HBProblem(ModelParameterProblem):
         jac = np.eye(self.dim) - ev.jac if jacobian else None
         out = MapEvaluation(y - ev.residual, jac)
         out.hb = (system.w, ev.crossings)
-        if not details:
+        scale = 1.0 + float(np.max(np.abs(y)))
+        if not details or np.max(np.abs(ev.residual)) > DETAILS_RESIDUAL * scale:
             return out
         d, H = system.d, self.H
         desc = system.model.description
@@ -117,12 +123,14 @@ class HBProblem(ModelParameterProblem):
         Z = y.reshape(2 * H + 1, d)
         obs = Z @ desc.normals[0] if desc.n_surfaces else Z[:, 0]
         lo, hi = extrema(obs, H)
-        th = 2.0 * math.pi * np.arange(self.period) / self.period
-        out.poincare = basis.evaluate(y, H, d, th)
+        if self.period == 1:
+            out.poincare = (Z[0] + Z[1::2].sum(axis=0))[None, :]
+        else:
+            out.poincare = basis.evaluate(y, H, d, 2.0 * math.pi * np.arange(self.period)
+                                          / self.period)
         out.counts, out.p, out.q = counts, counts[0], counts[1] if len(counts) > 1 else 0
         out.y1_min, out.y1_max = lo, hi
-        scale = 1.0 + float(np.max(np.abs(y)))
-        if self.max_error is not None and np.max(np.abs(ev.residual)) <= 1e-6 * scale:
+        if self.max_error is not None:
             est = evaluate(system, y, jacobian=False, estimate=True).estimate
             grid = np.linspace(0.0, 2.0 * np.pi, 4 * H + 4, endpoint=False)
             size = 1.0 + float(np.max(np.abs(basis.evaluate(y, H, d, grid))))
@@ -132,6 +140,14 @@ class HBProblem(ModelParameterProblem):
                                f"{self.max_error:g} x (1 + max |x|) = {self.max_error * size:.3g}"
                                f" at {self.param} = {mu:.10g}")
         return out
+
+    def dG_dmu(self, y: np.ndarray, mu: float, rel: float = 1e-6) -> np.ndarray:
+        """``dG/dmu = -dR/dmu``: for Omega on a model whose fields do not depend on it only
+        ``w = Omega / n`` moves, ``dR/dOmega = D z / n`` exactly; else central differences."""
+        if self._omega_free is not None:
+            return -(operators(self.H, self.model.dimension)[1] @ np.asarray(y, float)) \
+                / self.period
+        return super().dG_dmu(y, mu, rel)
 
     def floquet_matrix(self, ev: MapEvaluation) -> np.ndarray:
         """The Hill monodromy of the point (``geardyn.hb.hill``), cached on the evaluation."""
