@@ -227,3 +227,16 @@ def test_bad_input_is_refused_with_the_rule():
 def test_newton_failure_is_a_status_not_an_exception():
     sol = hb.solve(nlvib(1.0), H=10, max_iter=1)
     assert not sol.converged and "no convergence" in sol.message
+
+
+def test_period_two_series_of_a_period_one_orbit():
+    """Harmonics of Omega / 2: the period-1 orbit embedded is a period-2 solution (Newton
+    accepts it at once), its Hill multipliers are the squares of the period-1 ones (to the
+    Hill truncation error of 10 harmonics of Omega, about 2e-3 here), and shooting with
+    period = 2 agrees."""
+    one = hb.solve(nlvib(1.0), H=10)
+    two = hb.solve(nlvib(1.0), H=20, period=2, guess=one)
+    assert two.converged and two.iterations == 0 and two.period == 2
+    assert match_multipliers(two.multipliers, one.multipliers ** 2) < 5e-3
+    c = check(two)
+    assert c.converged and c.multiplier_error < 5e-3 and c.state_error < 1e-2
