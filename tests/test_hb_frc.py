@@ -97,8 +97,10 @@ def test_leaving_validity_ends_the_branch_with_a_status():
     assert br.end_reason.startswith("left harmonic-balance validity"), br.end_reason
     assert "truncation estimate" in br.end_reason
     assert 0.9 < br.param.max() < 1.0     # at the first contact (0.950871)
-    ds = frc_dataset(br)
-    assert float(ds.estimate.max()) <= 2e-3 * (1 + float(np.abs(ds.y0_state).max()) + 1.0)
+    ds = frc_dataset(br, observables=(0, 1), measures=("max", "min"))
+    size = 1.0 + np.max([np.abs(ds[f"x{i}_{m}"]) for i in (0, 1) for m in ("max", "min")],
+                        axis=0)
+    assert np.all(ds.estimate.values <= 2e-3 * size)     # every accepted point is valid
 
 
 def test_bad_continuation_input():

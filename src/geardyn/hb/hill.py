@@ -32,8 +32,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import basis
-
 #: the tolerance (times w) of "a nonzero multiple of i w apart" in the family test
 FAMILY_TOL = 1e-3
 
@@ -115,8 +113,3 @@ def hill(jac: np.ndarray, H: int, d: int, w: float) -> HillResult:
     return HillResult(lam[srt], mus[srt], mono, centre[kept][srt],
                       bool(np.all(np.abs(mus) < 1.0)))
 
-
-def coefficient_weights(z: np.ndarray, H: int, d: int) -> np.ndarray:
-    """``|X_k|`` per harmonic ``k = 0..H`` and state component, shape (H + 1, d)."""
-    X = basis.to_complex(z, H, d)
-    return np.abs(X[H:])

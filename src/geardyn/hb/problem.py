@@ -24,8 +24,7 @@ import math
 import numpy as np
 
 from .. import _checks
-from ..continuation.problem import MapEvaluation, ModelParameterProblem
-from ..flow import require_pwl_model
+from ..continuation.problem import MapEvaluation, ModelProblem
 from . import basis
 from .hill import hill
 from .residual import evaluate
@@ -48,27 +47,24 @@ def _omega_free(model) -> bool:
                 and np.array_equal(a.normals, b.normals) and np.array_equal(a.offsets, b.offsets))
 
 
-class HBProblem(ModelParameterProblem):
+class HBProblem(ModelProblem):
     """Harmonic-balance solutions of ``model`` with ``H`` harmonics of ``Omega / period`` in the
     parameter ``param`` (module docstring).  ``max_error``: the validity tolerance (None: no
-    validity check)."""
+    validity check).  Labels are ``ModelProblem``'s (the model's label counts, here from the
+    switching phases); no grazing is detected (``boundaries`` is empty)."""
 
-    boundaries = ()
+    @property
+    def boundaries(self) -> tuple:  # type: ignore[override]
+        return ()
+
+    def boundaries_at(self, mu: float) -> tuple:
+        return ()
 
     def __init__(self, model, param: str, H: int, period: int = 1, *,
                  max_error: float | None = None):
-        require_pwl_model(model)
+        super().__init__(model, param, period)   # the model and parameter checks of shooting
         require_no_resets(model)
-        if not isinstance(param, str):
-            raise TypeError(f"param must be the name of a parameter of {type(model).__name__} "
-                            f"(str), got {param!r}")
-        if param not in model.parameters:
-            raise ValueError(f"unknown parameter name {param!r}; the parameters of "
-                             f"{type(model).__name__} are {list(model.parameters)}")
-        self.model = model
-        self.param = param
         self.H = check_harmonics(H)
-        self.period = _checks.as_count(period, "period", 1)
         self.max_error = None if max_error is None else _checks.as_positive(max_error,
                                                                              "max_error")
         self.dim = basis.n_coefficients(self.H, model.dimension)
@@ -157,9 +153,6 @@ class HBProblem(ModelParameterProblem):
             cached = hill(np.eye(self.dim) - ev.jac, self.H, self.model.dimension, w)
             ev.hill = cached
         return cached.monodromy
-
-    def label(self, ev: MapEvaluation, stable: bool) -> str:
-        return ("" if stable else "U") + "-".join(str(c) for c in (self.period, *ev.counts))
 
     def with_period(self, period: int) -> HBProblem:
         return HBProblem(self.model, self.param, self.H, period, max_error=self.max_error)
