@@ -71,6 +71,9 @@ def frc(model, stop: float, *, param: str = "Omega", H: int = 20, start=None, pe
         z0 = np.asarray(start, dtype=float)
     if options is None:
         options = ContinuationOptions(**DEFAULT_OPTIONS)
+    fields = {k: v for k, v in overrides.items() if k not in ("direction", "bounds", "parent")}
+    opts = options.replace(**fields) if fields else options
+    problem.details_tol = max(10.0 * opts.tol, 1e-12)
     br = continue_problem(problem, z0, stop, options=options, **overrides)
     if HB_INVALID in br.end_reason:
         br.end_reason = ("left harmonic-balance validity: "

@@ -7,7 +7,7 @@ corrector's ``D G = -dR/dz`` is the exact harmonic-balance Jacobian.  Stability 
 flip and Neimark-Sacker tests use the Hill monodromy (``floquet_matrix``,
 ``geardyn.hb.hill``), so the algorithm's events, options and ``Branch`` are those of shooting.
 
-Validity: with ``max_error`` set, a converged point (``max |R| <= DETAILS_RESIDUAL
+Validity: with ``max_error`` set, a converged point (``max |R| <= details_tol
 (1 + max |z|)``) whose truncation estimate (``geardyn.hb.residual``) exceeds
 ``max_error (1 + max_theta |x|_inf)`` is refused (``ok = False`` with a message starting
 ``HB_INVALID``); the corrector fails there and the branch ends at its last valid point with that
@@ -34,9 +34,10 @@ from .system import build_system, check_harmonics, operators, require_no_resets
 #: the first word of the message of a point refused for its truncation estimate
 HB_INVALID = "HB_INVALID"
 #: the orbit details (label counts, extrema, section states, validity) are computed only for
-#: an iterate with ``max |R| <= DETAILS_RESIDUAL (1 + max |z|)``: the corrector keeps only the
-#: evaluation at convergence (its ``tol`` must be below this)
-DETAILS_RESIDUAL = 1e-6
+#: an iterate with ``max |R| <= details_tol (1 + max |z|)`` (default ``DETAILS_RESIDUAL``, and
+#: ``frc`` sets 10 x the corrector's ``tol``): the corrector keeps only the evaluation at
+#: convergence, so the earlier Newton iterates need none
+DETAILS_RESIDUAL = 1e-9
 
 
 def _omega_free(model) -> bool:
@@ -68,6 +69,7 @@ class HBProblem(ModelProblem):
         self.max_error = None if max_error is None else _checks.as_positive(max_error,
                                                                              "max_error")
         self.dim = basis.n_coefficients(self.H, model.dimension)
+        self.details_tol = DETAILS_RESIDUAL
         self._sys = (None, None)
         base = build_system(model, self.H, self.period)  # validates H against the memory limit
         self._omega_free = base if param == "Omega" and _omega_free(model) else None
@@ -109,7 +111,7 @@ class HBProblem(ModelProblem):
         out = MapEvaluation(y - ev.residual, jac)
         out.hb = (system.w, ev.crossings)
         scale = 1.0 + float(np.max(np.abs(y)))
-        if not details or np.max(np.abs(ev.residual)) > DETAILS_RESIDUAL * scale:
+        if not details or np.max(np.abs(ev.residual)) > self.details_tol * scale:
             return out
         d, H = system.d, self.H
         desc = system.model.description
