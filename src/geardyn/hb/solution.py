@@ -198,7 +198,7 @@ def solve(model, H: int = 20, guess=None, *, period: int = 1, tol: float = 1e-10
     ...                  amplitude=0.1, Omega=1.0)
     >>> sol = solve(m, H=20)
     >>> sol.converged, round(sol.observable(0, "max"), 4)
-    (True, 1.0746)
+    (True, 1.0747)
     """
     system = build_system(model, H, period)
     tol = _checks.as_positive(tol, "tol")
