@@ -152,6 +152,12 @@ def test_design(capsys, tmp_path):
     assert d["files"] and all(isinstance(p, str) for p in d["files"])
 
 
+def test_frf_harmonic_balance(capsys):
+    d = _json(capsys, ["frf", "--from", "1.0", "--to", "1.05", "--harmonics", "3", "--check",
+                       "1", "--json"])
+    assert d["points"] >= 2 and len(d["checks"]) == 1 and _is_number(d["checks"][0]["mu_error"])
+
+
 def test_every_command_is_covered():
     tested = {name.split("_")[1] for name in globals() if name.startswith("test_")}
     tested |= {"report"}  # with study

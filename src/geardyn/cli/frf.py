@@ -66,7 +66,7 @@ def frf(model, start, stop, H, period, max_error, n_check, exact, n_sweep, max_s
             c = check(br.orbit(int(i)))
             checks.append({"index": int(i), "Omega": float(br.param[i]),
                            "converged": c.converged, "state_error": c.state_error,
-                           "multiplier_error": c.multiplier_error,
+                           "mu_error": c.multiplier_error,
                            "stable_agrees": c.stable_agrees})
     data = {"model": model_dict(m), "harmonics": H, "period": period, "points": len(br),
             "range": [float(br.param.min()), float(br.param.max())],
@@ -80,7 +80,7 @@ def frf(model, start, stop, H, period, max_error, n_check, exact, n_sweep, max_s
              format_table(rows, "text") if rows else "  no special points"]
     for c in checks:
         lines.append(f"  shooting check at Omega = {c['Omega']:.6f}: state error "
-                     f"{c['state_error']:.3g}, multiplier error {c['multiplier_error']:.3g}, "
+                     f"{c['state_error']:.3g}, multiplier error {c['mu_error']:.3g}, "
                      f"stability {'agrees' if c['stable_agrees'] else 'differs'}")
     if out is not None:
         ex = sw = None
