@@ -33,6 +33,7 @@ COMMANDS = {
     "report": ("geardyn.cli.report", "report"),
     "design": ("geardyn.cli.design", "design"),
     "nvh": ("geardyn.cli.nvh", "nvh"),
+    "frf": ("geardyn.cli.frf", "frf"),
 }
 
 #: click >= 8.2 raises this for a group called without a command (older versions print help)
