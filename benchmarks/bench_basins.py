@@ -1,12 +1,14 @@
 """Benchmark: 1000 x 1000 basins by simple cell mapping and by recurrence (printed only).
 
-The whole default call is timed (cells, attractors, sample check, saddles, manifolds, boundary
-check), best of ``repeat`` calls, after a warm-up call of the whole default pipeline on a small
-grid (so that every kernel is compiled or loaded from the cache before timing).  Targets
-(issue 11): SCM <= 2 s and recurrence <= 6 s wall on the 2-core machine.  The machine's load
-average is printed with the figures (the machine is shared; wall times scale with the load),
-and so is the process CPU time of the call, which the load barely changes (CPU / threads is
-about the wall time on idle cores).
+Two cases (the seed at Omega 0.61, the period-4 regime at Omega 1.22).  The whole default call
+is timed (cells, attractors, certification, saddles, manifolds, boundary check), best of
+``repeat`` calls, after a warm-up call of the whole default pipeline on a small grid (so that
+every kernel is compiled or loaded from the cache before timing), and so are the raw cell graph
+(``certify=False``, the baseline of the certified default's cost ratio) and the recurrence
+method.  Targets (issue 11 / 19): SCM <= 2 s and recurrence <= 6 s wall on the 2-core machine.
+The machine's load average is printed with the figures (the machine is shared; wall times
+scale with the load), and so is the process CPU time of the call, which the load barely changes
+(CPU / threads is about the wall time on idle cores).
 The share of time in the map kernel is measured two ways: the wall time of the compiled
 mapping calls themselves, and (number of one-period maps) x (calibrated cost of one
 ``advance_period`` per core) / (cores x wall).
@@ -43,40 +45,66 @@ def _load() -> str:
         return "load average unknown"
 
 
-def main(resolution=(1000, 1000), omega=0.61, repeat=3):
-    model = geardyn.GearModel.seed_study(b=0.6, Omega=omega)
+#: the benchmark's cases: (name, model, window)
+CASES = (
+    ("Omega 0.61", geardyn.GearModel.seed_study(b=0.6, Omega=0.61), gb.DEFAULT_WINDOW),
+    ("period 4 (Omega 1.22)", geardyn.GearModel(b=0.6, Omega=1.22, phi=np.pi),
+     ((-2.0, 3.0), (-3.0, 3.0))),
+)
+#: the calls timed per case: (name, method, mapper options)
+CALLS = (("scm", "scm", {}), ("scm raw", "scm", {"certify": False}),
+         ("recurrence", "recurrence", {}))
+
+
+def _time(model, window, resolution, method, options, repeat):
+    wall, cpu, r = np.inf, np.inf, None
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = gb.basins(model, window, resolution, method, mapper_options=options)
+        w, c = time.perf_counter() - t0, time.process_time() - c0
+        cpu = min(cpu, c)
+        if w < wall:
+            wall, r = w, res
+    return wall, cpu, r
+
+
+def main(resolution=(1000, 1000), repeat=2):
     threads = numba.get_num_threads()
-    # compile / load caches: the whole default pipeline (saddles, manifolds, boundary check)
-    for method in ("scm", "recurrence"):
-        gb.basins(model, gb.DEFAULT_WINDOW, (40, 40), method)
-    per_map = _calibrate(model)
-    print(f"bench_basins: Omega = {omega}, b = 0.6, window {gb.DEFAULT_WINDOW}, "
-          f"{resolution[0]} x {resolution[1]} cells, {threads} threads, best of {repeat}; "
-          f"{_load()}")
-    print(f"  one-period map: {1e6 * per_map:.2f} us wall per state with {threads} threads "
-          f"({1e6 * per_map * threads:.2f} us per core)")
-    for method, target in (("scm", 2.0), ("recurrence", 6.0)):
-        wall, cpu, r = np.inf, np.inf, None
-        for _ in range(repeat):
-            t0, c0 = time.perf_counter(), time.process_time()
-            res = gb.basins(model, gb.DEFAULT_WINDOW, resolution, method)
-            w, c = time.perf_counter() - t0, time.process_time() - c0
-            cpu = min(cpu, c)
-            if w < wall:
-                wall, r = w, res
-        maps = r.stats["kernel_maps"] + r.stats["identify_maps"]
-        kern = r.timings.get("map_kernel", 0.0)
-        share_calls = (kern + r.timings.get("identify", 0.0)) / wall
-        share_model = maps * per_map / wall
-        census = ", ".join(f"{lab} {100 * f:.2f}%" for lab, f, _ in r.census())
-        print(f"  {method:10s}: {wall:6.2f} s (target <= {target:g} s: "
-              f"{'met' if wall <= target else 'NOT met'}); {maps / r.grid.n_cells:.2f} "
-              f"period maps per cell; map-kernel share {100 * share_calls:.0f}% of wall "
-              f"(compiled calls), {100 * share_model:.0f}% (maps x calibrated cost)")
-        print(f"              process CPU time {cpu:.2f} s (/ {threads} threads = "
-              f"{cpu / threads:.2f} s: about the wall time on {threads} idle cores)")
-        print(f"              stages {', '.join(f'{k} {v:.2f}s' for k, v in r.timings.items())}")
-        print(f"              census: {census}")
+    print(f"bench_basins: b = 0.6, {resolution[0]} x {resolution[1]} cells, {threads} threads, "
+          f"best of {repeat}; {_load()}")
+    for case, model, window in CASES:
+        # compile / load caches: the whole default pipeline (saddles, manifolds, boundary check)
+        for _, method, options in CALLS:
+            gb.basins(model, window, (40, 40), method, mapper_options=options)
+        per_map = _calibrate(model)
+        print(f"  {case}, window {window}: one-period map {1e6 * per_map:.2f} us wall per state "
+              f"with {threads} threads ({1e6 * per_map * threads:.2f} us per core)")
+        runs = {}
+        for name, method, options in CALLS:
+            wall, cpu, r = _time(model, window, resolution, method, options, repeat)
+            runs[name] = (wall, cpu)
+            maps = r.stats["kernel_maps"] + r.stats["identify_maps"]
+            kern = r.timings.get("map_kernel", 0.0)
+            share_calls = (kern + r.timings.get("identify", 0.0)) / wall
+            share_model = maps * per_map / wall
+            census = ", ".join(f"{lab} {100 * f:.2f}%" for lab, f, _ in r.census())
+            print(f"  {name:10s}: {wall:6.2f} s; {maps / r.grid.n_cells:.2f} period maps per "
+                  f"cell; map-kernel share {100 * share_calls:.0f}% of wall (compiled calls), "
+                  f"{100 * share_model:.0f}% (maps x calibrated cost)")
+            print(f"              process CPU time {cpu:.2f} s (/ {threads} threads = "
+                  f"{cpu / threads:.2f} s: about the wall time on {threads} idle cores)")
+            stages = ", ".join(f"{k} {v:.2f}s" for k, v in r.timings.items())
+            print(f"              stages {stages}")
+            print(f"              census: {census}")
+            cert = r.stats.get("certification")
+            if cert and "max_error" in cert:
+                print(f"              certification: labels {cert['labels']}, boundary-chained "
+                      f"cells {100 * cert['boundary_cells']:.1f}%, sample {cert['sample']}, "
+                      f"disagreements {cert['disagreements']}, largest fraction error "
+                      f"<= {cert['max_error']:.4f}")
+        (w, c), (w0, c0), (wr, cr) = runs["scm"], runs["scm raw"], runs["recurrence"]
+        print(f"  certified default / raw cell graph: wall {w / w0:.2f}x, CPU {c / c0:.2f}x; "
+              f"certified default / recurrence: wall {w / wr:.2f}x, CPU {c / cr:.2f}x")
     print(f"  ({_load()} after the runs)")
 
 

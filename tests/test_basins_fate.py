@@ -90,21 +90,24 @@ def test_window_of_initial_conditions_only_is_not_a_silent_sink():
     assert np.mean(r.label_grid() == ex.label_grid()) >= 0.9
 
 
-def test_low_scm_agreement_is_a_warning():
+def test_a_coarse_grid_with_fractal_boundaries_gets_the_cells_own_fates():
     # Omega = 1.2: period-2 and period-4 basins with fractal boundaries; on a coarse grid the
-    # cell graph's labels differ from the cells' own trajectories on many cells
+    # cell graph's labels differ from the cells' own trajectories on many cells: the default
+    # follows the boundary-chained cells exactly and certifies (or relabels) the rest
     m = GearModel.seed_study(b=0.6, Omega=1.2)
     r = gb.basins(m, gb.DEFAULT_WINDOW, (50, 50), saddles=False)
-    agree = r.stats["sample_agreement"]
-    assert 0.0 < agree <= 1.0
-    if agree < gb.mappers.AGREEMENT_WARN:
-        assert any("agree" in w for w in r.warnings), r.warnings
-    else:
-        assert not any("agree" in w for w in r.warnings)
+    raw = gb.basins(m, gb.DEFAULT_WINDOW, (50, 50), saddles=False,
+                    mapper_options={"certify": False})
     ex = gb.basins(m, gb.DEFAULT_WINDOW, (50, 50), "recurrence", saddles=False)
-    true_agree = float(np.mean(r.label_grid() == ex.label_grid()))
-    # the sample estimate of the agreement is within a few binomial errors of the full grid
-    assert abs(agree - true_agree) <= 0.05 or r.stats["relabelled_exactly"], (agree, true_agree)
+    cert = r.stats["certification"]
+    assert cert["certified"] and not r.warnings
+    agree = float(np.mean(r.label_grid() == ex.label_grid()))
+    raw_agree = float(np.mean(raw.label_grid() == ex.label_grid()))
+    assert raw_agree < 0.99 and agree >= 0.995, (raw_agree, agree)
+    fe = {lab: f for lab, f, _ in ex.census()}
+    for lab, f, _ in r.census():
+        lo, hi = cert["fraction_error"][lab]
+        assert lo - 1e-12 <= f - fe[lab] <= hi + 1e-12, (lab, f, fe[lab], lo, hi)
 
 
 @pytest.mark.parametrize("window", [((0.0, 1e-300), (0.0, 1.0)), ((1e12, 1e12 + 1e-4), (0, 1))])

@@ -270,15 +270,17 @@ def test_the_user_model_of_the_docs_has_scm_basins_and_a_boundary_saddle():
 
 
 def test_scm_of_the_impact_pair_is_caught_by_the_exact_check_and_relabelled():
-    """Impacts make the map's cell graph lose attractors of the symmetric impact pair: the exact
-    check of the sampled cells finds them, the grid is relabelled with every cell's own fate
-    and a warning says so."""
+    """Impacts make the map's cell graph lose attractors of the symmetric impact pair: the
+    certification follows the cells exactly, every cell gets its own fate, and the result
+    names the attractors that the cell graph lost."""
     model = impact_pair(damping=0.1, force=0.0, harmonics=[(1, 1.0, 0.0)], lower=-1.0,
                         upper=1.0, restitution=0.8, Omega=1.0)
     window = ((-1.0, 1.0), (-3.0, 3.0))
     r = geardyn.basins(model, window, (12, 12), "scm", saddles=False)
     assert r.stats["relabelled_exactly"] and r.stats["sample_agreement"] < 0.9
-    assert len(r.warnings) == 1 and "lost or under-represented" in r.warnings[0]
+    cert = r.stats["certification"]
+    assert cert["labels"] == "exact" and cert["certified"] and not r.warnings
+    assert len(cert["cell_graph_lost"]) >= 1
     sb = slice_basins(model, window, (12, 12))
     base = np.vectorize(lambda s: s.split("#")[0])
     ours = base(_names(r.labels, r.attractors))

@@ -118,6 +118,7 @@ def basins(model: GearModel, window=DEFAULT_WINDOW, resolution=(200, 200), metho
         stats["dynamics_resolution"] = list(mapper.dynamics.shape)
         stats["sample_agreement"] = mapper.sample_agreement
         stats["relabelled_exactly"] = mapper.relabelled
+        stats["certification"] = mapper.certification
     # the attractor table of this result
     present = sorted(int(v) for v in np.unique(labels) if v >= 0)
     keys = list(range(len(registry))) + [SINK, DIVERGED, UNRESOLVED]

@@ -24,10 +24,16 @@ only), ``DIVERGED`` (-2).  Two implementations:
     in compiled code; each periodic group is refined with the true map and shooting
     (``AttractorRegistry.identify``), so groups that are pieces of one attractor merge into one
     label and spurious groups are assigned to the attractor their cells really go to.
-    Finally ``sample`` window cells are mapped with the exact ``RecurrenceMapper``: an
-    attractor that the sample finds and the cell graph lost (or under-represents) makes the
-    whole grid be relabelled exactly (a warning says so), and a sample agreement below
-    ``AGREEMENT_WARN`` or a sink share above ``SINK_WARN`` is a warning in ``warnings``.
+    The labels are then *certified* (``SCMMapper.certify_labels``): a cell labelled by the
+    cell its centre's image lies in inherits that cell's fate, which is wrong when the image
+    cell straddles a basin boundary (a cell-size artefact that spreads to every pre-image), so
+    the window cells whose chain of image cells meets a boundary cell are followed with the
+    exact map (until they converge or lie in a cell whose chain meets none); ``sample`` of the
+    remaining cells are followed exactly to their fates, their disagreements bound the error
+    of every basin fraction (Clopper-Pearson, ``geardyn.basins.certify``), and when a bound
+    exceeds ``tol`` the remaining cells are relabelled with their own fates (or, beyond
+    ``exact_limit``, the result says it is not certified); a sink share above ``SINK_WARN``
+    is a warning in ``warnings``.
     Arbitrary points get the label of their cell.
 
 ``RecurrenceMapper``
@@ -47,11 +53,13 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from ..kernels.cellmap import scm_solve
+from .._checks import as_count, as_real
+from ..kernels.cellmap import label_boundary, scm_solve, scm_taint
 from ..kernels.recurrence import UNRESOLVED as K_UNRESOLVED
 from ..model import GearModel
 from ..stroboscopic import DEFAULT_BOUND, strobe
-from .attractors import CHAOS_HITS, DIVERGED, SINK, AttractorRegistry
+from .attractors import CHAOS_HITS, DIVERGED, OUTCOME_NAMES, SINK, AttractorRegistry
+from .certify import fraction_errors, rate_interval
 from .grid import Grid
 from .maps import cell_destinations, recurrence
 
@@ -106,14 +114,22 @@ class AttractorMapper(ABC):
 
 #: a sink share of the window above this grows the SCM dynamics window, and is a warning
 SINK_WARN = 0.05
-#: SCM labels agreeing with the exact recurrence on less than this share of the sample: warning
+#: two label grids of one window agreeing on less than this share: warning (the basin study's
+#: SCM-vs-recurrence cross-check)
 AGREEMENT_WARN = 0.9
+#: cells of the exact certification sample of the SCM labels
+CERTIFY_SAMPLE = 2000
+#: largest error of a basin fraction that certified labels may have (interval half-width)
+CERTIFY_TOL = 0.005
+#: confidence of the certification's interval on each fraction error
+CERTIFY_CONFIDENCE = 0.95
 #: the SCM dynamics grid has at most this many times the cells of the window's grid
 DYN_MAX_FACTOR = 4
 
 
 class SCMMapper(AttractorMapper):
-    """Simple cell mapping with attractor refinement by the true map (module docstring).
+    """Simple cell mapping with attractor refinement by the true map, certified by an exact
+    sample (module docstring).
 
     Parameters
     ----------
@@ -123,21 +139,45 @@ class SCMMapper(AttractorMapper):
         window.
     grow : grow the dynamics window (False: the cell graph lives on the window only).
     max_growth : growth rounds while the sink share exceeds ``SINK_WARN``.
-    sample : window cells checked with the exact recurrence mapper (0: no check).
+    certify : make the labels right (default): the cells whose cell-graph chain meets a
+        boundary cell are followed exactly, a sample certifies the rest, and an uncertified
+        grid is relabelled exactly (``certify``).  False: the cell graph's labels as they are
+        (not certified; a warning says so).
+    sample : cells of the certification sample (followed with the exact map to their fates).
+    tol : largest error of any basin fraction that the sample may leave (the half-width of
+        its interval at ``confidence``).
+    confidence : confidence of the intervals of the fraction errors.
+    exact_limit : largest share of the grid that an uncertified grid may have relabelled with
+        the exact map; beyond it the labels stay uncertified and a warning says so.
     """
 
     name = "scm"
 
     def __init__(self, model, grid, registry=None, *, seeds=None, bound=DEFAULT_BOUND,
                  reps_per_group: int = 3, exterior: int = 16, discovery: int = 8,
-                 grow: bool = True, max_growth: int = 3, sample: int = 2000, seed: int = 0):
+                 grow: bool = True, max_growth: int = 3, certify: bool = True,
+                 sample: int = CERTIFY_SAMPLE, tol: float = CERTIFY_TOL,
+                 confidence: float = CERTIFY_CONFIDENCE, exact_limit: float = 1.0,
+                 seed: int = 0):
         super().__init__(model, grid, registry, seeds=seeds, bound=bound)
         self.reps_per_group = int(reps_per_group)
         self.exterior = int(exterior)
         self.discovery = int(discovery)
         self.grow = bool(grow)
         self.max_growth = int(max_growth)
-        self.sample = int(sample)
+        self.certify = bool(certify)
+        self.sample = as_count(sample, "sample", minimum=0)
+        self.tol = as_real(tol, "tol")
+        if not 0.0 < self.tol < 1.0:
+            raise ValueError(f"tol = {self.tol!r} violates the rule 0 < tol < 1")
+        self.confidence = as_real(confidence, "confidence")
+        if not 0.0 < self.confidence < 1.0:
+            raise ValueError(f"confidence = {self.confidence!r} violates the rule "
+                             f"0 < confidence < 1")
+        self.exact_limit = as_real(exact_limit, "exact_limit")
+        if not 0.0 <= self.exact_limit <= 1.0:
+            raise ValueError(f"exact_limit = {self.exact_limit!r} violates the rule "
+                             f"0 <= exact_limit <= 1")
         self.seed = int(seed)
         self.dynamics = grid
         self.dest = None
@@ -146,6 +186,7 @@ class SCMMapper(AttractorMapper):
         self.group_attractor = None
         self.sample_agreement = float("nan")
         self.relabelled = False
+        self.certification: dict = {}
         self.warnings: list[str] = []
 
     # -- the dynamics window ----------------------------------------------------------------
@@ -222,16 +263,18 @@ class SCMMapper(AttractorMapper):
         self.group_attractor = gatt
         return gatt[group]
 
-    def _window_labels(self, d: Grid, dlab: np.ndarray) -> np.ndarray:
+    def _window_labels(self, d: Grid, dlab: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Labels of the window's cells from those of the dynamics grid ``d``: each centre
         gets the label of the dynamics cell its exact image lies in (``exterior`` periods
-        more while the image is outside)."""
+        more while the image is outside).  Returns ``(labels, cell)``: ``cell`` is that
+        dynamics cell (-1 where the image stayed outside or diverged)."""
         g = self.grid
         if d == g:
-            return dlab
+            return dlab, np.where(self.dest < g.n_cells, self.dest, -1)
         t0 = time.perf_counter()
         x = g.centres()
         out = np.full(g.n_cells, SINK, dtype=np.int64)
+        cell = np.full(g.n_cells, -1, dtype=np.int64)
         todo = np.arange(g.n_cells)
         for _ in range(self.exterior + 1):
             res = strobe(self.model, x[todo], periods=1, bound=self.bound)
@@ -242,11 +285,12 @@ class SCMMapper(AttractorMapper):
             c = d.locate(res.y)
             inside = (c >= 0) & ~div
             out[todo[inside]] = dlab[c[inside]]
+            cell[todo[inside]] = c[inside]
             todo = todo[~inside & ~div]
             if not len(todo):
                 break
         self._tick("map_kernel", t0)
-        return out
+        return out, cell
 
     def map_grid(self) -> np.ndarray:
         g = self.grid
@@ -259,15 +303,21 @@ class SCMMapper(AttractorMapper):
         self._tick("identify", t0)
         d = self.dynamics_grid() if self.grow else g
         for rnd in range(self.max_growth + 1):
-            labels = self._window_labels(d, self._scm(d))
+            dlab = self._scm(d)
+            labels, cell = self._window_labels(d, dlab)
             sink = float(np.mean(labels == SINK))
             if not self.grow or sink <= SINK_WARN or rnd == self.max_growth:
                 break
             d = self._grown(d)
         self.dynamics = d
         self.labels = labels.astype(np.int32).reshape(g.shape)
-        if self.sample > 0:
-            self.check_sample()
+        if self.certify:
+            self.certify_labels(dlab, cell)
+        else:
+            self.certification = {"labels": "cell graph", "certified": False}
+            self.warnings.append("the labels are the cell graph's, not certified "
+                                 "(certify=False): cells straddling a basin boundary pass "
+                                 "their image cell's fate on to their pre-images")
         sink = float(np.mean(self.labels == SINK))
         if sink > SINK_WARN:
             self.warnings.append(
@@ -276,42 +326,112 @@ class SCMMapper(AttractorMapper):
                 f"their attractors are not in the census; widen the window")
         return self.labels
 
-    def check_sample(self) -> None:
-        """Map ``sample`` window cells with the exact recurrence mapper; relabel the grid
-        exactly when the sample meets an attractor the cell graph lost or under-represents."""
+    # -- certification ----------------------------------------------------------------------
+    def certify_labels(self, dlab: np.ndarray, cell: np.ndarray) -> None:
+        """Make the window's labels right, or say how far they may be wrong.
+
+        1. *Boundary cells*: dynamics cells with a neighbour of another label, or an outcome
+           (sink, diverged).  A cell graph labels a cell by the cell its centre's image lies
+           in, so a cell whose chain of image cells meets a boundary cell - a cell that may
+           straddle a basin boundary, whose centre's fate need not be that of the rest of the
+           cell - may inherit the wrong fate (``scm_taint``).  Those window cells are
+           followed with the exact map until their trajectory converges to an attractor or
+           (after at least one period) lies in a dynamics cell whose chain meets no boundary
+           cell (``RecurrenceMapper.map_points_via``).
+        2. *Certification*: ``sample`` of the cells labelled by the cell graph (the pool) are
+           followed exactly to their fates and take them; the disagreements bound the error
+           of every fraction (``geardyn.basins.certify.fraction_errors``).
+        3. When an error bound exceeds ``tol`` the rest of the pool is relabelled with its own
+           trajectories' fates (all labels exact), unless that is more than ``exact_limit``
+           of the grid: then the labels are reported uncertified, with a warning.
+        ``self.certification`` records the outcome (see ``geardyn.basins.basins``)."""
         g = self.grid
+        n_cells = g.n_cells
+        d = self.dynamics
+        raw = self.labels.ravel().astype(np.int64)
+        flat = raw.copy()
         t0 = time.perf_counter()
-        n = min(self.sample, g.n_cells)
-        rng = np.random.default_rng(self.seed)
-        cells = np.sort(rng.choice(g.n_cells, n, replace=False))
+        boundary = label_boundary(dlab, d.n1, d.n2)
+        taint = scm_taint(self.dest, boundary)
+        tainted = np.ones(n_cells, dtype=bool)
+        inside = cell >= 0
+        tainted[inside] = taint[cell[inside]]
+        trusted = np.where(taint, -1, dlab).astype(np.int32)
         exact = RecurrenceMapper(self.model, g, self.registry, bound=self.bound)
-        truth = exact.map_points(g.centres(cells))
-        self.kernel_maps += exact.kernel_maps
-        flat = self.labels.ravel()
-        self.sample_agreement = float(np.mean(truth == flat[cells]))
-        lost = []
-        for a in self.registry:
-            k = int(np.sum(truth == a.index))
-            f = float(np.mean(flat == a.index))
-            if k >= 1 and (f == 0.0 or k > n * f + 4.0 * np.sqrt(n * f * (1 - f)) + 3):
-                lost.append(a.label)
+        own = np.zeros(n_cells, dtype=bool)  # labels of the cell's own trajectory
+        idx = np.nonzero(tainted)[0]
+        if len(idx):
+            lab, by_cell = exact.map_points_via(g.centres(idx), d, trusted)
+            flat[idx] = lab
+            own[idx[~by_cell]] = True
+        self._tick("boundary_exact", t0)
+        # the certification sample, from the cells labelled by the cell graph
+        t0 = time.perf_counter()
+        pool = np.nonzero(~own)[0]
+        n = min(self.sample, len(pool))
+        rng = np.random.default_rng(self.seed)
+        cells = np.sort(rng.choice(pool, n, replace=False)) if n else pool[:0]
+        truth = exact.map_points(g.centres(cells)) if n else np.empty(0, dtype=np.int64)
+        before = flat[cells].copy()
+        flat[cells] = truth
+        own[cells] = True
+        k = int(np.sum(truth != before))
+        weight = (len(pool) - n) / n_cells
+        codes = [a.index for a in self.registry] + [v for v in (SINK, DIVERGED)
+                                                    if np.any(flat == v)]
+        errors = fraction_errors(before, truth, weight, self.confidence, codes)
+        worst = max((max(-lo, hi) for lo, hi in errors.values()), default=0.0)
+        certified = worst <= self.tol
         self._tick("sample_check", t0)
-        if lost:
+        relabel = None if certified else np.nonzero(~own)[0]
+        if relabel is not None and len(relabel) <= self.exact_limit * n_cells:
             t0 = time.perf_counter()
-            full = RecurrenceMapper(self.model, g, self.registry, bound=self.bound)
-            self.labels = full.map_grid()
-            self.kernel_maps += full.kernel_maps
+            if len(relabel):
+                flat[relabel] = exact.map_points(g.centres(relabel))
+            own[:] = True
             self.relabelled = True
             self._tick("relabel", t0)
+        self.kernel_maps += exact.kernel_maps
+        self.labels = flat.astype(np.int32).reshape(g.shape)
+        exact_share = float(np.mean(own))
+        zero = bool(own.all())  # every label is its cell's own trajectory's fate
+        self.relabelled = zero
+        # the cell graph's agreement with the exact fates: on the sample, or on every cell
+        # when there was nothing to sample
+        self.sample_agreement = (1.0 - k / n if n else
+                                 float(np.mean(raw == flat)) if zero else float("nan"))
+        # attractors that the exact fates meet and the cell graph never labelled
+        graph_labels = set(np.unique(dlab).tolist())
+        lost = sorted({self.registry[int(v)].label for v in np.unique(flat[own])
+                       if v >= 0 and int(v) not in graph_labels})
+        label_of = {a.index: a.label for a in self.registry}
+        self.certification = {
+            "labels": "exact" if zero else "cell graph + exact",
+            "certified": bool(certified or zero),
+            "tol": self.tol,
+            "confidence": self.confidence,
+            "boundary_cells": float(np.mean(tainted)),
+            "exact_cells": exact_share,
+            "sample": int(n),
+            "pool": int(len(pool)),
+            "disagreements": k,
+            "disagreement_rate": k / n if n else float("nan"),
+            "rate_interval": list(rate_interval(k, n, self.confidence)),
+            "fraction_error": {label_of.get(c, OUTCOME_NAMES.get(c, str(c))):
+                               ([0.0, 0.0] if zero else [lo, hi])
+                               for c, (lo, hi) in errors.items()},
+            "max_error": 0.0 if zero else worst,
+            "sample_max_error": worst,
+            "cell_graph_lost": lost,
+        }
+        if not (certified or zero):
             self.warnings.append(
-                f"the cell graph lost or under-represented {', '.join(lost)} (found by the exact "
-                f"check of {n} sampled cells, SCM agreement {100 * self.sample_agreement:.1f}%): "
-                f"every cell was relabelled with its own trajectory's fate (recurrence)")
-        elif self.sample_agreement < AGREEMENT_WARN:
-            self.warnings.append(
-                f"SCM labels agree with the cells' own trajectories on only "
-                f"{100 * self.sample_agreement:.1f}% of {n} sampled cells (below "
-                f"{100 * AGREEMENT_WARN:.0f}%): use method='recurrence' or a finer grid")
+                f"the cell-graph labels are not certified: the exact check of {n} of their "
+                f"{len(pool)} cells bounds the error of a basin fraction by {worst:.4f} "
+                f"(above tol = {self.tol:g} at {100 * self.confidence:g}% confidence), and "
+                f"relabelling the remaining {len(relabel)} cells exactly exceeds exact_limit "
+                f"= {self.exact_limit:g} of the grid: use method='recurrence', a larger sample "
+                f"or a larger exact_limit")
 
     def map_points(self, points) -> np.ndarray:
         if self.labels is None:
@@ -359,15 +479,18 @@ class RecurrenceMapper(AttractorMapper):
             self._targets_n = len(self.registry)
         return self._targets
 
-    def _run(self, ics):
+    def _run(self, ics, cells=None):
+        """``(labels, iterations, by_cell)`` of the initial conditions ``ics``; ``cells =
+        (grid, cell_lab)`` is a trusted cell grid (``geardyn.basins.maps.recurrence``)."""
         if not len(self.registry):
             self.discover(self.discovery)
         t0 = time.perf_counter()
         tg = self.targets()
         self._tick("identify", t0)
         t0 = time.perf_counter()
-        lab, it, yend = recurrence(self.model, np.ascontiguousarray(ics), *tg, self.chaos_hits,
-                                   self.max_iter, self.bound)
+        lab, it, yend, by_cell = recurrence(self.model, np.ascontiguousarray(ics), *tg,
+                                            self.chaos_hits, self.max_iter, self.bound,
+                                            cells=cells)
         self._tick("map_kernel", t0)
         self.kernel_maps += int(it.sum())
         lab = lab.astype(np.int64)
@@ -376,12 +499,21 @@ class RecurrenceMapper(AttractorMapper):
             t0 = time.perf_counter()
             lab[unres] = self.registry.identify(yend[unres])
             self._tick("identify", t0)
-        return lab, it
+        return lab, it, by_cell
+
+    def map_points_via(self, points, grid: Grid, cell_labels) -> tuple[np.ndarray, np.ndarray]:
+        """Labels of the initial conditions, each trajectory followed with the exact map until
+        it converges or, after at least one period, lies in a trusted cell of ``grid``
+        (``cell_labels`` per flat cell, -1 where not trusted), whose label it takes.
+        Returns ``(labels, by_cell)``: ``by_cell`` marks the labels taken from a cell."""
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        lab, _, by_cell = self._run(pts, cells=(grid, cell_labels))
+        return lab, by_cell
 
     def map_points(self, points) -> np.ndarray:
         """Labels of arbitrary initial conditions, each from its own exact trajectory."""
         pts = np.atleast_2d(np.asarray(points, dtype=float))
-        lab, _ = self._run(pts)
+        lab, _, _ = self._run(pts)
         return lab
 
     def map_grid(self) -> np.ndarray:
@@ -390,7 +522,7 @@ class RecurrenceMapper(AttractorMapper):
             t0 = time.perf_counter()
             self.registry.identify(self.seeds)
             self._tick("identify", t0)
-        lab, it = self._run(g.centres())
+        lab, it, _ = self._run(g.centres())
         self.iterations = it.reshape(g.shape)
         self.labels = lab.astype(np.int32).reshape(g.shape)
         return self.labels

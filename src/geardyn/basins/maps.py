@@ -126,20 +126,29 @@ def _in_cloud(x, occ, occ_box) -> np.ndarray:
 
 
 def recurrence(model, ics, pts, pt_att, pt_q, occ, occ_box, occ_att, chaos_hits: int,
-               max_iter: int, bound: float):
+               max_iter: int, bound: float, cells=None):
     """Every initial condition (m, 2) mapped until its own trajectory has converged
     (``geardyn.kernels.recurrence.recurrence_map``: the same decisions, taken after every
-    period).  Returns ``(label (m,) int32, iterations (m,) int32, y_end (m, 2))``."""
+    period).  ``cells = (grid, cell_lab)``: a trusted cell grid (``cell_lab`` per flat cell,
+    -1 where not trusted); a trajectory that lies in a trusted cell after at least one period
+    takes its label.  Returns ``(label (m,) int32, iterations (m,) int32, y_end (m, 2),
+    by_cell (m,) bool)``."""
+    if cells is None:
+        cgrid, cell_lab = None, np.empty(0, dtype=np.int32)
+    else:
+        cgrid, cell_lab = cells[0], np.ascontiguousarray(cells[1], dtype=np.int32)
     if is_fast(model):
         from ..kernels.recurrence import recurrence_map
 
+        cargs = cgrid.kernel_args if cgrid is not None else (0.0, 0.0, 1.0, 1.0, 0, 0)
         return recurrence_map(*_prop(model), np.ascontiguousarray(ics), pts, pt_att, pt_q, occ,
-                              occ_box, occ_att, chaos_hits, max_iter, bound)
+                              occ_box, occ_att, chaos_hits, max_iter, bound, cell_lab, *cargs)
     ics = np.ascontiguousarray(ics, dtype=float)
     m = len(ics)
     label = np.full(m, UNRESOLVED, dtype=np.int32)
     iters = np.zeros(m, dtype=np.int32)
     y_end = ics.copy()
+    by_cell = np.zeros(m, dtype=bool)
     cand = np.full(m, -1, dtype=np.int64)
     cnt = np.zeros(m, dtype=np.int64)
     open_ = np.ones(m, dtype=bool)
@@ -158,6 +167,13 @@ def recurrence(model, ics, pts, pt_att, pt_q, occ, occ_box, occ_att, chaos_hits:
             hit = ~done & (c >= 0) & (cnt[idx] >= chaos_hits)
             label[idx[hit]] = occ_att[c[hit]]
             done |= hit
+        if len(cell_lab) and it > 0:
+            k = cgrid.locate(x)
+            trusted = ~done & (k >= 0)
+            trusted[trusted] = cell_lab[k[trusted]] >= 0
+            label[idx[trusted]] = cell_lab[k[trusted]]
+            by_cell[idx[trusted]] = True
+            done |= trusted
         iters[idx[done]] = it
         y_end[idx[done]] = x[done]
         open_[idx[done]] = False
@@ -191,7 +207,7 @@ def recurrence(model, ics, pts, pt_att, pt_q, occ, occ_box, occ_att, chaos_hits:
         y_end[active[still]] = res.y[still]
         iters[active[still]] = it
         active, x = active[still], res.y[still]
-    return label, iters, y_end
+    return label, iters, y_end, by_cell
 
 
 # -- orbits -----------------------------------------------------------------------------------

@@ -138,3 +138,54 @@ def scm_solve(dest):
         for j in range(length):
             group[path[j]] = g
     return group[:n], periodic[:n], step[:n], gper[: ng + 1], ng
+
+
+@njit(cache=True)
+def label_boundary(labels, n1, n2):
+    """Boundary cells of a label grid (flat, ``c = i1 n2 + i2``): ``True`` where one of the
+    (up to 8) neighbouring cells has another label, or where the label is an outcome code
+    (< 0: sink, diverged, unresolved)."""
+    out = np.zeros(n1 * n2, dtype=np.bool_)
+    for i1 in range(n1):
+        for i2 in range(n2):
+            c = i1 * n2 + i2
+            v = labels[c]
+            if v < 0:
+                out[c] = True
+                continue
+            for s1 in range(max(0, i1 - 1), min(n1, i1 + 2)):
+                for s2 in range(max(0, i2 - 1), min(n2, i2 + 2)):
+                    if labels[s1 * n2 + s2] != v:
+                        out[c] = True
+    return out
+
+
+@njit(cache=True)
+def scm_taint(dest, seed):
+    """Cells whose cell-graph chain ``c, dest[c], dest[dest[c]], ...`` meets a ``seed`` cell
+    or the sink (``dest = N``): ``tainted[c] = seed[c] or tainted[dest[c]]``, the sink
+    tainted, a cycle without seed cells clean.  One O(N) sweep with path marking (as
+    ``scm_solve``)."""
+    n = dest.shape[0]
+    state = np.zeros(n + 1, dtype=np.int8)  # 0 unknown, 1 tainted, 2 clean, 3 on the path
+    state[n] = 1
+    path = np.empty(n + 1, dtype=np.int64)
+    for z in range(n):
+        if state[z] != 0:
+            continue
+        length = 0
+        c = z
+        while state[c] == 0:
+            if seed[c]:
+                state[c] = 1
+                break
+            state[c] = 3
+            path[length] = c
+            length += 1
+            c = dest[c]
+        v = state[c]
+        if v == 3:  # the chain closed on itself without meeting a seed cell
+            v = 2
+        for j in range(length):
+            state[path[j]] = v
+    return state[:n] == 1

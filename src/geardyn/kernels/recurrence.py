@@ -12,17 +12,24 @@ the lean map mode: bitwise the states of the full map) until
 * it has stayed ``chaos_hits`` consecutive periods in the occupied fine cells of the cloud of a
   known chaotic attractor ``c`` (``occ[c]``, an ``M x M`` grid over the box ``occ_box[c]``):
   outcome ``occ_att[c]``; or
+* (only when a *trusted cell grid* is given: ``cell_lab`` over the cells of the grid
+  ``(c_lo1, c_lo2, c_d1, c_d2, c_n1, c_n2)``, -1 where a cell is not trusted) after at least
+  one period it lies in a trusted cell: outcome ``cell_lab`` of that cell, and ``by_cell`` is
+  set (the certified cell mapping's shortcut, ``geardyn.basins.mappers.SCMMapper``; an empty
+  ``cell_lab`` turns it off and every label is the trajectory's own fate); or
 * it diverges (``|y| > bound``, outcome ``DIVERGED``); or
 * ``max_iter`` periods have passed (outcome ``UNRESOLVED``: the caller identifies the end state
   with long integration and shooting, possibly discovering a new attractor).
 
-No cell labels are shared between trajectories, so every label is the fate of the initial
-condition's own trajectory, and the result does not depend on thread scheduling.
+Without a trusted cell grid no cell labels are shared between trajectories, so every label is
+the fate of the initial condition's own trajectory, and the result does not depend on thread
+scheduling (nor does it with one: the trusted labels are fixed inputs).
 """
 
 import numpy as np
 from numba import njit, prange
 
+from .cellmap import cell_index
 from .layout import N_STATS
 from .periodmap import advance_period_lean, reset_stats
 from .stepper import chord_bounds, region_of
@@ -66,17 +73,20 @@ def in_cloud(x0, x1, occ, occ_box):
 
 @njit(parallel=True, cache=True)
 def recurrence_map(coef, endmap, h, b, ics, pts, pt_att, pt_q, occ, occ_box, occ_att,
-                   chaos_hits, max_iter, bound):
+                   chaos_hits, max_iter, bound, cell_lab, c_lo1, c_lo2, c_d1, c_d2, c_n1, c_n2):
     """Map every row of ``ics`` (m, 2) to an attractor index (see module docstring).
 
-    Returns ``(label (m,) int32, iterations (m,) int32, y_end (m, 2))``; ``y_end`` is the
-    state where the decision was taken (for ``UNRESOLVED`` the state after ``max_iter``
-    periods, for identification by the caller).
+    Returns ``(label (m,) int32, iterations (m,) int32, y_end (m, 2), by_cell (m,) bool)``;
+    ``y_end`` is the state where the decision was taken (for ``UNRESOLVED`` the state after
+    ``max_iter`` periods, for identification by the caller); ``by_cell`` marks the labels taken
+    from a trusted cell.
     """
     m = ics.shape[0]
     label = np.empty(m, dtype=np.int32)
     iters = np.empty(m, dtype=np.int32)
     y_end = np.empty((m, 2))
+    by_cell = np.zeros(m, dtype=np.bool_)
+    use_cells = cell_lab.shape[0] > 0
     n_chunks = (m + CHUNK - 1) // CHUNK
     bounds = chord_bounds(coef)
     for ch in prange(n_chunks):
@@ -113,6 +123,12 @@ def recurrence_map(coef, endmap, h, b, ics, pts, pt_att, pt_q, occ, occ_box, occ
                     else:
                         cand = -1
                         cnt = 0
+                if use_cells and it > 0:
+                    k = cell_index(x[0], x[1], c_lo1, c_lo2, c_d1, c_d2, c_n1, c_n2)
+                    if k >= 0 and cell_lab[k] >= 0:
+                        out = cell_lab[k]
+                        by_cell[i] = True
+                        break
                 if it >= max_iter:
                     break
                 r = advance_period_lean(coef, endmap, bounds, h, b, x, r, jac, False, st, log,
@@ -125,4 +141,4 @@ def recurrence_map(coef, endmap, h, b, ics, pts, pt_att, pt_q, occ, occ_box, occ
             iters[i] = it
             y_end[i, 0] = x[0]
             y_end[i, 1] = x[1]
-    return label, iters, y_end
+    return label, iters, y_end, by_cell
