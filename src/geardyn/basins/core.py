@@ -75,11 +75,14 @@ def basins(model: GearModel, window=DEFAULT_WINDOW, resolution=(200, 200), metho
     resolution : ``(n1, n2)`` cells (an int for a square grid), each >= 2; grids that would
         not fit in memory are refused before anything is allocated.
     method : ``"scm"`` (simple cell mapping on a dynamics window that holds the attractors,
-        with true-map refinement and an exact check on a sample of cells) or ``"recurrence"``
+        with true-map refinement, *certified*: the cells whose chain of image cells meets a
+        boundary cell are followed with the exact map, an exact sample of the others bounds
+        the error of every basin fraction at 95 % confidence, and a grid whose bound exceeds
+        ``tol = 0.005`` is relabelled with each cell's own fate; ``stats["certification"]``
+        says how the labels were made and how far they may be wrong) or ``"recurrence"``
         (each cell centre's own trajectory, run until it has converged to an attractor); see
         ``geardyn.basins.mappers``.  Problems the result should not hide (a large sink share,
-        a low agreement of SCM with the exact sample, an attractor the cell graph lost) are
-        listed in ``result.warnings``.
+        uncertified labels) are listed in ``result.warnings``.
     saddles : search the saddle orbits in the window (periods ``saddle_periods``, default 1, 2
         and the periods <= 4 of the attractors found; ``saddle_guesses`` adds starting points,
         e.g. from continuation branches).
@@ -89,6 +92,15 @@ def basins(model: GearModel, window=DEFAULT_WINDOW, resolution=(200, 200), metho
     seeds : extra initial conditions for attractor identification (e.g. the previous
         parameter value's attractors); ``registry`` shares attractors between calls.
     entropy_box : box side (cells) of the basin entropy.
+    mapper_options : options of the mapper (``SCMMapper``: ``certify``, ``sample``, ``tol``,
+        ``confidence``, ``exact_limit``, ``exterior``, ...; ``RecurrenceMapper``:
+        ``max_iter``, ``chaos_hits``).
+
+    Returns
+    -------
+    BasinResult
+        labels per cell, the attractor table with fractions, saddles, outcomes, entropy,
+        timings, ``stats`` (``certification`` for SCM) and ``warnings``.
     """
     if not isinstance(model, GearModel) and (
             getattr(model, "dimension", 2) != 2
