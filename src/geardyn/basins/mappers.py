@@ -389,7 +389,6 @@ class SCMMapper(AttractorMapper):
             if len(relabel):
                 flat[relabel] = exact.map_points(g.centres(relabel))
             own[:] = True
-            self.relabelled = True
             self._tick("relabel", t0)
         self.kernel_maps += exact.kernel_maps
         self.labels = flat.astype(np.int32).reshape(g.shape)
