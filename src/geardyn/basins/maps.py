@@ -10,7 +10,8 @@ saltation matrices of crossings and impacts included):
 
 * ``cell_destinations``: the image cell of every cell centre (simple cell mapping's graph);
 * ``recurrence``: each initial condition's own trajectory until it lies in a verified region
-  of a periodic attractor or stays ``chaos_hits`` periods in a chaotic cloud;
+  of a periodic attractor or stays ``chaos_hits`` periods in a chaotic cloud (or, given a
+  trusted cell grid, lies in a trusted cell: the SCM certification's boundary step);
 * ``monodromy``, ``orbit_points``, ``orbit_counts``, ``largest_lyapunov``: what the attractor
   registry and the saddles need of an orbit;
 * ``periodic_points``: Newton on ``P^n(x) = x`` from many starts (the generic path shoots each
