@@ -30,6 +30,7 @@ from geardyn.kernels.layout import (
     ST_NLOG,
     ST_P,
     ST_Q,
+    ST_STATUS,
     ST_YMAX,
     ST_YMIN,
 )
@@ -280,3 +281,70 @@ def test_stm_without_want_stm_is_left_alone():
     resolve_step(P.coef, P.endmap, K, P.h, B, x, REGION_FREE, jac, True, st, np.zeros((0, 4)),
                  K * P.h)
     np.testing.assert_allclose(jac, m_step @ jac0, rtol=1e-14, atol=1e-14)
+
+
+# -- decisions at tangency ---------------------------------------------------------------------
+def _grazing_start(k, r0, bnd, g, ts=0.5):
+    """Start of step ``k`` in region ``r0`` whose solution has a turning point at ``bnd + g``
+    at ``ts`` (the velocity is 0 there)."""
+    return through(k, r0, ts, [bnd + g, 0.0])
+
+
+ULP = np.spacing(B)
+GRAZINGS = [  # (region of the extremum, the surface it grazes)
+    (REGION_CONTACT, B), (REGION_FREE, B), (REGION_FREE, -B), (REGION_BACK, -B)]
+
+
+@pytest.mark.parametrize("r0,bnd", GRAZINGS, ids=["contact-min", "free-max", "free-min",
+                                                  "back-max"])
+def test_grazing_extremum_within_rounding_is_one_turning_point_not_a_storm(r0, bnd):
+    """A turning point within a few ulps of a surface, on either side of it: the computed
+    extremum's side is rounding noise.  The kernel must take it as a grazing (one turning
+    point, no crossing, no impact, the step ends in its region), never chatter, and end where
+    an independent solve_ivp integration ends."""
+    for k in range(0, P.n_steps, max(1, P.n_steps // 7)):
+        for n_ulp in (-12, -5, -2, -1, 0, 1, 2, 5, 12):
+            w = _grazing_start(k, r0, bnd, n_ulp * ULP)
+            pts = path(k, r0, w)
+            # the region's own solution moves away from the surface on both sides of ts
+            if not (region_of(w[0], B) == r0 and region_of(pts[-1, 0], B) == r0):
+                continue
+            r_end, x, _, st, ev = step(k, w)
+            assert r_end == r0, (k, n_ulp, ev)
+            assert ev[:, 3].tolist() == [EV_TURNING], (k, n_ulp, ev)
+            assert st[ST_P] == 0 and st[ST_Q] == 0
+            assert abs(ev[0, 1] - bnd) <= 16 * ULP
+            np.testing.assert_allclose(x, reference_end(k, w), rtol=0, atol=2e-11)
+
+
+def test_excursion_beyond_the_tangency_tolerance_is_still_a_crossing_pair():
+    """A 1e-10 dip out of contact (above the tolerance of about 2e-12 here) is resolved as
+    before: leave, turn, re-enter, one impact."""
+    k = K
+    wf = _grazing_start(k, REGION_FREE, B, -1e-10)
+    t1 = bisect(lambda t: state(k, REGION_FREE, wf, t)[0] - B, 0.0, 0.5)
+    w = through(k, REGION_CONTACT, t1, state(k, REGION_FREE, wf, t1))
+    r_end, x, _, st, ev = step(k, w)
+    assert r_end == REGION_CONTACT
+    assert ev[:, 3].tolist() == [EV_LEAVE_CONTACT, EV_TURNING, EV_ENTER_CONTACT]
+    assert st[ST_P] == 1 and ev[1, 1] == pytest.approx(B - 1e-10, abs=1e-14)
+    np.testing.assert_allclose(x, reference_end(k, w), rtol=0, atol=2e-11)
+
+
+def test_chi0_grazing_orbit_at_b09_maps_without_chattering():
+    """The chi = 0 permanent-contact orbit at the grazing of y1 = b (b = 0.9): its minimum
+    lies 1 ulp below b.  The period map must not chatter and must agree with solve_ivp."""
+    from geardyn.stroboscopic import map_orbit
+
+    m = GearModel.seed_study(Omega=0.6959704705843224, b=0.9, chi=0.0)
+    y0 = np.array([0.9010649999978849, -0.012853739923644298])
+    y_end, _, st, _, _ = map_orbit(m, y0, 1, log_capacity=64)
+    assert st[ST_STATUS] == 0 and st[ST_P] == 0   # status ok, the grazing is no impact
+
+    def f(t, y):
+        d = y[0] - m.b if y[0] > m.b else (y[0] + m.b if y[0] < -m.b else 0.0)
+        return [y[1], m.Wm + m.We * m.Omega**2 * np.cos(m.Omega * t + m.phi)
+                - 2 * m.zeta * m.cos_beta * y[1] - m.cos_beta * d]
+
+    sol = solve_ivp(f, (0.0, m.period), y0, method="DOP853", rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(y_end, sol.y[:, -1], rtol=0, atol=1e-10)

@@ -13,6 +13,14 @@ sign at both step ends is found only through the Hermite vertex test; it can be 
 velocity between them stays within the interpolation error (of order h^3 max|y1^(4)| / 72) of
 zero, which bounds the missed excursion by that value times h (default grid: h <= 0.25).
 
+Decisions at tangency: a turning point that lies beyond a surface of its region by at most
+``tangency_tol`` (``TANGENCY_RTOL = 1e-12`` times the magnitudes involved), or a segment end
+that lies that close beyond it on its way back, is a grazing, not a crossing; a segment that
+starts on or just beyond the surface leaves at its start.  The side of such an extremum is
+rounding noise (a double root), and deciding by it started a storm of zero-length crossings
+(status "chattering").  Every decision further from the surface than the tolerance is the
+exact sign, so all other results are bitwise unchanged.
+
 Inside a step the state is represented by its region ``r`` and a *virtual initial state* ``w``:
 ``x(theta) = Phi_r(theta) w + c_r(theta)``.  Entering region ``r'`` at ``theta_c`` replaces
 ``w`` by ``w' = Phi_r'(theta_c)^-1 (x(theta_c) - c_r'(theta_c))``; the tangent map follows as
@@ -301,6 +309,49 @@ def chord_stays(bounds, k, r, x1, x2, n1, n2, b):
     return max(x1, n1) + dev < -b
 
 
+#: relative tolerance of the decisions at tangency: a turning point, or a segment end moving
+#: back into its region, that lies beyond a surface ``y1 = bnd`` of its region by at most
+#: ``tangency_tol`` is a grazing contact, not a crossing (see ``tangency_tol``)
+TANGENCY_RTOL = 1e-12
+
+
+@njit(**STEP_KERNEL)
+def tangency_tol(bnd, y1a, y1b):
+    """Scale-aware tolerance ``TANGENCY_RTOL * (|bnd| + |y1a| + |y1b|)`` of a decision at
+    tangency between values ``y1a``, ``y1b`` and the surface ``y1 = bnd``.
+
+    A trajectory that reaches beyond the surface by ``delta`` at a turning point has the
+    crossing velocity ``sqrt(2 |y1''| delta)`` at both of its crossings; for ``delta`` at the
+    level of the rounding of the polynomial values (a few ulps of ``|y1|``) the side of the
+    computed extremum is a sign of rounding noise, and deciding by it starts a storm of
+    zero-length crossings (each new region's solution, started exactly on the surface with a
+    velocity of rounding size, finds its own extremum on the other side).  An excursion of at
+    most this tolerance is not a crossing: the region's solution goes on through it (the force
+    is continuous, so the state error is ``O(delta^(3/2))``, far below rounding), and it is not
+    counted as an impact.  Every decision further than this from the surface is made by the
+    exact sign, as before.
+    """
+    return TANGENCY_RTOL * (abs(bnd) + abs(y1a) + abs(y1b))
+
+
+@njit(**STEP_KERNEL)
+def _surface_of(r, rp, b):
+    """The surface ``y1 = bnd`` between region ``r`` and a region ``rp`` it moves to."""
+    if r == REGION_CONTACT or (r == REGION_FREE and rp == REGION_CONTACT):
+        return b
+    return -b
+
+
+@njit(**STEP_KERNEL)
+def _inward(r, bnd, v):
+    """True when velocity ``v`` does not point out of region ``r`` through ``y1 = bnd``."""
+    if r == REGION_FREE:
+        return v <= 0.0 if bnd > 0.0 else v >= 0.0
+    if r == REGION_CONTACT:
+        return v >= 0.0
+    return v <= 0.0
+
+
 @njit(**STEP_KERNEL)
 def lean_cross(coef, endmap, k, h, b, r, w1, w2, y1e, y2e, want_stm, j00, j01, j10, j11):
     """Lean-mode resolution of a step with exactly one crossing and no turning point, from
@@ -323,10 +374,9 @@ def lean_cross(coef, endmap, k, h, b, r, w1, w2, y1e, y2e, want_stm, j00, j01, j
     rp = region_of(y1e, b)
     if rp == r:
         return bad
-    if r == REGION_CONTACT or (r == REGION_FREE and rp == REGION_CONTACT):
-        bnd = b
-    else:
-        bnd = -b
+    bnd = _surface_of(r, rp, b)
+    if w1 != bnd and y1e != bnd and (w1 - bnd < 0.0) == (y1e - bnd < 0.0):
+        return bad   # a start beyond the surface (after a grazing): resolve_step decides
     t_c = _root(coef, k, r, 0, w1, w2, bnd, 0.0, 1.0, w1 - bnd, y1e - bnd)
     y2x = _row(coef, k, r, 1, w1, w2, t_c)[0]
     if b == 0.0:
@@ -461,6 +511,9 @@ def resolve_step(coef, endmap, k, h, b, x, r, jac, want_stm, st, log, tau0):
         if t_tp >= 0.0:
             y1p = _row(coef, k, r, 0, w1, w2, t_tp)[0]
             rp = region_of(y1p, b)
+            if rp != r and abs(y1p - _surface_of(r, rp, b)) <= tangency_tol(
+                    _surface_of(r, rp, b), y1c, y1p):
+                rp = r   # a grazing extremum within the tangency tolerance: no crossing
             if rp == r:
                 _turning_point(st, log, tau0 + t_tp * h, y1p, b)
                 tc = t_tp
@@ -470,6 +523,10 @@ def resolve_step(coef, endmap, k, h, b, x, r, jac, want_stm, st, log, tau0):
             t_hi = t_tp
         else:
             rp = region_of(y1e, b)
+            if rp != r and _inward(r, _surface_of(r, rp, b), y2e) and abs(
+                    y1e - _surface_of(r, rp, b)) <= tangency_tol(_surface_of(r, rp, b), y1c,
+                                                                 y1e):
+                rp = r   # just past a grazing extremum, on the way back: still in r
             if rp == r:
                 if tend < 1.0:  # end of a split: go on to the step end
                     tc = tend
@@ -482,11 +539,15 @@ def resolve_step(coef, endmap, k, h, b, x, r, jac, want_stm, st, log, tau0):
             t_hi = tend
             y1p = y1e
         # -- crossing of the boundary between r and rp inside (tc, t_hi)
-        if r == REGION_CONTACT or (r == REGION_FREE and rp == REGION_CONTACT):
-            bnd = b
+        bnd = _surface_of(r, rp, b)
+        fa = y1c - bnd
+        fb = y1p - bnd
+        if fa == 0.0 or (fb != 0.0 and (fa < 0.0) == (fb < 0.0)):
+            # the segment starts on the surface, or beyond it within the tangency tolerance
+            # (after a grazing extremum): it leaves r at its start
+            t_c = tc
         else:
-            bnd = -b
-        t_c = _root(coef, k, r, 0, w1, w2, bnd, tc, t_hi, y1c - bnd, y1p - bnd)
+            t_c = _root(coef, k, r, 0, w1, w2, bnd, tc, t_hi, fa, fb)
         y2x = _row(coef, k, r, 1, w1, w2, t_c)[0]
         if b == 0.0:
             # no backlash: the free region is the line y1 = 0 and f(y) = y on both sides, so
