@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 import geardyn
@@ -601,3 +602,168 @@ def test_plane_boundaries_on_a_synthetic_plane():
     assert len(plane_boundaries([_Line(0.15, n=4)], ds)["unexplained"]) == 4
     with pytest.raises(ValueError, match="parameter plane is in"):
         plane_boundaries([_Line(0.15)], ds.assign_attrs(x_param="b", y_param="Omega"))
+
+
+# -- codimension-2 points against an independent solution; each point once -----------------------
+def _ivp_orbit(model, y0, n):
+    """``(P^n(y0), M, turning points [(tau, y1)])`` by solve_ivp (DOP853, rtol 1e-13), region by
+    region with terminal events on y1 = +-b, the variational equations with the region's
+    Jacobian (the force is continuous: identity saltation) and turning points as events of y2:
+    independent of geardyn's Taylor tables, kernels and reference module."""
+    b, cb, om = model.b, model.cos_beta, model.Omega
+    t_end = n * 2 * math.pi / om
+    z = np.concatenate((np.asarray(y0, dtype=float), np.eye(2).ravel()))
+    region = 2 if z[0] > b else (0 if z[0] < -b else 1)
+    tau, turning = 0.0, []
+    while tau < t_end:
+        s = 0.0 if region == 1 else 1.0
+        e = b if region == 2 else (-b if region == 0 else 0.0)
+
+        def rhs(t, z, s=s, e=e):
+            k = -s * (1 + model.chi * math.cos(om * t)) * cb
+            a = -2 * model.zeta * cb
+            return [z[1], model.Wm + model.We * om**2 * math.cos(om * t + model.phi)
+                    + a * z[1] + k * (z[0] - e), z[4], z[5], k * z[2] + a * z[4],
+                    k * z[3] + a * z[5]]
+
+        events = []
+        for bnd, out in ((b, 1 if region == 1 else -1), (-b, -1 if region == 1 else 1)):
+            if (bnd > 0 and region in (1, 2)) or (bnd < 0 and region in (0, 1)):
+                def hit(t, z, c=bnd):
+                    return z[0] - c
+
+                hit.terminal, hit.direction = True, out
+                events.append(hit)
+
+        def turn(t, z):
+            return z[1]
+
+        events.append(turn)
+        sol = solve_ivp(rhs, (tau, t_end), z, method="DOP853", rtol=1e-13, atol=1e-15,
+                        events=events, max_step=0.05)
+        turning += [(t, zz[0]) for t, zz in zip(sol.t_events[-1], sol.y_events[-1],
+                                                strict=True)]
+        z, tau = sol.y[:, -1].copy(), sol.t[-1]
+        if sol.status == 1:
+            bnd = b if z[0] > 0 else -b
+            z[0] = bnd
+            region = 1 if region != 1 else (2 if bnd > 0 else 0)
+    return z[:2], z[2:].reshape(2, 2), turning
+
+
+def _independent_codim2(model, n, u0, second, surface):
+    """Newton (forward differences) on ``[P^n(y) - y, g, det(M -+ I)]`` in
+    ``(y1, y2, Omega, b)`` with the solve_ivp orbit: ``g`` the signed distance of the turning
+    point nearest the surface ``y1 = surface * b``; ``second`` "fold" or "flip"."""
+    u = np.array(u0, dtype=float)
+    sign = -1.0 if second == "fold" else 1.0
+
+    def F(u):
+        y, M, tps = _ivp_orbit(model.replace(Omega=u[2], b=u[3]), u[:2], n)
+        g = min((y1 - surface * u[3] for _, y1 in tps), key=abs)
+        return np.array([y[0] - u[0], y[1] - u[1], g, np.linalg.det(M + sign * np.eye(2))])
+
+    for _ in range(8):
+        r = F(u)
+        jac = np.column_stack([(F(u + 1e-7 * e) - r) / 1e-7 for e in np.eye(4)])
+        du = np.linalg.solve(jac, -r)
+        u = u + du
+        if np.max(np.abs(du)) < 1e-13:
+            break
+    return u, float(np.max(np.abs(F(u))))
+
+
+def _assert_independent(model, n, sp, second):
+    u, res = _independent_codim2(model, n, [*sp.y0, sp.values["Omega"], sp.values["b"]],
+                                 second, math.copysign(1.0, sp.boundary))
+    assert res < 1e-12
+    assert abs(u[2] - sp.values["Omega"]) <= 1e-9 and abs(u[3] - sp.values["b"]) <= 1e-9, \
+        (sp.name, sp.values, u[2:])
+
+
+def test_codim2_points_match_an_independent_solution(sn_curve, gr_curve, pd_curve, b06):
+    """GR-SN on its SN and its GR curve, PD-GR on the PD1 curve: each within 1e-9 of an
+    independent solve_ivp solution of its defining system (before: 1.2-2.7e-7 for PD-GR)."""
+    m = b06.problem.model
+    for curve, kind, second in ((sn_curve, "GR-SN", "fold"), (gr_curve, "GR-SN", "fold"),
+                                (pd_curve, "PD-GR", "flip")):
+        pts = curve.special(kind)
+        assert len(pts) == 1, curve.summary()
+        _assert_independent(m, 1, pts[0], second)
+        assert "not refined" not in pts[0].note
+
+
+def test_period2_pd_grazing_point_matches_an_independent_solution(p2_branch):
+    """The period-2 PD-GR (1.1649030, 0.5057958) of the issue, on the PD curve of PD3."""
+    sp = [s for s in p2_branch.special_points if s.kind == "PD" and s.located][-1]
+    c = geardyn.continuation(p2_branch.problem.model, ("Omega", "b"), sp, bounds=P2_BOX)
+    pg = c.special("PD-GR")
+    assert len(pg) == 1, c.summary()
+    assert pg[0].values["Omega"] == pytest.approx(1.1649030, abs=1e-7)
+    _assert_independent(p2_branch.problem.model, 2, pg[0], "flip")
+
+
+def test_bifurcation_set_numbers_curves_by_rule_and_lists_each_codim2_point_once(full_set):
+    from geardyn.continuation.curves import BifurcationSet, curve_key
+
+    keys = [curve_key(c) for c in full_set]
+    assert keys == sorted(keys)
+    again = BifurcationSet(list(full_set)[::-1])   # whatever order the curves were found in
+    assert [id(c) for c in again] == [id(c) for c in full_set]
+    assert [(q.name, q.curves) for q in again.codim2] == \
+        [(q.name, q.curves) for q in full_set.codim2]
+    pts = full_set.codim2
+    assert len({q.name for q in pts}) == len(pts)
+    for i, a in enumerate(pts):     # no point twice
+        for q in pts[i + 1:]:
+            assert not (a.kind == q.kind and a.period == q.period and
+                        abs(a.values["Omega"] - q.values["Omega"]) < 1e-6 and
+                        abs(a.values["b"] - q.values["b"]) < 1e-6), (a, q)
+    grsn = [q for q in pts if q.kind == "GR-SN" and q.period == 1]
+    assert len(grsn) == 1 and {k for _, k, _ in grsn[0].curves} == {"SN", "GR"}
+    pdgr = [q for q in pts if q.kind == "PD-GR" and q.period == 2 and
+            abs(q.values["Omega"] - 1.1649030) < 1e-6]
+    assert len(pdgr) == 1 and {k for _, k, _ in pdgr[0].curves} == {"PD", "GR"}
+    # the same point from its two curves: located to rounding on both
+    assert grsn[0].spread < 1e-10 and pdgr[0].spread < 1e-10
+    # every end says what happened
+    assert not any(r.startswith("step below") for c in full_set for r in c.end_reasons)
+
+
+def test_gr_curve_labels_do_not_flip_with_the_side_of_the_tracked_grazing(gr_curve):
+    """A point of the GR3 curve with its tracked turning point moved 3e-11 to either side of
+    y1 = -b (b moved by -+3e-11): beyond the map's own tangency tolerance, so the map counts
+    the dip on one side as a back-flank impact; the curve's label rule counts it on neither."""
+    from geardyn.continuation.curves import grazing_label_ev
+
+    i = gr_curve.start_index
+    om, b = gr_curve.values["Omega"][i], gr_curve.values["b"][i]
+    counts, labels = set(), set()
+    for db in (-3e-11, 3e-11):
+        pr = GearProblem(gr_curve.problem.model.replace(b=b + db), "Omega")
+        ev = pr.evaluate(gr_curve.y0[i], om)
+        gz = pr.grazing_distances(ev, om)[:, 1]
+        k = int(np.argmin(np.abs(gz)))
+        counts.add((ev.p, ev.q))
+        lab = grazing_label_ev(ev, float(gz[k]), float(ev.turning[k, 0]), 1, -(b + db))
+        labels.add((lab.p, lab.q))
+    assert len(counts) == 2      # the map's counts differ with the side ...
+    assert len(labels) == 1      # ... the label's do not
+    assert labels == {min(counts)}
+
+
+def test_stop_reasons_say_what_happened():
+    from geardyn.continuation.curves import stop_reason
+
+    class P:
+        min_grazing = 0.5
+
+    opts = CurveOptions()
+    r = stop_reason("tangent turned by 0.3 rad", P(), opts)
+    assert r.startswith("the curve turns back sharply") and "(step below min_step 1e-06" in r
+    assert stop_reason("(Omega, b) = (1, 2) is not admissible: b > 1", P(), opts).startswith(
+        "the curve leaves the admissible parameter domain")
+    near = P()
+    near.min_grazing = 1e-6
+    assert "next to a grazing" in stop_reason("Newton did not converge in 12 iterations", near,
+                                              opts)

@@ -34,6 +34,7 @@ at every trial point):
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import numbers
@@ -44,6 +45,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..floquet import flip_test, fold_test, is_stable, multipliers
+from ..kernels import layout as L
 from ..storage import load_dataset, save_dataset
 from .branch import SpecialPoint
 from .events import grazing_crossings
@@ -717,7 +719,7 @@ def follow_curve(tp: TwoParameterMap, kind: str, u0, bounds: dict, opts: CurveOp
         sps.append(ev)
     ends = ends[::-1]
     _name(sps)
-    arrays = _arrays(tp, pts)
+    arrays = _arrays(tp, pts, kind, boundary)
     stats = {"points": len(pts), "map_evaluations": sys_.n_evals,
              "seconds": time.perf_counter() - t_start}
     return Curve(tp.base, tp.p2, kind, arrays, sps, ends, start_index=nb, boundary=boundary,
@@ -771,7 +773,7 @@ def _march(sys_: ExtendedSystem, p0: _Pt, t: np.ndarray, bounds: dict):
                          f"{reason or 'Newton slows down'}"), events
         if reason is not None:
             if h <= opts.min_step * (1 + 1e-12):
-                return pts, f"step below min_step {opts.min_step:g}: {reason}", events
+                return pts, stop_reason(reason, cur, opts, events, len(pts) - 1), events
             h = max(0.5 * h, opts.min_step)
             continue
         if sys_.kind == "GR":
@@ -810,6 +812,44 @@ def _march(sys_: ExtendedSystem, p0: _Pt, t: np.ndarray, bounds: dict):
                 float(new.tangent @ p0.tangent) > 0.9:
             pts[-1] = p0
             return pts, "closed curve: back at the start point", events
+
+
+def stop_reason(failure: str, cur: _Pt, opts: CurveOptions, events=(), index: int = -1) -> str:
+    """Why a curve stops when its step falls below ``min_step``: what happened, in words,
+    then the step and the last failure (``failure``) of the corrector.
+
+    * the tangent turned by more than ``max_angle`` over the smallest step: the curve turns
+      back sharply (a corner of a non-smooth curve, or a cusp);
+    * the last point is a codimension-2 point located on this curve (``events``, at curve
+      point ``index``): the curve ends there;
+    * a parameter left the model's admissible domain; the orbit diverged or chattered; the
+      tracked turning point of a GR curve disappeared;
+    * Newton does not converge next to a grazing of another turning point (``grazing_zone``):
+      the map is only C^1 there;
+    * several grazings in one step; else the corrector does not converge on the curve.
+    """
+    tail = f" (step below min_step {opts.min_step:g}; last failure: {failure})"
+    at_point = [e for i, e in events if i >= index - 1 and e.kind != "EP"]
+    if "tangent turned" in failure:
+        what = "the curve turns back sharply (a corner or a cusp of the curve)"
+    elif at_point:
+        what = f"the curve ends at the codimension-2 point {at_point[-1].kind} located here"
+    elif "not admissible" in failure:
+        what = "the curve leaves the admissible parameter domain"
+    elif "diverged" in failure:
+        what = "the orbit diverges"
+    elif "chattering" in failure:
+        what = "the orbit chatters (too many crossings in one step)"
+    elif "turning point was lost" in failure:
+        what = "the tracked turning point disappears (the grazing orbit ends)"
+    elif "grazing crossings in one step" in failure:
+        what = "several turning points graze their surfaces at once"
+    elif cur.min_grazing < opts.grazing_zone:
+        what = (f"the corrector fails next to a grazing of another turning point (distance "
+                f"{cur.min_grazing:.2g}: the map is only C^1 there)")
+    else:
+        what = "the corrector does not converge on the curve"
+    return what + tail
 
 
 def _end_on_grazing(tp: TwoParameterMap, kind: str, last: _Pt, bounds: dict,
@@ -951,13 +991,17 @@ def _detect(sys_: ExtendedSystem, a: _Pt, b: _Pt) -> list[CurveSpecialPoint]:
 
     found = []
 
-    def locate(fn, kind2, note="", boundary=math.nan):
+    def locate(fn, kind2, note="", boundary=math.nan, j=None):
         try:
             s = brentq(lambda s: fn(at(s)), 0.0, sb, xtol=sys_.opt.locate_tol, rtol=1e-15,
                        maxiter=100)
             pt, ok, nt = at(s), True, note
         except (CurveFailure, RuntimeError, ValueError) as exc:
             s, pt, ok, nt = sb, b, False, f"{note}; location stopped: {exc}".strip("; ")
+        if ok and kind2 in REFINED_KINDS:
+            pt, why = refine_codim2(sys_, pt, kind2, j)
+            if why:
+                nt = f"{nt}; {why}".strip("; ")
         sp = _special(sys_, pt, kind2, nt, boundary, ok)
         found.append((s, sp))
         return pt
@@ -980,7 +1024,7 @@ def _detect(sys_: ExtendedSystem, a: _Pt, b: _Pt) -> list[CurveSpecialPoint]:
                     col = p.graze[:, j]
                     return float(col[np.argmin(np.abs(col))])
             bval = float(sys_.tp.problem(a.u[-1]).boundaries_at(a.u[-2])[j])
-            pt = locate(fn, "GR-SN" if kind == "SN" else "PD-GR", boundary=bval)
+            pt = locate(fn, "GR-SN" if kind == "SN" else "PD-GR", boundary=bval, j=j)
             if abs(fn(pt)) > 1e-8:   # a jump between turning points, not a grazing
                 found.pop()
     if kind == "SN" and _sgn(a.flip) * _sgn(b.flip) < 0:
@@ -1009,6 +1053,93 @@ def _detect(sys_: ExtendedSystem, a: _Pt, b: _Pt) -> list[CurveSpecialPoint]:
     return [sp for _, sp in found]
 
 
+#: codimension-2 points refined by Newton on their square defining system (``refine_codim2``)
+REFINED_KINDS = ("GR-SN", "PD-GR", "SN-PD")
+
+#: the two test functions of each refined kind (besides the fixed-point equations)
+_CODIM2_TESTS = {"GR-SN": ("grazing", "fold"), "PD-GR": ("grazing", "flip"),
+                 "SN-PD": ("fold", "flip")}
+
+
+def refine_codim2(sys_: ExtendedSystem, pt: _Pt, kind2: str, boundary: int | None = None,
+                  *, max_iter: int = 10, radius: float = 1e-5) -> tuple[_Pt, str]:
+    """Newton on the square defining system of a codimension-2 point located on a curve.
+
+    Unknown ``u = (y, p1, p2)`` (``d + 2`` numbers) and ``d + 2`` equations:
+    ``P^n(y; p1, p2) - y = 0`` and the two test functions of ``kind2`` (``_CODIM2_TESTS``):
+    ``GR-SN``: ``g(u) = 0`` and ``det(M - I) = 0``; ``PD-GR``: ``g(u) = 0`` and
+    ``det(M + I) = 0``; ``SN-PD``: ``det(M - I) = 0`` and ``det(M + I) = 0``, with ``g`` the
+    signed distance of the tracked turning point (the one of ``pt`` nearest the surface
+    ``boundary``, followed by phase) to its surface.  Bisection along one curve (``_detect``)
+    stops where that curve's own corrector stops (its defining condition to ``test_tol`` /
+    ``grazing_tol``, its Jacobian by differences); solving both conditions at once by Newton
+    converges quadratically to the point itself, so the same point seen from either curve
+    through it is the same to rounding (1e-12 here against 1e-7 before).
+
+    Jacobian: the exact ``M - I`` in the state columns of the fixed-point rows, forward
+    differences elsewhere (as ``ExtendedSystem.jacobian``).  Returns ``(point, "")``, or the
+    unrefined ``pt`` and the reason when Newton does not converge within ``max_iter``
+    iterations to ``|du| <= 1e-13 (1 + |u|)`` inside ``radius`` of ``pt`` (the point then
+    keeps its bisection value, and says so).
+    """
+    if kind2 not in _CODIM2_TESTS:
+        raise ValueError(f"no square defining system for {kind2!r}; refined kinds are "
+                         f"{list(REFINED_KINDS)}")
+    tp, d, opts = sys_.tp, sys_.d, sys_.opt
+    tests = _CODIM2_TESTS[kind2]
+    phase = math.nan
+    if "grazing" in tests:
+        if boundary is None:
+            boundary = sys_.boundary if sys_.kind == "GR" else None
+        if sys_.kind == "GR" and boundary == sys_.boundary:
+            phase = pt.phase
+        if boundary is None or not pt.graze.size:
+            return pt, "not refined: no tracked grazing"
+        if not math.isfinite(phase):
+            col = np.where(np.isfinite(pt.graze[:, boundary]), np.abs(pt.graze[:, boundary]),
+                           np.inf)
+            phase = float(pt.ev.turning[int(np.argmin(col)), 0])
+    gsys = ExtendedSystem(tp, "GR", opts, boundary=boundary, phase=phase)
+
+    def resid(u):
+        if "grazing" in tests:
+            r, ev, _, _ = gsys.residual(u)
+            second = fold_test(ev.jac) if tests[1] == "fold" else flip_test(ev.jac)
+            return np.concatenate((r, [second])), ev
+        ev = tp.evaluate(u[:d], float(u[d]), float(u[d + 1]))
+        if not ev.ok:
+            raise CurveFailure(ev.message)
+        return np.concatenate((ev.y_end - u[:d], [fold_test(ev.jac), flip_test(ev.jac)])), ev
+
+    u = pt.u.copy()
+    try:
+        for _ in range(max_iter):
+            r, ev = resid(u)
+            jac = np.empty((d + 2, d + 2))
+            for k in range(d + 2):
+                h = opts.fd_rel * max(1.0, abs(u[k]))
+                e = np.zeros(d + 2)
+                e[k] = h
+                jac[:, k] = (resid(u + e)[0] - r) / h
+            jac[:d, :d] = ev.jac - np.eye(d)
+            du = np.linalg.solve(jac, -r)
+            if not np.all(np.isfinite(du)):
+                raise CurveFailure("non-finite Newton step")
+            u = u + du
+            if float(np.max(np.abs(u - pt.u))) > radius:
+                return pt, (f"not refined: Newton on the {kind2} system left the "
+                            f"{radius:g} neighbourhood of the bisection point")
+            if float(np.max(np.abs(du))) <= 1e-13 * (1.0 + float(np.max(np.abs(u)))):
+                r, ev, gz, ph = sys_.residual(u, phase=pt.phase if sys_.kind == "GR" else None)
+                res = float(np.max(np.abs(r[:d])))
+                if res > opts.tol * (1.0 + float(np.max(np.abs(u[:d])))):
+                    break
+                return sys_.point(u, ev, gz, float(r[d]), ph, pt.iterations, res), ""
+    except (CurveFailure, np.linalg.LinAlgError) as exc:
+        return pt, f"not refined: {exc}"
+    return pt, f"not refined: Newton on the {kind2} system did not converge"
+
+
 def _frac(p: _Pt, a: _Pt, ta, sb) -> float:
     """Fraction of the segment's arclength at which ``p`` lies."""
     return float(ta @ (p.u - a.u)) / sb if sb else 0.0
@@ -1025,7 +1156,42 @@ def _name(sps) -> None:
         sp.name = f"{sp.kind}{count[sp.kind]}"
 
 
-def _arrays(tp: TwoParameterMap, pts: list[_Pt]) -> dict:
+#: relative tolerance of the tracked grazing contact in the labels of a GR curve
+#: (``grazing_label_ev``): far above the corrector's ``grazing_tol``
+LABEL_GRAZING_RTOL = 1e-9
+
+#: phase window around the tracked turning point in which a crossing pair belongs to it (a
+#: dip of depth g is crossed at sqrt(2 g / |y1''|) from the turning point, below 1e-4 here)
+_GRAZING_WINDOW = 1e-4
+
+
+def grazing_label_ev(ev: MapEvaluation, g: float, phase: float, boundary: int | None,
+                     bval: float) -> MapEvaluation:
+    """The evaluation whose impact counts label a point of a GR curve: the tracked grazing
+    contact counted as a grazing, not an impact.
+
+    On the curve the tracked turning point lies on its surface ``y1 = bval`` to the
+    corrector's tolerance, on either side of it; when it lies beyond the surface (a dip of
+    depth ``|g|`` above the map's own tangency tolerance) the map counts the entry of that
+    dip, and the label would flip with the sign of ``g``.  Entries (``EV_ENTER_CONTACT`` for
+    surface 0, ``EV_ENTER_BACK`` for surface 1) within ``_GRAZING_WINDOW`` in phase of the
+    tracked turning point are taken off ``p`` or ``q`` when
+    ``|g| <= LABEL_GRAZING_RTOL * (1 + |bval|)``.  Returns ``ev`` itself otherwise.
+    """
+    if boundary is None or not math.isfinite(g) or not ev.crossings.size or \
+            abs(g) > LABEL_GRAZING_RTOL * (1.0 + abs(bval)):
+        return ev
+    kind = L.EV_ENTER_CONTACT if boundary == 0 else L.EV_ENTER_BACK
+    near = np.abs((ev.crossings[:, 0] - phase + 0.5) % 1.0 - 0.5) <= _GRAZING_WINDOW
+    n = int(np.sum(near & (ev.crossings[:, 1] == kind)))
+    if not n:
+        return ev
+    return dataclasses.replace(ev, p=ev.p - n) if boundary == 0 else \
+        dataclasses.replace(ev, q=ev.q - n)
+
+
+def _arrays(tp: TwoParameterMap, pts: list[_Pt], kind: str = "",
+            boundary: int | None = None) -> dict:
     d = tp.dim
     u = np.array([p.u for p in pts])
     mults = np.array([multipliers(p.ev.jac) for p in pts], dtype=complex)
@@ -1034,7 +1200,12 @@ def _arrays(tp: TwoParameterMap, pts: list[_Pt]) -> dict:
     for p, m in zip(pts, mults, strict=True):
         st = bool(is_stable(m))
         stable.append(st)
-        labels.append(tp.problem(p.u[d + 1]).label(p.ev, st))
+        pr = tp.problem(p.u[d + 1])
+        ev = p.ev
+        if kind == "GR" and boundary is not None and hasattr(pr, "boundaries_at"):
+            ev = grazing_label_ev(ev, float(p.test), float(p.phase), boundary,
+                                  float(pr.boundaries_at(p.u[d])[boundary]))
+        labels.append(pr.label(ev, st))
     du = np.diff(u, axis=0)
     return {
         "p1": u[:, d], "p2": u[:, d + 1], "y0": u[:, :d], "multipliers": mults,
@@ -1069,6 +1240,11 @@ def bifurcation_set(model, params, bounds: dict, seeds, start_state, *, periods=
     is the period); each knows its codimension-2 points.  ``periods`` is an int or a set of
     1, 2, 4, ... (an int p stands for ``(p,)``; periods above 1 need their halves' branches,
     which are computed whether listed or not).
+
+    Returns a ``BifurcationSet``: the list of curves numbered by ``curve_key`` (period, kind,
+    then the start point: an order no rounding can change, unlike the order found), and its
+    ``codim2``, every codimension-2 point once with the curves that meet there
+    (``merge_codim2``).
     """
     from . import continuation as _cont
     from .switching import switch_at_pd
@@ -1117,7 +1293,103 @@ def bifurcation_set(model, params, bounds: dict, seeds, start_state, *, periods=
             level, n = nxt, 2 * n
             if not level:
                 break
-    return curves
+    return BifurcationSet(curves)
+
+
+def curve_key(curve: Curve) -> tuple:
+    """Sort key of a curve in a set: ``(period, kind in CURVE_KINDS order, p2, p1)`` of its
+    start point (distinct curves of one kind and period start at distinct points, so the key
+    does not hinge on the last bits of any value)."""
+    i = curve.start_index
+    return (curve.n, CURVE_KINDS.index(curve.kind), float(curve.values[curve.params[1]][i]),
+            float(curve.values[curve.params[0]][i]))
+
+
+@dataclass
+class Codim2Point:
+    """A codimension-2 point of a bifurcation set, listed once.
+
+    kind, period, values ``{p1: .., p2: ..}``, y0, multipliers: the point (from the curve
+    through it whose location is best: located, refined by ``refine_codim2``, first in curve
+    order); curves: ``[(index, kind, name on that curve), ...]`` of every curve that meets
+    there, in curve order; name: ``kind`` + its number in the set (points of a kind numbered
+    by ``(period, p2, p1)``); located / note: as for ``CurveSpecialPoint`` (the note of the
+    chosen point); spread: the largest distance in either parameter between the locations of
+    the point on its curves (0 for a point on one curve).
+    """
+
+    kind: str
+    period: int
+    values: dict
+    y0: np.ndarray
+    multipliers: np.ndarray
+    curves: list = field(default_factory=list)
+    name: str = ""
+    located: bool = True
+    note: str = ""
+    spread: float = 0.0
+
+
+def _quality(sp: CurveSpecialPoint) -> int:
+    return 2 * bool(sp.located) + ("not refined" not in sp.note)
+
+
+def merge_codim2(curves, tol: float = 1e-6) -> list[Codim2Point]:
+    """The codimension-2 points of ``curves`` (ends on the parameter box, EP, left out), each
+    point once: points of one kind and period on several curves within ``tol * (1 + |v|)``
+    in both parameters are one point (a GR-SN point lies on its SN and its GR curve, a
+    PD-GR point on its PD and its GR curve).  Sorted by kind (``CODIM2_KINDS`` order),
+    period, p2, p1 and named per kind."""
+    curves = list(curves)
+    out: list[list] = []   # [point, the special point it was taken from]
+    for k, c in enumerate(curves):
+        p1, p2 = c.params
+        for sp in c.special_points:
+            if sp.kind == "EP":
+                continue
+            v = (float(sp.values[p1]), float(sp.values[p2]))
+            same = None
+            for entry in out:
+                pt, best = entry
+                if pt.kind == sp.kind and pt.period == c.n and all(
+                        abs(x - float(best.values[q])) <= tol * (1.0 + abs(x))
+                        for x, q in zip(v, (p1, p2), strict=True)):
+                    same = entry
+                    break
+            if same is None:
+                pt = Codim2Point(sp.kind, c.n, dict(sp.values), sp.y0.copy(),
+                                 np.asarray(sp.multipliers).copy(), [(k, c.kind, sp.name)],
+                                 located=sp.located, note=sp.note)
+                out.append([pt, sp])
+                continue
+            pt, best = same
+            pt.curves.append((k, c.kind, sp.name))
+            pt.spread = max(pt.spread, *(abs(x - float(best.values[q]))
+                                         for x, q in zip(v, (p1, p2), strict=True)))
+            if _quality(sp) > _quality(best):
+                pt.values, pt.y0 = dict(sp.values), sp.y0.copy()
+                pt.multipliers = np.asarray(sp.multipliers).copy()
+                pt.located, pt.note = sp.located, sp.note
+                same[1] = sp
+    pts = [pt for pt, _ in out]
+    if pts:
+        p1, p2 = curves[0].params
+        pts.sort(key=lambda q: (CODIM2_KINDS.index(q.kind), q.period, q.values[p2],
+                                q.values[p1]))
+    count: dict[str, int] = {}
+    for q in pts:
+        count[q.kind] = count.get(q.kind, 0) + 1
+        q.name = f"{q.kind}{count[q.kind]}"
+    return pts
+
+
+class BifurcationSet(list):
+    """The curves of ``bifurcation_set``, numbered by ``curve_key`` (a list of ``Curve``),
+    with ``codim2``: the codimension-2 points of the set, each once (``merge_codim2``)."""
+
+    def __init__(self, curves=()):
+        super().__init__(sorted(curves, key=curve_key))
+        self.codim2 = merge_codim2(self)
 
 
 def _seed_curves(_cont, m, params, bounds, seed, br, n, kinds, options, tol, skip_nonsmooth,

@@ -58,6 +58,9 @@ class MapEvaluation:
     turning: np.ndarray = field(default_factory=lambda: _EMPTY_TP)
     counts: tuple = ()
     graze: np.ndarray | None = None  # (k, surfaces) grazing distances, where a problem sets them
+    #: (k, 2) array of (phase in [0, 1), event kind ``layout.EV_*``) of the crossings of the
+    #: switching surfaces over the n periods (set by ``GearProblem``; empty otherwise)
+    crossings: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
 
     @property
     def signature(self) -> tuple:
@@ -237,9 +240,12 @@ class GearProblem(ModelParameterProblem):
         span = self.period * model.period
         tp = log[log[:, 3] == L.EV_TURNING]
         turning = np.column_stack(((tp[:, 0] / span) % 1.0, tp[:, 1]))
+        cr = log[:int(st[L.ST_NLOG])]
+        cr = cr[cr[:, 3] != L.EV_TURNING]
         poincare = np.vstack((y[None, :], poin[:-1])) if self.period > 1 else y[None, :].copy()
         return MapEvaluation(y_end, jac, True, "", int(st[L.ST_P]), int(st[L.ST_Q]),
-                             float(st[L.ST_YMIN]), float(st[L.ST_YMAX]), poincare, turning)
+                             float(st[L.ST_YMIN]), float(st[L.ST_YMAX]), poincare, turning,
+                             crossings=np.column_stack(((cr[:, 0] / span) % 1.0, cr[:, 3])))
 
     def boundaries_at(self, mu: float) -> tuple:
         b = float(mu) if self.param == "b" else self.model.b

@@ -594,6 +594,13 @@ def _bifurcation_set_section(doc: Doc, run: Path, res):
         doc.table(["name", "kind", "period", "Omega", "b", "on curves", "note"],
                   [[r["name"], r["kind"], r.get("period", 1), _f(r["Omega"], 6),
                     _f(r["b"], 6), ", ".join(r["curves"]), r["note"]] for r in cd])
+        multi = [r for r in cd if len(r["curves"]) > 1 and "spread" in r]
+        doc.p("Each point is listed once, with the curves that meet there "
+              "(geardyn.continuation.curves.merge_codim2; curves numbered by period, kind and "
+              "start point)" + (f"; located on each of them by Newton on its defining system, "
+                                f"its locations agree to "
+                                f"{max(r['spread'] for r in multi):.1e}" if multi else "")
+              + ".")
     names = {"GR-SN": "grazing-fold (GR-SN) points", "CP": "cusps",
              "PD-GR": "flip-grazing (PD-GR) points"}
     said = []

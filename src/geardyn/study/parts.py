@@ -456,20 +456,12 @@ def run_bifurcation_set_part(part, work: Path, progress):
                                float(np.max(c.values["Omega"]))],
                      "b": [float(np.min(c.values["b"])), float(np.max(c.values["b"]))],
                      "end_reasons": [str(r) for r in c.end_reasons], "file": f})
-        for sp in c.special_points:
-            if sp.kind == "EP":
-                continue
-            om, b = float(sp.values["Omega"]), float(sp.values["b"])
-            same = next((r for r in codim2 if r["kind"] == sp.kind and r["period"] == c.n
-                         and abs(r["Omega"] - om) < 1e-6 and abs(r["b"] - b) < 1e-6), None)
-            if same is not None:  # a GR-SN or PD-GR point lies on both of its curves
-                same["curves"].append(f"{k} ({c.kind})")
-                same["note"] = same["note"] or sp.note
-                continue
-            codim2.append({"name": sp.name or sp.kind, "kind": sp.kind, "period": c.n,
-                           "Omega": om, "b": b,
-                           "curves": [f"{k} ({c.kind})"], "located": bool(sp.located),
-                           "note": sp.note})
+    # every codimension-2 point once, with the curves that meet there (merge_codim2)
+    for q in getattr(curves, "codim2", ()):
+        codim2.append({"name": q.name, "kind": q.kind, "period": q.period,
+                       "Omega": float(q.values["Omega"]), "b": float(q.values["b"]),
+                       "curves": [f"{k} ({kind})" for k, kind, _ in q.curves],
+                       "located": bool(q.located), "note": q.note, "spread": float(q.spread)})
     figures = []
     physical = None
     if curves:
