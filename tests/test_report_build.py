@@ -31,9 +31,12 @@ def test_markdown_sections_and_tables(ref):
         assert head in md, head
     for name in ("GR1", "SN1", "GR2-SN2", "SN3", "SN4"):
         assert f"| {name} |" in md, name
-    # the bifurcation set: the grazing-fold point on both its curves, the fingerprints
+    # the bifurcation set: the grazing-fold point once, on both its curves (numbered by kind:
+    # SN before GR, whatever order they were found in), the fingerprints
     assert re.search(r"\| GR-SN1 \| GR-SN \| 1 \| 0\.5054\d\d \| 0\.676\d\d\d \| "
-                     r"\d \(GR\)", md)
+                     r"\d+ \(SN\), \d+ \(GR\) \|", md)
+    assert len(re.findall(r"\| GR-SN\d \| GR-SN \|", md)) == 1
+    assert "Each point is listed once, with the curves that meet there" in md
     assert re.search(r"\| CP1 \| CP \| 1 \| 0\.5137\d\d \| 0\.697\d\d\d \|", md)
     # the curves over the brute-force plane, checked on its region boundaries, and in rpm x um
     assert re.search(r"Curves on the plane's region boundaries .* of (\d+) neighbouring grid "
