@@ -348,3 +348,25 @@ def test_chi0_grazing_orbit_at_b09_maps_without_chattering():
 
     sol = solve_ivp(f, (0.0, m.period), y0, method="DOP853", rtol=1e-13, atol=1e-15)
     np.testing.assert_allclose(y_end, sol.y[:, -1], rtol=0, atol=1e-10)
+
+
+@pytest.mark.parametrize("r0,bnd", GRAZINGS, ids=["contact-min", "free-max", "free-min",
+                                                  "back-max"])
+def test_step_ending_just_after_a_grazing_extremum_stays_in_its_region(r0, bnd):
+    """The grazing extremum a few ulps beyond the surface, 1e-9 of a step before its end: the
+    step end lies beyond the surface too (within the tangency tolerance), on its way back.
+    It ends in its region with its turning points, no crossing, no impact."""
+    seen = 0
+    for k in range(0, P.n_steps, max(1, P.n_steps // 7)):
+        for n_ulp in (-3, -1, 1, 3):
+            w = _grazing_start(k, r0, bnd, n_ulp * ULP, ts=1.0 - 1e-9)
+            if region_of(w[0], B) != r0:
+                continue
+            r_end, x, _, st, ev = step(k, w)
+            seen += region_of(x[0], B) != r0
+            assert r_end == r0, (k, n_ulp, ev)
+            # turning points only (the construction may hold another one earlier in the step)
+            assert np.all(ev[:, 3] == EV_TURNING) and np.min(np.abs(ev[:, 1] - bnd)) <= 16 * ULP
+            assert st[ST_P] == 0 and st[ST_Q] == 0
+            np.testing.assert_allclose(x, reference_end(k, w), rtol=0, atol=2e-11)
+    assert seen > 0   # some step ends do lie beyond the surface
