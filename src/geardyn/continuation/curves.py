@@ -30,6 +30,11 @@ at every trial point):
   fold of the fold curve.  (For the PD curve this is the degeneracy the brief calls a
   generalised flip; the cubic normal-form coefficient is not computed.)
 * ``EP``: the end of the curve on the edge of the parameter domain (``bounds``).
+
+GR-SN, PD-GR and SN-PD points, once bracketed, are refined by Newton on their square defining
+system (the fixed point and both test functions, ``refine_codim2``).  ``bifurcation_set``
+numbers its curves by ``curve_key`` and lists each codimension-2 point once
+(``merge_codim2``).
 """
 
 from __future__ import annotations
@@ -1074,7 +1079,7 @@ def refine_codim2(sys_: ExtendedSystem, pt: _Pt, kind2: str, boundary: int | Non
     stops where that curve's own corrector stops (its defining condition to ``test_tol`` /
     ``grazing_tol``, its Jacobian by differences); solving both conditions at once by Newton
     converges quadratically to the point itself, so the same point seen from either curve
-    through it is the same to rounding (1e-12 here against 1e-7 before).
+    through it is the same to rounding (2e-14 for the seed's period-2 PD-GR point).
 
     Jacobian: the exact ``M - I`` in the state columns of the fixed-point rows, forward
     differences elsewhere (as ``ExtendedSystem.jacobian``).  Returns ``(point, "")``, or the
