@@ -28,6 +28,9 @@ SLOW_TESTS = (
     "tests/test_identify.py::test_noisy_data_inside_the_95_percent_intervals_20_trials",
     "tests/test_curves.py::test_curves_lie_on_the_region_boundaries_of_the_brute_force_plane",
     "tests/test_curves.py::test_bifurcation_set_figure_in_physical_units_over_the_plane",
+    "tests/test_curves.py::test_bifurcation_set_numbers_curves_by_rule_and_lists_each_codim2_"
+    "point_once",
+    "tests/test_curves.py::test_period2_pd_grazing_point_matches_an_independent_solution",
 )
 
 
