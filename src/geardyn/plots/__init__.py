@@ -1,6 +1,8 @@
 """Publication-quality figures (matplotlib, Agg-safe).
 
 ``save_figure(fig, stem, formats, dpi)`` is the one way every figure of geardyn is written.
+Figures are byte-reproducible: the same figure saved twice gives identical files (no creation
+date in SVG or PDF, SVG element ids from a fixed salt instead of a random one).
 """
 
 from __future__ import annotations
@@ -22,10 +24,19 @@ def save_figure(fig, stem, formats=("png", "pdf", "svg"), dpi: int = 300,
     stem = Path(stem)
     if stem.suffix.lstrip(".") in FIGURE_FORMATS:
         stem = stem.with_suffix("")
+    import matplotlib
+
     out = []
     for fmt in formats:
         path = stem.parent / f"{stem.name}.{fmt}"
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches=bbox_inches)
+        with atomic_path(path) as tmp, matplotlib.rc_context({"svg.hashsalt": SVG_SALT}):
+            fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches=bbox_inches,
+                        metadata=REPRODUCIBLE_METADATA.get(fmt))
         out.append(path)
     return out
+
+
+#: the salt of SVG element ids (matplotlib draws a random one per file without it)
+SVG_SALT = "geardyn"
+#: per format, the metadata that would differ between two saves of the same figure, removed
+REPRODUCIBLE_METADATA = {"svg": {"Date": None}, "pdf": {"CreationDate": None, "ModDate": None}}

@@ -264,13 +264,12 @@ def plot_branches(branches, path=None, *, measure: str = "y1_max", title: str | 
     del ax._geardyn_labels
     place_labels(ax, sorted(labels, key=lambda lab: lab["kind"] != "point"))
     if path is not None:  # one file, its format from the suffix, written atomically
-        from ..storage import atomic_path
+        from . import save_figure
 
         path = Path(path)
         fmt = path.suffix.lstrip(".")
         if not fmt:  # as matplotlib does: no suffix, a png with the suffix added
             fmt, path = "png", path.with_name(f"{path.name}.png")
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, format=fmt, dpi=150, bbox_inches="tight")
+        save_figure(fig, path.with_name(path.name[: -len(fmt) - 1]), formats=(fmt,), dpi=150)
         plt.close(fig)
     return fig

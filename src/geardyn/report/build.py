@@ -293,8 +293,9 @@ def run_header(doc: Doc, run: Path, manifest) -> None:
     if st["study"].get("description"):
         doc.p(st["study"]["description"])
     pk = env.get("packages", {})
-    doc.ul([f"run directory: {run.resolve()}",
-            f"study file: {manifest['study']['source']} (sha256 "
+    # names, not machine paths: a report moved or compared between machines says the same
+    doc.ul([f"run directory: {run.resolve().name} (the folder of this report)",
+            f"study file: {Path(str(manifest['study']['source'])).name} (sha256 "
             f"{manifest['study']['text_sha256'][:16]}, copy in study.toml)",
             f"created {manifest.get('created')}, updated {manifest.get('updated')}",
             f"geardyn {env.get('geardyn')}, Python {env.get('python')}, numpy "
