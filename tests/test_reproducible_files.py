@@ -100,3 +100,16 @@ def test_report_names_no_machine_paths(tmp_path):
     md = (out / "report.md").read_text()
     assert "run directory: run (the folder of this report)" in md
     assert "study file: empty.toml" in md
+
+
+def test_stored_datasets_open_without_warnings(tmp_path):
+    """``xarray.open_zarr`` of a store geardyn wrote (a branch.zarr, a diagram) gives no
+    'unconsolidated metadata' warning (issue 23 item 11)."""
+    import warnings
+
+    ds = xr.Dataset({"y1": (("x",), np.arange(4.0))})
+    write_zarr(ds, tmp_path / "d.zarr")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        back = xr.open_zarr(tmp_path / "d.zarr")
+    np.testing.assert_array_equal(back["y1"].values, ds["y1"].values)

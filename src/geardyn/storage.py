@@ -220,12 +220,17 @@ def write_zarr(ds, path) -> Path:
     """Write the xarray Dataset ``ds`` to the zarr store ``path`` (replacing it), atomically.
 
     Fixed-width unicode variables are stored as variable-length strings (the string type of
-    the Zarr v3 specification) and no consolidated metadata is written (not part of v3).
+    the Zarr v3 specification).  The metadata is consolidated into the root ``zarr.json``
+    (zarr-python's extension of v3, which it warns about) so that ``xarray.open_zarr(path)``
+    opens the store without a warning.
     """
+    import warnings
+
     strings = {name: ds[name].astype(object) for name in ds.variables
                if ds[name].dtype.kind == "U"}
-    with atomic_dir(path) as tmp:
-        ds.assign(strings).to_zarr(tmp, mode="w", consolidated=False)
+    with atomic_dir(path) as tmp, warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Consolidated metadata is currently not part")
+        ds.assign(strings).to_zarr(tmp, mode="w", consolidated=True)
     return Path(path)
 
 
