@@ -152,6 +152,13 @@ def test_design(capsys, tmp_path):
     assert d["files"] and all(isinstance(p, str) for p in d["files"])
 
 
+def test_models(capsys):
+    d = _json(capsys, ["models", "--json"])
+    assert d["models"] and all(m["parameters"] for m in d["models"])
+    d = _json(capsys, ["models", "one_sided_stop", "--json"])
+    assert d["name"] == "one_sided_stop" and d["equation"]
+
+
 def test_every_command_is_covered():
     tested = {name.split("_")[1] for name in globals() if name.startswith("test_")}
     tested |= {"report"}  # with study

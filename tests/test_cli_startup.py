@@ -11,6 +11,7 @@ import sys
 
 from support.studies import env
 from test_cli_errors import FLAG_CASES
+from test_cli_models_list import BAD_ARGS as MODELS_BAD
 
 HEAVY = ("numba", "scipy", "xarray", "matplotlib", "dask", "distributed", "zarr", "h5py",
          "pandas")
@@ -27,6 +28,7 @@ EXTRA_CASES = [
     ["report", "/nonexistent/run"],
     ["orbit", "--model", "nope"],
     ["basins", "--model", "impact_pair", "--set", "nope=1"],
+    ["models", "--help"],
 ]
 
 _PROBE = """
@@ -48,6 +50,7 @@ print(json.dumps(out))
 
 def test_help_and_argument_errors_load_no_numerics():
     cases = EXTRA_CASES + [argv for argv, _ in FLAG_CASES]
+    cases += [argv for argv, _ in MODELS_BAD]
     res = subprocess.run([sys.executable, "-c", _PROBE.format(heavy=HEAVY), json.dumps(cases)],
                          capture_output=True, text=True, env=env(), timeout=120)
     assert res.returncode == 0, res.stderr

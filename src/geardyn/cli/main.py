@@ -32,6 +32,7 @@ COMMANDS = {
     "reproduce": ("geardyn.cli.reproduce", "reproduce"),
     "report": ("geardyn.cli.report", "report"),
     "design": ("geardyn.cli.design", "design"),
+    "models": ("geardyn.cli.models", "models_cmd"),
 }
 
 #: click >= 8.2 raises this for a group called without a command (older versions print help)
