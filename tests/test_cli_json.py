@@ -159,6 +159,13 @@ def test_models(capsys):
     assert d["name"] == "one_sided_stop" and d["equation"]
 
 
+def test_plane(capsys):
+    d = _json(capsys, ["plane", "--x-from", "1.0", "--x-to", "1.1", "--nx", "2", "--y-from",
+                       "0.5", "--y-to", "0.6", "--ny", "2", "--grid", "1", "--transient", "20",
+                       "--record", "8", "--lle-periods", "10", "--json"])
+    assert d["points"] == 4 and sum(d["dominant_motion_counts"].values()) == 4
+
+
 def test_every_command_is_covered():
     tested = {name.split("_")[1] for name in globals() if name.startswith("test_")}
     tested |= {"report"}  # with study

@@ -33,6 +33,7 @@ COMMANDS = {
     "report": ("geardyn.cli.report", "report"),
     "design": ("geardyn.cli.design", "design"),
     "models": ("geardyn.cli.models", "models_cmd"),
+    "plane": ("geardyn.cli.plane", "plane"),
 }
 
 #: click >= 8.2 raises this for a group called without a command (older versions print help)

@@ -1,0 +1,200 @@
+"""``geardyn plane``: a two-parameter brute-force map (``geardyn.parameter_plane``) of the gear
+pair or any model: per point the dominant attractor, coexistence, hysteresis and the largest
+Lyapunov exponent, in this process or on the dask scale-out (``--scheduler``)."""
+
+from __future__ import annotations
+
+import click
+
+from .common import (
+    NUMBER,
+    Cells,
+    any_model_options,
+    emit,
+    ensure_out,
+    json_option,
+    model_dict,
+    model_line,
+    out_option,
+)
+from .progress import CommandProgress, progress_option
+from .sweeps import SWEEPS, check_param, check_span, round_sig
+
+
+@click.command("plane", epilog="\b\nExamples:\n"
+               "  geardyn plane --x-from 0.8 --x-to 1.6 --nx 41 --y b --y-from 0.2 --y-to 0.8 "
+               "--ny 13\n"
+               "  geardyn plane --x-from 0.8 --x-to 1.6 --nx 161 --y-from 0.2 --y-to 0.8 "
+               "--ny 61 --scheduler local --workers 2 --out runs/plane\n"
+               "  geardyn plane --model one_sided_stop --x-from 0.6 --x-to 1.6 --nx 21 "
+               "--y gap --y-from 0.3 --y-to 0.9 --ny 7 --json")
+@any_model_options
+@click.option("--x", "x_param", default="Omega", show_default=True,
+              help="the parameter along the rows (the sweeps run along it)")
+@click.option("--x-from", "x_lo", type=NUMBER, required=True, help="first x value")
+@click.option("--x-to", "x_hi", type=NUMBER, required=True, help="last x value (> --x-from)")
+@click.option("--nx", type=click.IntRange(2, 100_000), default=41, show_default=True,
+              help="number of x values")
+@click.option("--y", "y_param", default=None,
+              help="the parameter across the rows [default: b for the gear pair; required for "
+                   "other models]")
+@click.option("--y-from", "y_lo", type=NUMBER, required=True, help="first y value")
+@click.option("--y-to", "y_hi", type=NUMBER, required=True, help="last y value (> --y-from)")
+@click.option("--ny", type=click.IntRange(1, 100_000), default=11, show_default=True,
+              help="number of y values (rows)")
+@click.option("--grid", type=Cells(1, 50), default=None,
+              help="grid of initial conditions per point (N or NxM) in the gear pair's "
+                   "default box [default 3x3]; other models run the sweeps only")
+@click.option("--sweeps", type=click.Choice(tuple(SWEEPS)), default="both", show_default=True,
+              help="continuation sweeps along x (each value starts from the last)")
+@click.option("--observable", default=None, metavar="NAME",
+              help="state coordinate whose range is mapped for a model other than the gear "
+                   "pair [default: its first]")
+@click.option("--transient", type=click.IntRange(0, 100_000), default=300, show_default=True,
+              help="periods discarded per run and point")
+@click.option("--record", type=click.IntRange(2, 10_000), default=64, show_default=True,
+              help="Poincare points recorded per run and point")
+@click.option("--lle-periods", type=click.IntRange(1, 1_000_000), default=500,
+              show_default=True, help="periods of the exponent average along the sweeps")
+@click.option("--max-period", type=click.IntRange(1, 5000), default=None,
+              help="longest period detected [default: record / 2]")
+@click.option("--chunk", type=click.IntRange(1, 100_000), default=64, show_default=True,
+              help="x values per resumable chunk (the gear pair's engine)")
+@click.option("--scheduler", default="auto", show_default=True,
+              help="'local' (LocalCluster on loopback), 'serial', a scheduler address "
+                   "tcp://HOST:PORT, or 'auto': a LocalCluster for big planes, else this "
+                   "process")
+@click.option("--workers", type=click.IntRange(1, 1024), default=2, show_default=True,
+              help="worker processes of --scheduler local")
+@out_option(help_text="write the plane (plane.zarr), its figure (plane.png, plane.svg); the "
+                      "rows are resumable there (store.zarr)")
+@progress_option
+@json_option
+def plane(model, x_param, x_lo, x_hi, nx, y_param, y_lo, y_hi, ny, grid, sweeps, observable,
+          transient, record, lle_periods, max_period, chunk, scheduler, workers, out, progress,
+          as_json):
+    """Two-parameter brute-force map: every row (one y value) is a multi-initial-condition
+    bifurcation diagram over x; every point is reduced to its dominant attractor, the number
+    of coexisting attractors, sweep hysteresis and the largest Lyapunov exponent."""
+    from ..model import GearModel
+
+    gear = isinstance(model, GearModel)
+    name = type(model).__name__
+    if y_param is None:
+        if not gear:
+            raise click.UsageError(f"--y is required for {name}: choose from "
+                                   f"{', '.join(model.parameters)}")
+        y_param = "b"
+    check_param(model, "--x", x_param)
+    check_param(model, "--y", y_param)
+    if x_param == y_param:
+        raise click.UsageError(f"--x and --y must differ, both are {x_param!r}")
+    check_span(model, x_param, x_lo, x_hi, "--x-from", "--x-to")
+    if ny > 1:
+        check_span(model, y_param, y_lo, y_hi, "--y-from", "--y-to")
+    elif y_hi != y_lo:
+        raise click.UsageError(f"--ny 1 is the single row --y-from {y_lo:g}; give --y-to "
+                               f"{y_lo:g} too")
+    else:
+        check_span(model, y_param, y_lo, y_lo + 1.0, "--y-from", "--y-from + 1")
+    if not gear and grid is not None:
+        raise click.UsageError(f"--grid is the gear pair's grid of initial conditions; the "
+                               f"plane of {name} runs the sweeps")
+    if gear and observable is not None:
+        raise click.UsageError("--observable applies to a model other than the gear pair")
+    if not gear and observable is not None and observable not in model.state_names:
+        raise click.UsageError(f"Invalid value for '--observable': {observable!r} is not a "
+                               f"state coordinate of {name}; choose from "
+                               f"{', '.join(model.state_names)}")
+    sw = SWEEPS[sweeps]
+    if not gear and not sw:
+        raise click.UsageError(f"--sweeps none leaves no runs: the plane of {name} runs the "
+                               f"sweeps only")
+    mp = record // 2 if max_period is None else max_period
+    if 2 * mp > record:
+        raise click.UsageError(f"--max-period {mp} needs --record >= {2 * mp}")
+    if scheduler != "auto":
+        from ..scaleout import check_scheduler
+
+        check_scheduler(scheduler)
+    out = ensure_out(out)
+
+    import warnings
+
+    import numpy as np
+
+    from ..diagram.plane import parameter_plane
+
+    xv, yv = np.linspace(x_lo, x_hi, nx), np.linspace(y_lo, y_hi, ny)
+    kw = {"grid": (3, 3) if grid is None else grid, "chunk": chunk} if gear else \
+        {"observable": observable}  # sweeps start at the static equilibrium, else the origin
+    with warnings.catch_warnings(), CommandProgress("plane", progress, as_json) as pg, \
+            pg.stage(f"{y_param} x {x_param} plane, {ny} x {nx} points (rows done)",
+                     total=ny) as st:
+        warnings.simplefilter("ignore")
+        done: set[int] = set()
+
+        def report(row, n_rows, ev):
+            if ev is None or ev.step == ev.n_steps - 1:
+                done.add(row)
+                st.update(len(done), n_rows)
+
+        ds = parameter_plane(model, x_param, xv, y_param, yv, sweeps=sw, transient=transient,
+                             record=record, lle_periods=lle_periods, max_period=mp,
+                             store=None if out is None else out / "store.zarr",
+                             scheduler=scheduler, workers=workers, progress=report, **kw)
+    data = plane_summary(ds)
+    data.update({"model": model_dict(model), "x_param": x_param, "y_param": y_param,
+                 "scheduler": ds.attrs.get("scheduler", "none (this process)"),
+                 "workers": int(ds.attrs.get("workers", 1))})
+    if out is not None:
+        from ..plots.diagram import plot_plane
+        from ..storage import write_zarr
+        from .common import save_fig
+
+        write_zarr(ds, out / "plane.zarr")
+        data["files"] = [str(out / "plane.zarr")] + save_fig(plot_plane(ds), out / "plane")
+    emit(as_json, data, _text(data, model, out))
+    return 0
+
+
+def plane_summary(ds) -> dict:
+    """The plane's axes and per-point maps (rows: y values) as JSON-able data, with counts of
+    the dominant motions, coexistence, hysteresis and positive exponents."""
+    import numpy as np
+
+    xp, yp = ds.attrs["x_param"], ds.attrs["y_param"]
+    motion = ds["dominant_motion"].values
+    lle = ds["max_lle"].values
+    kinds, counts = np.unique(motion.astype(str), return_counts=True)
+    return {
+        "x_values": [round_sig(v) for v in ds[xp].values],
+        "y_values": [round_sig(v) for v in ds[yp].values],
+        "points": int(motion.size),
+        "dominant_motion_counts": {str(k): int(c) for k, c in zip(kinds, counts, strict=True)},
+        "coexistence_points": int((ds["n_attractors"].values > 1).sum()),
+        "hysteresis_points": int(ds["hysteresis"].values.astype(bool).sum()),
+        "positive_lle_points": int(np.nansum(lle > 0)),
+        "dominant_label": ds["dominant_label"].values.astype(str).tolist(),
+        "dominant_motion": motion.astype(str).tolist(),
+        "dominant_period": ds["dominant_period"].values.astype(int).tolist(),
+        "n_attractors": ds["n_attractors"].values.astype(int).tolist(),
+        "max_lle": lle.tolist(),
+    }
+
+
+def _text(data, model, out) -> str:
+    xs, ys = data["x_values"], data["y_values"]
+    where = "" if str(data["scheduler"]).startswith("none") else f", on {data['scheduler']}"
+    lines = [f"parameter plane {data['y_param']} x {data['x_param']}: {data['x_param']} in "
+             f"[{xs[0]:g}, {xs[-1]:g}] ({len(xs)} values) x {data['y_param']} in "
+             f"[{ys[0]:g}, {ys[-1]:g}] ({len(ys)} values){where} at {model_line(model)}",
+             "  dominant attractor: " + ", ".join(
+                 f"{k} {v}" for k, v in sorted(data["dominant_motion_counts"].items(),
+                                               key=lambda kv: -kv[1])),
+             f"  coexisting attractors at {data['coexistence_points']} of {data['points']} "
+             f"points; sweep hysteresis at {data['hysteresis_points']}; largest exponent > 0 "
+             f"at {data['positive_lle_points']}"]
+    if out is not None:
+        lines.append(f"  files in {out}")
+    return "\n".join(lines)
