@@ -166,6 +166,12 @@ def test_plane(capsys):
     assert d["points"] == 4 and sum(d["dominant_motion_counts"].values()) == 4
 
 
+def test_curves(capsys):
+    d = _json(capsys, ["curves", "--x-from", "1.0", "--x-to", "1.4", "--y-from", "0.58",
+                       "--y-to", "0.62", "--kinds", "PD", "--json"])
+    assert d["curves"] and all(c["kind"] == "PD" for c in d["curves"])
+
+
 def test_every_command_is_covered():
     tested = {name.split("_")[1] for name in globals() if name.startswith("test_")}
     tested |= {"report"}  # with study

@@ -34,6 +34,7 @@ COMMANDS = {
     "design": ("geardyn.cli.design", "design"),
     "models": ("geardyn.cli.models", "models_cmd"),
     "plane": ("geardyn.cli.plane", "plane"),
+    "curves": ("geardyn.cli.curves", "curves_cmd"),
 }
 
 #: click >= 8.2 raises this for a group called without a command (older versions print help)
