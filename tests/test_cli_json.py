@@ -172,6 +172,18 @@ def test_curves(capsys):
     assert d["curves"] and all(c["kind"] == "PD" for c in d["curves"])
 
 
+def test_runup(capsys):
+    d = _json(capsys, ["runup", "--from", "0.6", "--to", "0.65", "--rate", "1e-3", "--json"])
+    assert d["status"] == 0 and len(d["Omega"]) == d["periods"] == len(d["dynamic_factor"])
+
+
+def test_identify(capsys):
+    d = _json(capsys, ["identify", "--b", "0.57", "--chi", "0.115", "--up", "0.6892,0.7190",
+                       "--down", "0.5660", "--omega-range", "0.45,0.8", "--intervals", "linear",
+                       "--no-rematch", "--json"])
+    assert set(d["result"]["estimate"]) == {"b", "chi"}
+
+
 def test_every_command_is_covered():
     tested = {name.split("_")[1] for name in globals() if name.startswith("test_")}
     tested |= {"report"}  # with study

@@ -35,6 +35,8 @@ COMMANDS = {
     "models": ("geardyn.cli.models", "models_cmd"),
     "plane": ("geardyn.cli.plane", "plane"),
     "curves": ("geardyn.cli.curves", "curves_cmd"),
+    "runup": ("geardyn.cli.runup", "runup"),
+    "identify": ("geardyn.cli.identify", "identify_cmd"),
 }
 
 #: click >= 8.2 raises this for a group called without a command (older versions print help)
