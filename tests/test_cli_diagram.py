@@ -72,7 +72,7 @@ def test_diagram_on_the_scale_out_equals_this_process(capsys):
     (["diagram", *TINY, "--scheduler", "bogus"], "neither 'local', 'serial'"),
     (["diagram", *SOFT, "--scheduler", "serial"], "runs in this process"),
     (["diagram", *SOFT, "--param", "b"], "'b' is not a parameter of OneSidedStop"),
-    (["diagram", *SOFT, "--grid", "3"], "--grid"),
+    (["diagram", *SOFT, "--fix", "v=0"], "--grid"),  # --grid itself is allowed (issue 23)
     (["diagram", *SOFT, "--observable", "x"], "unknown observable 'x'"),
     (["diagram", *TINY, "--observable", "y2"], "--observable"),
     (["diagram", *TINY, "--workers", "0"], "--workers"),

@@ -10,6 +10,7 @@ from ..model import PARAMETERS
 from .common import (
     NUMBER,
     Cells,
+    Numbers,
     any_model_options,
     emit,
     ensure_out,
@@ -20,6 +21,7 @@ from .common import (
     start_state,
 )
 from .progress import CommandProgress, progress_option
+from .sweeps import SWEEPS, interval_text, round_sig
 
 PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the default
 
@@ -39,8 +41,18 @@ PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the
 @click.option("--n", "n", type=click.IntRange(2, 100_000), default=181, show_default=True,
               help="number of parameter values")
 @click.option("--grid", type=Cells(1, 50), default=None,
-              help="grid of initial conditions per value (N or NxM) in the gear pair's default "
-                   "box [default: 5x5]; other models run the sweeps only")
+              help="grid of initial conditions per value (N or NxM): cell centres of --window "
+                   "[default: 5x5 in the gear pair's box; none for other models, which then run "
+                   "the sweeps only]")
+@click.option("--window", type=Numbers(4, "xmin,xmax,ymin,ymax"), default=None,
+              help="the box of the --grid over the two slice coordinates (write --window=...) "
+                   "[default: the gear pair's box; -1,1,-1,1 for other models, as study files]")
+@click.option("--slice", "slice_", default=None, metavar="X,Y",
+              help="the two state coordinates the --grid spans (a model other than the gear "
+                   "pair) [default: the first two]")
+@click.option("--fix", multiple=True, metavar="NAME=VALUE,...",
+              help="the coordinates off the --slice of every grid point [default: the static "
+                   "equilibrium's; the origin for a model without one]")
 @click.option("--sweeps", type=click.Choice(("both", "up", "down", "none")), default="both",
               show_default=True, help="continuation sweeps (each value starts from the last)")
 @click.option("--guess", default=None, metavar="X1,X2,...",
@@ -70,12 +82,14 @@ PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the
                       "the run is resumable there")
 @progress_option
 @json_option
-def diagram(model, param, lo, hi, n, grid, sweeps, guess, observable, transient, record,
-            lle_periods, max_period, chunk, scheduler, workers, out, progress, as_json):
+def diagram(model, param, lo, hi, n, grid, window, slice_, fix, sweeps, guess, observable,
+            transient, record, lle_periods, max_period, chunk, scheduler, workers, out, progress,
+            as_json):
     """Bifurcation diagram over one parameter from a grid of initial conditions and the up /
     down sweeps, with the largest Lyapunov exponent of every run; prints the chaotic and
-    hysteresis intervals.  Any model: --model NAME --set k=v,... (sweeps only, the observable
-    by --observable)."""
+    hysteresis intervals ([lo, hi]).  Any model: --model NAME --set k=v,... (the observable by
+    --observable; a --grid of initial conditions over --window on the --slice coordinates, the
+    others --fix'ed, as study files have it)."""
     from ..model import GearModel
 
     gear = isinstance(model, GearModel)
@@ -83,23 +97,32 @@ def diagram(model, param, lo, hi, n, grid, sweeps, guess, observable, transient,
         raise click.UsageError(f"Invalid value for '--param': {param!r} is not a parameter of "
                                f"{type(model).__name__}; choose from "
                                f"{', '.join(model.parameters)}")
-    if not gear and grid is not None:
-        raise click.UsageError(f"--grid is the gear pair's grid of initial conditions; the "
-                               f"diagram of {type(model).__name__} runs the sweeps (from "
-                               f"--guess)")
     if gear and observable is not None:
         raise click.UsageError("--observable applies to a model other than the gear pair (the "
                                "gear pair's diagram shows y1 and y2)")
+    if gear and (slice_ is not None or fix):
+        raise click.UsageError(f"--{'slice' if slice_ is not None else 'fix'} applies to a "
+                               f"model other than the gear pair (its --grid spans y1, y2)")
+    if grid is None and not gear and (window is not None or slice_ is not None or fix):
+        raise click.UsageError("--window / --slice / --fix place the --grid of initial "
+                               "conditions: give --grid N[xM] too")
+    ics = None
+    if window is not None and not (window[0] < window[1] and window[2] < window[3]):
+        raise click.UsageError(f"--window needs xmin < xmax and ymin < ymax, got "
+                               f"{','.join(f'{v:g}' for v in window)}")
+    if not gear and grid is not None:
+        ics = _grid_ics(model, grid, window, slice_, fix)
     grid = (5, 5) if grid is None else grid
     if not hi > lo:
         raise click.UsageError(f"--to ({hi:g}) must be greater than --from ({lo:g})")
-    sw = {"both": ("up", "down"), "up": ("up",), "down": ("down",), "none": ()}[sweeps]
+    sw = SWEEPS[sweeps]
     mp = record // 2 if max_period is None else max_period
     if 2 * mp > record:
         raise click.UsageError(f"--max-period {mp} needs --record >= {2 * mp}")
-    if not gear and not sw:
-        raise click.UsageError(f"--sweeps none leaves no runs: the diagram of "
-                               f"{type(model).__name__} runs the sweeps only")
+    if not gear and not sw and ics is None:
+        raise click.UsageError(f"--sweeps none leaves no runs: give the diagram of "
+                               f"{type(model).__name__} a --grid of initial conditions or "
+                               f"sweeps")
     if scheduler != "auto":
         from ..scaleout import check_scheduler
 
@@ -123,10 +146,11 @@ def diagram(model, param, lo, hi, n, grid, sweeps, guess, observable, transient,
     if gear:
         kw = {"grid": grid, "chunk": chunk, "store": None if out is None else
               out / "store.zarr", "scheduler": scheduler, "workers": workers,
-              "sweep_start": None if guess is None else list(start_state(model, guess))}
+              "sweep_start": None if guess is None else list(start_state(model, guess)),
+              "box": None if window is None else (tuple(window[:2]), tuple(window[2:]))}
     else:
         kw = {"sweep_start": list(start_state(model, guess)), "observable": observable,
-              "scheduler": scheduler}
+              "scheduler": scheduler, "ics": ics}
     with warnings.catch_warnings(), CommandProgress("diagram", progress, as_json) as pg, \
             pg.stage(f"{param} {lo:g} .. {hi:g}, {n} values (chunks done)") as st:
         warnings.simplefilter("ignore")
@@ -138,14 +162,15 @@ def diagram(model, param, lo, hi, n, grid, sweeps, guess, observable, transient,
     tab = census_table(ds) if gear else model_census_table(ds)
     data = {"model": model_dict(model), "param": param,
             "values": {"param": param, "from": lo, "to": hi, "n": n},
-            "chaos_intervals": chaos.to_dict("records"),
-            "hysteresis_intervals": [] if hyst is None else hyst.to_dict("records"),
+            "chaos_intervals": _rounded(chaos.to_dict("records")),
+            "hysteresis_intervals": [] if hyst is None else _rounded(hyst.to_dict("records")),
             "attractor_rows": int(len(tab)),
             "labels": {str(k): int(v) for k, v in tab["label"].value_counts().items()},
             "scheduler": ds.attrs.get("scheduler", "none (this process)"),
             "workers": int(ds.attrs.get("workers", 1))}
     if not gear:
         data["observable"] = ds.attrs["observable"]
+        data["grid_runs"] = 0 if ics is None else len(ics)
     if out is not None:
         from ..plots.diagram import plot_diagram
         from ..storage import atomic_path, write_zarr
@@ -166,16 +191,18 @@ def diagram(model, param, lo, hi, n, grid, sweeps, guess, observable, transient,
         files = [str(out / "diagram.zarr"), str(out / "census.csv"), str(out / "chaos.csv")]
         files += save_fig(fig, out / "diagram")
         data["files"] = files
-    ics = f"{grid[0]}x{grid[1]} ICs" if gear else f"observable {data['observable']}"
+    runs = f"{grid[0]}x{grid[1]} ICs" if gear else \
+        (f"{data['grid_runs']} ICs, " if ics is not None else "") + \
+        f"observable {data['observable']}"
     where = "" if str(data["scheduler"]).startswith("none") else f", on {data['scheduler']}"
     lines = [f"bifurcation diagram over {param} in [{lo:g}, {hi:g}] ({n} values, "
-             f"{ics}, sweeps {sweeps}{where}) at {model_line(model)}"]
+             f"{runs}, sweeps {sweeps}{where}) at {model_line(model)}"]
     lines.append("  chaotic intervals: " + (", ".join(
-        f"{r['lo']:.4g}-{r['hi']:.4g} (max lle {r['max_lle']:.3g})" for r in
+        f"{interval_text(r['lo'], r['hi'])} (max lle {r['max_lle']:.3g})" for r in
         data["chaos_intervals"]) or "none"))
     if hyst is not None:
         lines.append("  hysteresis intervals: " + (", ".join(
-            f"{r['lo']:.4g}-{r['hi']:.4g}" for r in data["hysteresis_intervals"]) or "none"))
+            interval_text(r["lo"], r["hi"]) for r in data["hysteresis_intervals"]) or "none"))
     top = sorted(data["labels"].items(), key=lambda kv: -kv[1])[:12]
     lines.append("  attractor labels (values where present): "
                  + ", ".join(f"{k} {v}" for k, v in top))
@@ -184,3 +211,29 @@ def diagram(model, param, lo, hi, n, grid, sweeps, guess, observable, transient,
     emit(as_json, data, "\n".join(lines))
     return 0
 
+
+
+def _rounded(records: list[dict]) -> list[dict]:
+    """Interval records with their ends ``lo`` / ``hi`` rounded to 10 significant digits (grid
+    values ``lo + k step`` read 1.3, not 1.2999999999999998)."""
+    return [{k: round_sig(v) if k in ("lo", "hi") else v for k, v in r.items()}
+            for r in records]
+
+
+def _grid_ics(model, grid, window, slice_, fix):
+    """The initial conditions of a model's --grid: the cell centres of ``window`` (default
+    -1,1,-1,1, as study files) on the ``--slice`` coordinates, the others ``--fix``'ed (the
+    study's model diagram part: ``geardyn.study.model_parts``)."""
+    from .basins import _fixed_state, _slice_axes
+
+    if model.dimension < 2:
+        raise click.UsageError(f"--grid spans two state coordinates; {type(model).__name__} "
+                               f"has {model.dimension}")
+    axes = _slice_axes(model, slice_)
+    base = _fixed_state(model, axes, fix)
+    w = (-1.0, 1.0, -1.0, 1.0) if window is None else window
+    from ..study.model_parts import _slice_ics
+
+    return _slice_ics(model, {"axes": [model.state_names[k] for k in axes],
+                              "window": [list(w[:2]), list(w[2:])], "grid": list(grid),
+                              "fixed": base})
