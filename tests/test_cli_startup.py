@@ -10,6 +10,7 @@ import subprocess
 import sys
 
 from support.studies import env
+from test_cli_csv import BAD_ARGS as CSV_BAD
 from test_cli_curves import BAD_ARGS as CURVES_BAD
 from test_cli_diagram_grid import BAD_ARGS as DIAGRAM_BAD
 from test_cli_errors import FLAG_CASES
@@ -56,7 +57,8 @@ print(json.dumps(out))
 def test_help_and_argument_errors_load_no_numerics():
     cases = EXTRA_CASES + [argv for argv, _ in FLAG_CASES]
     cases += [argv for argv, _ in MODELS_BAD + PLANE_BAD + CURVES_BAD + RUNUP_BAD
-                                    + IDENTIFY_BAD + DIAGRAM_BAD]
+                                    + IDENTIFY_BAD + DIAGRAM_BAD
+                                    + CSV_BAD]
     res = subprocess.run([sys.executable, "-c", _PROBE.format(heavy=HEAVY), json.dumps(cases)],
                          capture_output=True, text=True, env=env(), timeout=120)
     assert res.returncode == 0, res.stderr

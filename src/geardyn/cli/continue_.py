@@ -17,6 +17,7 @@ from .common import (
     out_option,
     start_state,
 )
+from .export import branch_rows, check_csv_path, csv_option, write_csv
 from .progress import CommandProgress, progress_option
 
 PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the default
@@ -48,10 +49,12 @@ PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the
               show_default=True, help="points per branch at most")
 @out_option(help_text="write the branches (zarr), bifurcation table (csv, md) and the diagram "
                       "(png, svg) here")
+@csv_option("every branch point (branch, period, parameter, state, stable, label, "
+            "multipliers)")
 @progress_option
 @json_option
 def continue_cmd(model, param, stop, guess, period, max_period, step, max_step, max_points,
-                 out, progress, as_json):
+                 out, csv_path, progress, as_json):
     """Pseudo-arclength continuation of n-periodic orbits in one parameter, through
     saddle-node (SN), period-doubling (PD), grazing (GR) and grazing-saddle-node (GR-SN)
     points; prints the bifurcation table."""
@@ -71,6 +74,7 @@ def continue_cmd(model, param, stop, guess, period, max_period, step, max_step, 
     except (ValueError, TypeError) as exc:
         raise click.UsageError(f"Invalid value for '--to': {stop:g} is not an admissible "
                                f"{param}: {exc}") from None
+    check_csv_path(csv_path)
     out = ensure_out(out)
     y0 = start_state(model, guess)
 
@@ -102,6 +106,9 @@ def continue_cmd(model, param, stop, guess, period, max_period, step, max_step, 
         if param == "Omega" and isinstance(model, GearModel):
             files += _figure(branches, out, model)
         data["files"] = [str(f) for f in files]
+    if csv_path is not None:
+        data.setdefault("files", []).append(
+            write_csv(csv_path, *branch_rows(branches, model.state_names)))
     lines = [f"continuation in {param} from {start:g} to {stop:g} at {model_line(model)}"]
     for b in info:
         lines.append(f"  branch {b['index']}: period {b['period']}, {b['points']} points, "

@@ -18,6 +18,7 @@ from .common import (
     out_option,
     start_state,
 )
+from .export import check_csv_path, csv_option, curve_rows, write_csv
 from .progress import CommandProgress, progress_option
 from .sweeps import check_param, check_span, round_sig
 
@@ -85,10 +86,11 @@ def _kinds(text: str) -> tuple[str, ...]:
               show_default=True, help="points per curve at most")
 @out_option(help_text="write every curve (curve_NN_KIND_Pn.zarr), the codimension-2 points "
                       "(codim2.csv) and the figure (curves.png, curves.svg) here")
+@csv_option("every curve point (curve, kind, period, both parameters, state, stable, label)")
 @progress_option
 @json_option
 def curves_cmd(model, x_param, x_lo, x_hi, y_param, y_lo, y_hi, seeds, periods, kinds, guess,
-               max_points, out, progress, as_json):
+               max_points, out, csv_path, progress, as_json):
     """Two-parameter continuation: the saddle-node (SN), period-doubling (PD) and grazing (GR)
     curves of the periodic orbits in the plane (x, y), started at the located events of the
     one-parameter branches in x at each seed value of y, with their codimension-2 points
@@ -115,6 +117,7 @@ def curves_cmd(model, x_param, x_lo, x_hi, y_param, y_lo, y_hi, seeds, periods, 
     ps, ks = _periods(periods), _kinds(kinds)
     if guess is not None:
         start_state(model, guess)  # the dimension and the numbers, before anything runs
+    check_csv_path(csv_path)
     out = ensure_out(out)
 
     import warnings
@@ -136,6 +139,9 @@ def curves_cmd(model, x_param, x_lo, x_hi, y_param, y_lo, y_hi, seeds, periods, 
             "periods": list(ps), "kinds": list(ks), **curves_summary(curves)}
     if out is not None:
         data["files"] = _write(curves, data["codim2_points"], out, x_param, y_param)
+    if csv_path is not None:
+        data.setdefault("files", []).append(
+            write_csv(csv_path, *curve_rows(curves, model.state_names)))
     emit(as_json, data, _text(data, model, out))
     return 0
 

@@ -20,6 +20,7 @@ from .common import (
     out_option,
     start_state,
 )
+from .export import check_csv_path, csv_option, diagram_rows, write_csv
 from .progress import CommandProgress, progress_option
 from .sweeps import SWEEPS, interval_text, round_sig
 
@@ -80,11 +81,13 @@ PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the
               help="worker processes of --scheduler local")
 @out_option(help_text="write the dataset (zarr), figure (png, svg), census and chaos tables; "
                       "the run is resumable there")
+@csv_option("every recorded Poincare point (value, run, kind, point, state, label, period, "
+            "motion, lle)")
 @progress_option
 @json_option
 def diagram(model, param, lo, hi, n, grid, window, slice_, fix, sweeps, guess, observable,
-            transient, record, lle_periods, max_period, chunk, scheduler, workers, out, progress,
-            as_json):
+            transient, record, lle_periods, max_period, chunk, scheduler, workers, out, csv_path,
+            progress, as_json):
     """Bifurcation diagram over one parameter from a grid of initial conditions and the up /
     down sweeps, with the largest Lyapunov exponent of every run; prints the chaotic and
     hysteresis intervals ([lo, hi]).  Any model: --model NAME --set k=v,... (the observable by
@@ -132,6 +135,7 @@ def diagram(model, param, lo, hi, n, grid, window, slice_, fix, sweeps, guess, o
     except (ValueError, TypeError) as exc:
         raise click.UsageError(f"--from {lo:g} / --to {hi:g} leave the admissible {param}: "
                                f"{exc}") from None
+    check_csv_path(csv_path)
     out = ensure_out(out)
 
     import warnings
@@ -191,6 +195,8 @@ def diagram(model, param, lo, hi, n, grid, window, slice_, fix, sweeps, guess, o
         files = [str(out / "diagram.zarr"), str(out / "census.csv"), str(out / "chaos.csv")]
         files += save_fig(fig, out / "diagram")
         data["files"] = files
+    if csv_path is not None:
+        data.setdefault("files", []).append(write_csv(csv_path, *diagram_rows(ds)))
     runs = f"{grid[0]}x{grid[1]} ICs" if gear else \
         (f"{data['grid_runs']} ICs, " if ics is not None else "") + \
         f"observable {data['observable']}"
