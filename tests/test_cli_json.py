@@ -184,6 +184,15 @@ def test_identify(capsys):
     assert set(d["result"]["estimate"]) == {"b", "chi"}
 
 
+def test_plot(capsys, tmp_path):
+    _json(capsys, ["diagram", "--from", "1.0", "--to", "1.1", "--n", "3", "--grid", "1",
+                   "--transient", "20", "--record", "8", "--lle-periods", "10", "--out",
+                   str(tmp_path / "d"), "--json"])
+    d = _json(capsys, ["plot", str(tmp_path / "d"), "--xlim", "1.0,1.05", "--formats", "png",
+                       "--out", str(tmp_path / "f"), "--json"])
+    assert [p["kind"] for p in d["plotted"]] == ["diagram"] and len(d["files"]) == 1
+
+
 def test_every_command_is_covered():
     tested = {name.split("_")[1] for name in globals() if name.startswith("test_")}
     tested |= {"report"}  # with study

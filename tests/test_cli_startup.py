@@ -17,6 +17,7 @@ from test_cli_errors import FLAG_CASES
 from test_cli_identify import BAD_ARGS as IDENTIFY_BAD
 from test_cli_models_list import BAD_ARGS as MODELS_BAD
 from test_cli_plane import BAD_ARGS as PLANE_BAD
+from test_cli_plot import BAD_ARGS as PLOT_BAD
 from test_cli_runup import BAD_ARGS as RUNUP_BAD
 
 HEAVY = ("numba", "scipy", "xarray", "matplotlib", "dask", "distributed", "zarr", "h5py",
@@ -58,7 +59,7 @@ def test_help_and_argument_errors_load_no_numerics():
     cases = EXTRA_CASES + [argv for argv, _ in FLAG_CASES]
     cases += [argv for argv, _ in MODELS_BAD + PLANE_BAD + CURVES_BAD + RUNUP_BAD
                                     + IDENTIFY_BAD + DIAGRAM_BAD
-                                    + CSV_BAD]
+                                    + CSV_BAD + PLOT_BAD]
     res = subprocess.run([sys.executable, "-c", _PROBE.format(heavy=HEAVY), json.dumps(cases)],
                          capture_output=True, text=True, env=env(), timeout=120)
     assert res.returncode == 0, res.stderr

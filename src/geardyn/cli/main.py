@@ -37,6 +37,7 @@ COMMANDS = {
     "curves": ("geardyn.cli.curves", "curves_cmd"),
     "runup": ("geardyn.cli.runup", "runup"),
     "identify": ("geardyn.cli.identify", "identify_cmd"),
+    "plot": ("geardyn.cli.plot", "plot_cmd"),
 }
 
 #: click >= 8.2 raises this for a group called without a command (older versions print help)
