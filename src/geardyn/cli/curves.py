@@ -20,7 +20,7 @@ from .common import (
 )
 from .export import check_csv_path, csv_option, curve_rows, write_csv
 from .progress import CommandProgress, progress_option
-from .sweeps import check_param, check_span, round_sig
+from .sweeps import axes_options, check_axes, round_sig
 
 KINDS = ("SN", "PD", "GR")
 
@@ -63,15 +63,9 @@ def _kinds(text: str) -> tuple[str, ...]:
                "  geardyn curves --model one_sided_stop --x-from 0.5 --x-to 1.5 --y gap "
                "--y-from 0.5 --y-to 0.8 --kinds SN,GR --json")
 @any_model_options
-@click.option("--x", "x_param", default="Omega", show_default=True,
-              help="the parameter of the one-parameter branches (first of the pair)")
-@click.option("--x-from", "x_lo", type=NUMBER, required=True, help="lower bound of x")
-@click.option("--x-to", "x_hi", type=NUMBER, required=True, help="upper bound of x (> --x-from)")
-@click.option("--y", "y_param", default=None,
-              help="the second parameter [default: b for the gear pair; required for other "
-                   "models]")
-@click.option("--y-from", "y_lo", type=NUMBER, required=True, help="lower bound of y")
-@click.option("--y-to", "y_hi", type=NUMBER, required=True, help="upper bound of y (> --y-from)")
+@axes_options(x_help="the parameter of the one-parameter branches (first of the pair)",
+              counts=False, x_lo="lower bound of x", x_hi="upper bound of x (> --x-from)",
+              y_lo="lower bound of y", y_hi="upper bound of y (> --y-from)")
 @click.option("--seeds", default=None, metavar="Y1,Y2,...",
               help="y values at which the one-parameter branches in x start the curves "
                    "[default: the middle of the y range]")
@@ -95,20 +89,7 @@ def curves_cmd(model, x_param, x_lo, x_hi, y_param, y_lo, y_hi, seeds, periods, 
     curves of the periodic orbits in the plane (x, y), started at the located events of the
     one-parameter branches in x at each seed value of y, with their codimension-2 points
     (GR-SN, SN-PD, PD-GR, cusps, generalised flips, ends on the edge)."""
-    from ..model import GearModel
-
-    name = type(model).__name__
-    if y_param is None:
-        if not isinstance(model, GearModel):
-            raise click.UsageError(f"--y is required for {name}: choose from "
-                                   f"{', '.join(model.parameters)}")
-        y_param = "b"
-    check_param(model, "--x", x_param)
-    check_param(model, "--y", y_param)
-    if x_param == y_param:
-        raise click.UsageError(f"--x and --y must differ, both are {x_param!r}")
-    check_span(model, x_param, x_lo, x_hi, "--x-from", "--x-to")
-    check_span(model, y_param, y_lo, y_hi, "--y-from", "--y-to")
+    y_param = check_axes(model, x_param, y_param, x_lo, x_hi, y_lo, y_hi)
     seed_values = [0.5 * (y_lo + y_hi)] if seeds is None else _numbers(seeds, "--seeds")
     outside = [s for s in seed_values if not y_lo <= s <= y_hi]
     if outside:

@@ -22,7 +22,7 @@ from .common import (
 )
 from .export import check_csv_path, csv_option, diagram_rows, write_csv
 from .progress import CommandProgress, progress_option
-from .sweeps import SWEEPS, interval_text, round_sig
+from .sweeps import SWEEPS, interval_text, max_period_of, round_sig, run_options
 
 PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the default
 
@@ -62,23 +62,8 @@ PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the
 @click.option("--observable", default=None, metavar="NAME",
               help="state coordinate shown for a model other than the gear pair [default: its "
                    "first]")
-@click.option("--transient", type=click.IntRange(0, 100_000), default=500, show_default=True,
-              help="periods discarded per run and value")
-@click.option("--record", type=click.IntRange(2, 10_000), default=128, show_default=True,
-              help="Poincare points recorded per run and value")
-@click.option("--lle-periods", type=click.IntRange(1, 1_000_000), default=1000,
-              show_default=True, help="periods of the exponent average along the sweeps")
-@click.option("--max-period", type=click.IntRange(1, 5000), default=None,
-              help="longest period detected [default: record / 2]")
-@click.option("--chunk", type=click.IntRange(1, 100_000), default=64, show_default=True,
-              help="parameter values per resumable chunk (the gear pair's engine)")
-@click.option("--scheduler", default="auto", show_default=True,
-              help="run the chunks on the dask scale-out: 'local' (LocalCluster on loopback), "
-                   "'serial' (chunk by chunk here) or a scheduler address tcp://HOST:PORT; "
-                   "'auto': a LocalCluster for big diagrams, else this process (no dask); "
-                   "the gear pair only")
-@click.option("--workers", type=click.IntRange(1, 1024), default=2, show_default=True,
-              help="worker processes of --scheduler local")
+@run_options(transient=500, record=128, lle_periods=1000, each="value",
+             chunk_of="parameter values", big="diagrams")
 @out_option(help_text="write the dataset (zarr), figure (png, svg), census and chaos tables; "
                       "the run is resumable there")
 @csv_option("every recorded Poincare point (value, run, kind, point, state, label, period, "
@@ -119,9 +104,7 @@ def diagram(model, param, lo, hi, n, grid, window, slice_, fix, sweeps, guess, o
     if not hi > lo:
         raise click.UsageError(f"--to ({hi:g}) must be greater than --from ({lo:g})")
     sw = SWEEPS[sweeps]
-    mp = record // 2 if max_period is None else max_period
-    if 2 * mp > record:
-        raise click.UsageError(f"--max-period {mp} needs --record >= {2 * mp}")
+    mp = max_period_of(record, max_period)
     if not gear and not sw and ics is None:
         raise click.UsageError(f"--sweeps none leaves no runs: give the diagram of "
                                f"{type(model).__name__} a --grid of initial conditions or "

@@ -7,7 +7,6 @@ from __future__ import annotations
 import click
 
 from .common import (
-    NUMBER,
     Cells,
     any_model_options,
     emit,
@@ -18,7 +17,7 @@ from .common import (
     out_option,
 )
 from .progress import CommandProgress, progress_option
-from .sweeps import SWEEPS, check_param, check_span, round_sig
+from .sweeps import SWEEPS, axes_options, check_axes, max_period_of, round_sig, run_options
 
 
 @click.command("plane", epilog="\b\nExamples:\n"
@@ -29,19 +28,9 @@ from .sweeps import SWEEPS, check_param, check_span, round_sig
                "  geardyn plane --model one_sided_stop --x-from 0.6 --x-to 1.6 --nx 21 "
                "--y gap --y-from 0.3 --y-to 0.9 --ny 7 --json")
 @any_model_options
-@click.option("--x", "x_param", default="Omega", show_default=True,
-              help="the parameter along the rows (the sweeps run along it)")
-@click.option("--x-from", "x_lo", type=NUMBER, required=True, help="first x value")
-@click.option("--x-to", "x_hi", type=NUMBER, required=True, help="last x value (> --x-from)")
-@click.option("--nx", type=click.IntRange(2, 100_000), default=41, show_default=True,
-              help="number of x values")
-@click.option("--y", "y_param", default=None,
-              help="the parameter across the rows [default: b for the gear pair; required for "
-                   "other models]")
-@click.option("--y-from", "y_lo", type=NUMBER, required=True, help="first y value")
-@click.option("--y-to", "y_hi", type=NUMBER, required=True, help="last y value (> --y-from)")
-@click.option("--ny", type=click.IntRange(1, 100_000), default=11, show_default=True,
-              help="number of y values (rows)")
+@axes_options(x_help="the parameter along the rows (the sweeps run along it)", counts=True,
+              x_lo="first x value", x_hi="last x value (> --x-from)", y_lo="first y value",
+              y_hi="last y value (> --y-from)")
 @click.option("--grid", type=Cells(1, 50), default=None,
               help="grid of initial conditions per point (N or NxM) in the gear pair's "
                    "default box [default 3x3]; other models run the sweeps only")
@@ -50,22 +39,8 @@ from .sweeps import SWEEPS, check_param, check_span, round_sig
 @click.option("--observable", default=None, metavar="NAME",
               help="state coordinate whose range is mapped for a model other than the gear "
                    "pair [default: its first]")
-@click.option("--transient", type=click.IntRange(0, 100_000), default=300, show_default=True,
-              help="periods discarded per run and point")
-@click.option("--record", type=click.IntRange(2, 10_000), default=64, show_default=True,
-              help="Poincare points recorded per run and point")
-@click.option("--lle-periods", type=click.IntRange(1, 1_000_000), default=500,
-              show_default=True, help="periods of the exponent average along the sweeps")
-@click.option("--max-period", type=click.IntRange(1, 5000), default=None,
-              help="longest period detected [default: record / 2]")
-@click.option("--chunk", type=click.IntRange(1, 100_000), default=64, show_default=True,
-              help="x values per resumable chunk (the gear pair's engine)")
-@click.option("--scheduler", default="auto", show_default=True,
-              help="'local' (LocalCluster on loopback), 'serial', a scheduler address "
-                   "tcp://HOST:PORT, or 'auto': a LocalCluster for big planes, else this "
-                   "process")
-@click.option("--workers", type=click.IntRange(1, 1024), default=2, show_default=True,
-              help="worker processes of --scheduler local")
+@run_options(transient=300, record=64, lle_periods=500, each="point", chunk_of="x values",
+             big="planes")
 @out_option(help_text="write the plane (plane.zarr), its figure (plane.png, plane.svg); the "
                       "rows are resumable there (store.zarr)")
 @progress_option
@@ -80,23 +55,11 @@ def plane(model, x_param, x_lo, x_hi, nx, y_param, y_lo, y_hi, ny, grid, sweeps,
 
     gear = isinstance(model, GearModel)
     name = type(model).__name__
-    if y_param is None:
-        if not gear:
-            raise click.UsageError(f"--y is required for {name}: choose from "
-                                   f"{', '.join(model.parameters)}")
-        y_param = "b"
-    check_param(model, "--x", x_param)
-    check_param(model, "--y", y_param)
-    if x_param == y_param:
-        raise click.UsageError(f"--x and --y must differ, both are {x_param!r}")
-    check_span(model, x_param, x_lo, x_hi, "--x-from", "--x-to")
-    if ny > 1:
-        check_span(model, y_param, y_lo, y_hi, "--y-from", "--y-to")
-    elif y_hi != y_lo:
+    if ny == 1 and y_hi != y_lo:
         raise click.UsageError(f"--ny 1 is the single row --y-from {y_lo:g}; give --y-to "
                                f"{y_lo:g} too")
-    else:
-        check_span(model, y_param, y_lo, y_lo + 1.0, "--y-from", "--y-from + 1")
+    y_param = check_axes(model, x_param, y_param, x_lo, x_hi, y_lo,
+                         y_hi if ny > 1 else y_lo + 1.0)
     if not gear and grid is not None:
         raise click.UsageError(f"--grid is the gear pair's grid of initial conditions; the "
                                f"plane of {name} runs the sweeps")
@@ -110,9 +73,7 @@ def plane(model, x_param, x_lo, x_hi, nx, y_param, y_lo, y_hi, ny, grid, sweeps,
     if not gear and not sw:
         raise click.UsageError(f"--sweeps none leaves no runs: the plane of {name} runs the "
                                f"sweeps only")
-    mp = record // 2 if max_period is None else max_period
-    if 2 * mp > record:
-        raise click.UsageError(f"--max-period {mp} needs --record >= {2 * mp}")
+    mp = max_period_of(record, max_period)
     if scheduler != "auto":
         from ..scaleout import check_scheduler
 

@@ -45,3 +45,86 @@ def round_sig(v: float, digits: int = 10) -> float:
     if not math.isfinite(v) or v == 0.0:
         return v
     return float(f"{v:.{digits}g}")
+
+
+def _apply(f, options):
+    for opt in reversed(options):
+        f = opt(f)
+    return f
+
+
+def run_options(*, transient: int, record: int, lle_periods: int, each: str, chunk_of: str,
+                big: str):
+    """The options of the runs behind a diagram or a plane: ``--transient --record
+    --lle-periods --max-period --chunk --scheduler --workers`` (``each``: what one run is
+    recorded at, "value" or "point"; ``chunk_of``: what a chunk holds; ``big``: what a
+    LocalCluster is chosen for)."""
+    return lambda f: _apply(f, [
+        click.option("--transient", type=click.IntRange(0, 100_000), default=transient,
+                     show_default=True, help=f"periods discarded per run and {each}"),
+        click.option("--record", type=click.IntRange(2, 10_000), default=record,
+                     show_default=True, help=f"Poincare points recorded per run and {each}"),
+        click.option("--lle-periods", type=click.IntRange(1, 1_000_000), default=lle_periods,
+                     show_default=True, help="periods of the exponent average along the sweeps"),
+        click.option("--max-period", type=click.IntRange(1, 5000), default=None,
+                     help="longest period detected [default: record / 2]"),
+        click.option("--chunk", type=click.IntRange(1, 100_000), default=64, show_default=True,
+                     help=f"{chunk_of} per resumable chunk (the gear pair's engine)"),
+        click.option("--scheduler", default="auto", show_default=True,
+                     help="run the chunks on the dask scale-out: 'local' (LocalCluster on "
+                          "loopback), 'serial' (chunk by chunk here) or a scheduler address "
+                          f"tcp://HOST:PORT; 'auto': a LocalCluster for big {big}, else this "
+                          "process (no dask)"),
+        click.option("--workers", type=click.IntRange(1, 1024), default=2, show_default=True,
+                     help="worker processes of --scheduler local"),
+    ])
+
+
+def max_period_of(record: int, max_period: int | None) -> int:
+    """``--max-period`` (default ``record // 2``), refused when ``--record`` cannot show two
+    of its periods."""
+    mp = record // 2 if max_period is None else max_period
+    if 2 * mp > record:
+        raise click.UsageError(f"--max-period {mp} needs --record >= {2 * mp}")
+    return mp
+
+
+def axes_options(*, x_help: str, counts: bool, x_lo: str, x_hi: str, y_lo: str, y_hi: str):
+    """``--x --x-from --x-to --y --y-from --y-to`` (and ``--nx --ny`` with ``counts``): the
+    parameter pair of a plane or a bifurcation set."""
+    from .common import NUMBER
+
+    opts = [click.option("--x", "x_param", default="Omega", show_default=True, help=x_help),
+            click.option("--x-from", "x_lo", type=NUMBER, required=True, help=x_lo),
+            click.option("--x-to", "x_hi", type=NUMBER, required=True, help=x_hi)]
+    if counts:
+        opts.append(click.option("--nx", type=click.IntRange(2, 100_000), default=41,
+                                 show_default=True, help="number of x values"))
+    opts += [click.option("--y", "y_param", default=None,
+                          help="the second parameter [default: b for the gear pair; required "
+                               "for other models]"),
+             click.option("--y-from", "y_lo", type=NUMBER, required=True, help=y_lo),
+             click.option("--y-to", "y_hi", type=NUMBER, required=True, help=y_hi)]
+    if counts:
+        opts.append(click.option("--ny", type=click.IntRange(1, 100_000), default=11,
+                                 show_default=True, help="number of y values (rows)"))
+    return lambda f: _apply(f, opts)
+
+
+def check_axes(model, x_param, y_param, x_lo, x_hi, y_lo, y_hi) -> str:
+    """The checks of ``axes_options``' values; returns ``y_param`` (default ``b`` for the gear
+    pair, else required)."""
+    from ..model import GearModel
+
+    if y_param is None:
+        if not isinstance(model, GearModel):
+            raise click.UsageError(f"--y is required for {type(model).__name__}: choose from "
+                                   f"{', '.join(model.parameters)}")
+        y_param = "b"
+    check_param(model, "--x", x_param)
+    check_param(model, "--y", y_param)
+    if x_param == y_param:
+        raise click.UsageError(f"--x and --y must differ, both are {x_param!r}")
+    check_span(model, x_param, x_lo, x_hi, "--x-from", "--x-to")
+    check_span(model, y_param, y_lo, y_hi, "--y-from", "--y-to")
+    return y_param
