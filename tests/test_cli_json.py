@@ -199,6 +199,47 @@ def test_frf_harmonic_balance(capsys):
     assert d["points"] >= 2 and len(d["checks"]) == 1 and _is_number(d["checks"][0]["mu_error"])
 
 
+def test_models(capsys):
+    d = _json(capsys, ["models", "--json"])
+    assert d["models"] and all(m["parameters"] for m in d["models"])
+    d = _json(capsys, ["models", "one_sided_stop", "--json"])
+    assert d["name"] == "one_sided_stop" and d["equation"]
+
+
+def test_plane(capsys):
+    d = _json(capsys, ["plane", "--x-from", "1.0", "--x-to", "1.1", "--nx", "2", "--y-from",
+                       "0.5", "--y-to", "0.6", "--ny", "2", "--grid", "1", "--transient", "20",
+                       "--record", "8", "--lle-periods", "10", "--json"])
+    assert d["points"] == 4 and sum(d["dominant_motion_counts"].values()) == 4
+
+
+def test_curves(capsys):
+    d = _json(capsys, ["curves", "--x-from", "1.0", "--x-to", "1.4", "--y-from", "0.58",
+                       "--y-to", "0.62", "--kinds", "PD", "--json"])
+    assert d["curves"] and all(c["kind"] == "PD" for c in d["curves"])
+
+
+def test_runup(capsys):
+    d = _json(capsys, ["runup", "--from", "0.6", "--to", "0.7", "--rate", "1e-3", "--json"])
+    assert d["status"] == 0 and len(d["Omega"]) == d["periods"] == len(d["dynamic_factor"])
+
+
+def test_identify(capsys):
+    d = _json(capsys, ["identify", "--b", "0.57", "--chi", "0.115", "--up", "0.6892,0.7190",
+                       "--down", "0.5660", "--omega-range", "0.45,0.8", "--intervals", "linear",
+                       "--no-rematch", "--json"])
+    assert set(d["result"]["estimate"]) == {"b", "chi"}
+
+
+def test_plot(capsys, tmp_path):
+    _json(capsys, ["diagram", "--from", "1.0", "--to", "1.1", "--n", "3", "--grid", "1",
+                   "--transient", "20", "--record", "8", "--lle-periods", "10", "--out",
+                   str(tmp_path / "d"), "--json"])
+    d = _json(capsys, ["plot", str(tmp_path / "d"), "--xlim", "1.0,1.05", "--formats", "png",
+                       "--out", str(tmp_path / "f"), "--json"])
+    assert [p["kind"] for p in d["plotted"]] == ["diagram"] and len(d["files"]) == 1
+
+
 def test_every_command_is_covered():
     tested = {name.split("_")[1] for name in globals() if name.startswith("test_")}
     tested |= {"report"}  # with study

@@ -34,6 +34,12 @@ COMMANDS = {
     "design": ("geardyn.cli.design", "design"),
     "nvh": ("geardyn.cli.nvh", "nvh"),
     "frf": ("geardyn.cli.frf", "frf"),
+    "models": ("geardyn.cli.models", "models_cmd"),
+    "plane": ("geardyn.cli.plane", "plane"),
+    "curves": ("geardyn.cli.curves", "curves_cmd"),
+    "runup": ("geardyn.cli.runup", "runup"),
+    "identify": ("geardyn.cli.identify", "identify_cmd"),
+    "plot": ("geardyn.cli.plot", "plot_cmd"),
 }
 
 #: click >= 8.2 raises this for a group called without a command (older versions print help)
