@@ -221,7 +221,8 @@ def test_curves(capsys):
 
 def test_runup(capsys):
     d = _json(capsys, ["runup", "--from", "0.6", "--to", "0.7", "--rate", "1e-3", "--json"])
-    assert d["status"] == 0 and len(d["Omega"]) == d["periods"] == len(d["dynamic_factor"])
+    assert d["status"] == "ok" and d["status_code"] == 0
+    assert len(d["Omega"]) == d["periods"] == len(d["deflection_factor"])
 
 
 def test_identify(capsys):

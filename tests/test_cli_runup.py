@@ -46,7 +46,7 @@ def test_gear_run_up(capsys, tmp_path):
     cap = capsys.readouterr()
     assert code == 0, cap.err
     d = json.loads(cap.out)
-    assert d["status"] == 0 and d["message"] == "ok"
+    assert d["status"] == "ok" and d["message"] == "ok"
     # the periods the ramp takes: its phase over 2 pi, the last period started before the end
     assert abs(d["periods"] - ramp_periods(0.5, 0.8, 1e-3)) <= 1.0
     np.testing.assert_allclose(d["Omega"], SpeedRamp(0.5, 0.8, 1e-3).schedule()[1])
@@ -55,7 +55,7 @@ def test_gear_run_up(capsys, tmp_path):
     np.testing.assert_array_equal(ds["x_max"].values, d["x_max"])
     assert d["largest"]["x_max"] == max(d["x_max"])
     head = (tmp_path / "r" / "runup.csv").read_text().splitlines()[0].split(",")
-    assert {"Omega", "x_max", "x_min", "impacts", "dynamic_factor"} <= set(head)
+    assert {"Omega", "x_max", "x_min", "impacts", "deflection_factor"} <= set(head)
 
 
 def test_model_run_down_text(capsys):

@@ -174,3 +174,13 @@ def test_a_model_without_a_surface_on_its_first_coordinate_is_refused():
 
     with pytest.raises(ValueError, match="switching surface on the first coordinate"):
         run_up(VelocityStop(), SpeedRamp(0.5, 0.7, 1e-2))
+
+
+def test_a_ramp_shorter_than_one_period_is_refused():
+    """SpeedRamp(0.5, 1.5, 50) lasts 0.003 periods: run_up returned one period at Omega = 12.79
+    with status ok (issue 23 defect 3)."""
+    from geardyn import SpeedRamp, run_up
+    from geardyn.models import ImpactPair
+
+    with pytest.raises(ValueError, match=r"lasts 0.00318 excitation periods, less than one"):
+        run_up(ImpactPair(force=0.0), SpeedRamp(0.5, 1.5, 50.0))

@@ -125,6 +125,12 @@ class SpeedRamp:
             raise ValueError(f"the ramp takes about {n_est:.3g} excitation periods, more than "
                              f"{MAX_PERIODS}: raise |rate| = {abs(self.rate)!r} or shorten the "
                              "ramp")
+        if n_est < 1.0:  # one period would sample the whole ramp at one frequency
+            fastest = abs(self.Omega_end ** 2 - self.Omega_start ** 2) / (4.0 * math.pi)
+            raise ValueError(f"the ramp from Omega = {self.Omega_start:g} to {self.Omega_end:g} "
+                             f"at rate {self.rate!r} lasts {n_est:.3g} excitation periods, less "
+                             f"than one: a run-up needs |rate| <= {fastest:.3g} (one period), "
+                             "and many periods to be a run-up at all")
         taus, omegas = [], []
         tau = 0.0
         while tau < end:

@@ -18,6 +18,7 @@ from .common import (
     model_line,
     out_option,
     start_state,
+    status_fields,
     y0_option,
 )
 from .progress import CommandProgress, progress_option
@@ -98,24 +99,24 @@ def runup(model, lo, hi, rate, min_periods, y0, out, progress, as_json):
 
 def runup_summary(res) -> dict:
     """The ramp, the status and the per-period outputs (JSON-able), with the largest response
-    and dynamic factor and where they occur."""
+    and deflection factor (``RunUp.deflection_factor``) and where they occur."""
     import numpy as np
 
     r = res.ramp
     data = {"ramp": {"from": r.Omega_start, "to": r.Omega_end, "rate": r.rate},
-            "status": int(res.status), "message": res.message, "periods": len(res),
+            **status_fields(res.status), "message": res.message, "periods": len(res),
             "Omega": res.Omega, "x_max": res.x_max, "x_min": res.x_min,
             "impacts": res.impacts, "separations": res.separations,
             "total_impacts": int(np.sum(res.impacts))}
     if len(res):
         k = int(np.argmax(res.x_max))
         data["largest"] = {"x_max": float(res.x_max[k]), "Omega": float(res.Omega[k])}
-    if res.dynamic_factor is not None:
-        data["dynamic_factor"] = res.dynamic_factor
+    if res.deflection_factor is not None:
+        data["deflection_factor"] = res.deflection_factor
         if len(res):
-            k = int(np.argmax(res.dynamic_factor))
-            data["largest"]["dynamic_factor"] = float(res.dynamic_factor[k])
-            data["largest"]["dynamic_factor_Omega"] = float(res.Omega[k])
+            k = int(np.argmax(res.deflection_factor))
+            data["largest"]["deflection_factor"] = float(res.deflection_factor[k])
+            data["largest"]["deflection_factor_Omega"] = float(res.Omega[k])
     return data
 
 
@@ -129,9 +130,10 @@ def _text(data, model, out) -> str:
         lg = data["largest"]
         lines.append(f"  largest {x}: {lg['x_max']:.6g} at Omega = {lg['Omega']:.6g}; "
                      f"impacts {data['total_impacts']}")
-        if "dynamic_factor" in lg:
-            lines.append(f"  largest dynamic factor: {lg['dynamic_factor']:.4g} at Omega = "
-                         f"{lg['dynamic_factor_Omega']:.6g}")
+        if "deflection_factor" in lg:
+            lines.append(f"  largest deflection factor (x_max - b) / (Wm / cos beta): "
+                         f"{lg['deflection_factor']:.4g} at Omega = "
+                         f"{lg['deflection_factor_Omega']:.6g}")
     if out is not None:
         lines.append(f"  files in {out}")
     return "\n".join(lines)
