@@ -4,9 +4,10 @@ import math
 
 import numpy as np
 import pytest
+import scipy.stats
 
 import geardyn
-from geardyn.identify import Identification
+from geardyn.identify import MISFIT_ALPHA, Identification
 
 TRUE = {"b": 0.6, "chi": 0.1}
 GUESS = {"b": 0.57, "chi": 0.115}
@@ -20,7 +21,11 @@ def true_jumps():
     m = geardyn.GearModel.seed_study(Omega=RANGE[0]).replace(**TRUE)
     br = geardyn.continuation(m, "Omega", [m.b + m.Wm / m.cos_beta, 0.0], RANGE[1])
     sn = {sp.name: sp.value for sp in br.special_points}
-    return {"up": [sn["SN1"], sn["SN3"]], "down": [sn["SN4"]]}
+    return {"up": [sn["SN1"], sn["SN3"]], "down": [sn["SN4"]], "GR2-SN2": sn["GR2-SN2"]}
+
+
+def _jumps(true_jumps):
+    return {"up": true_jumps["up"], "down": true_jumps["down"]}
 
 
 def _guess_model():
@@ -35,7 +40,8 @@ def _noisy(jumps, rng, rel=0.01, sweeps=3):
 
 
 def test_exact_data_recovers_the_parameters(true_jumps):
-    res = geardyn.identify(_guess_model(), true_jumps, rel_sigma=0.01, omega_range=RANGE)
+    res = geardyn.identify(_guess_model(), _jumps(true_jumps), rel_sigma=0.01,
+                           omega_range=RANGE)
     assert isinstance(res, Identification)
     assert res.status == "ok" and res.identifiable, res.message
     assert res.estimate["b"] == pytest.approx(TRUE["b"], abs=1e-6)
@@ -51,7 +57,7 @@ def _coverage(true_jumps, trials, seed, sweeps=3):
     rng = np.random.default_rng(seed)
     inside = np.zeros(3, dtype=int)
     for _ in range(trials):
-        res = geardyn.identify(_guess_model(), _noisy(true_jumps, rng, sweeps=sweeps),
+        res = geardyn.identify(_guess_model(), _noisy(_jumps(true_jumps), rng, sweeps=sweeps),
                                rel_sigma=0.01, omega_range=RANGE)
         assert res.status == "ok", res.message
         assert res.interval_method == "profile"
@@ -78,7 +84,7 @@ def test_profile_intervals_are_where_the_refitted_misfit_rises_by_the_quantile(t
     end of its interval and refitting chi alone raises the weighted SSR above the minimum by
     chi2_1(0.95) = 3.84 (the marginal interval) or chi2_2(0.95) = 5.99 (the simultaneous one)."""
     rng = np.random.default_rng(11)
-    data = _noisy(true_jumps, rng, sweeps=1)
+    data = _noisy(_jumps(true_jumps), rng, sweeps=1)
     res = geardyn.identify(_guess_model(), data, rel_sigma=0.01, omega_range=RANGE,
                            rematch=False)       # the profile of one matching
     assert res.status == "ok" and res.interval_method == "profile" and not res.alternatives
@@ -111,6 +117,9 @@ def test_one_jump_cannot_separate(true_jumps):
     assert not res.identifiable and res.status == "not_separable"
     assert "cannot separate" in res.message and "1 measurement of 1 distinct" in res.message
     assert any(math.isinf(res.ci95[p][1] - res.ci95[p][0]) for p in ("b", "chi"))
+    # no estimate of what the data do not determine: NaN, its interval the admissible range
+    assert "b" in res.message and math.isnan(res.estimate["b"])
+    assert res.ci95["b"] == (1e-3, math.inf) and math.isfinite(res.best_fit["b"])
 
 
 def test_low_branch_jumps_do_not_see_backlash(true_jumps):
@@ -120,13 +129,98 @@ def test_low_branch_jumps_do_not_see_backlash(true_jumps):
     res = geardyn.identify(_guess_model(), {"up": [up, up * 1.001, up * 0.999]},
                            rel_sigma=0.01, omega_range=RANGE)
     assert res.status == "not_separable" and "b" in res.message
+    # b (undetermined) has no estimate; chi (determined by SN1) keeps its estimate
+    assert math.isnan(res.estimate["b"]) and res.ci95["b"] == (1e-3, math.inf)
+    assert res.estimate["chi"] == pytest.approx(TRUE["chi"], abs=1e-3)
+    lo, hi = res.ci95["chi"]
+    assert lo < res.estimate["chi"] < hi
+
+
+def _four(true_jumps):
+    """SN1, SN3 up, SN4 and GR2-SN2 down: four jumps, two degrees of freedom."""
+    return {"up": list(true_jumps["up"]), "down": list(true_jumps["down"]) +
+            [true_jumps["GR2-SN2"]]}
+
+
+def test_a_jump_ten_percent_off_is_a_misfit(true_jumps):
+    """With known errors the weighted SSR is tested against chi^2_dof: SN3 measured 10 % high
+    (m = 4, dof = 2) gives SSR 35 (p 2e-8): status "misfit", no estimate or interval, the SN3
+    jump named (by its standardized residual, and as reached by no up fold over the parameters
+    the fit explored).  Independent check that it is the culprit: without it the other three
+    jumps fit (and give the truth)."""
+    data = _four(true_jumps)
+    data["up"][1] *= 1.1
+    res = geardyn.identify(_guess_model(), data, rel_sigma=0.01, omega_range=RANGE)
+    assert res.status == "misfit" and not res.identifiable, res.message
+    assert res.dof == 2 and res.ssr > 20
+    assert res.p_value == pytest.approx(scipy.stats.chi2.sf(res.ssr, 2), rel=1e-9)
+    assert res.p_value < MISFIT_ALPHA
+    assert res.misfits[0] == 1 and res.matches[1].event == "SN3"
+    assert f"up jump at Omega = {data['up'][1]:.6g}" in res.message
+    assert f"no up fold reached Omega = {data['up'][1]:.6g}" in res.message
+    assert res.misfits == [1]       # the rest fit without it: nothing else is named
+    assert all(math.isnan(res.estimate[p]) and all(map(math.isnan, res.ci95[p]))
+               for p in ("b", "chi"))
+    assert all(math.isfinite(res.best_fit[p]) for p in ("b", "chi"))
+    rest = {"up": data["up"][:1], "down": data["down"]}
+    ok = geardyn.identify(_guess_model(), rest, rel_sigma=0.01, omega_range=RANGE,
+                          intervals="linear")
+    assert ok.status == "ok" and ok.p_value > 0.5
+    assert ok.estimate["b"] == pytest.approx(TRUE["b"], abs=1e-6)
+
+
+def test_standardized_residuals_are_the_leave_one_out_drop():
+    """t_i^2 = SSR - SSR without measurement i (closed form of the linear fit's hat matrix,
+    checked against refits that leave each measurement out), and the greedy naming finds one
+    gross error among nine."""
+    from geardyn.identify.fit import misfit_indices, standardized_residuals
+    rng = np.random.default_rng(4)
+    jac = rng.standard_normal((9, 2))
+    data = rng.standard_normal(9)
+    data[5] += 25.0
+    r = data - jac @ np.linalg.lstsq(jac, data, rcond=None)[0]
+    t = standardized_residuals(r, jac)
+    for i in range(9):
+        keep = np.arange(9) != i
+        e = data[keep] - jac[keep] @ np.linalg.lstsq(jac[keep], data[keep], rcond=None)[0]
+        assert t[i] ** 2 == pytest.approx(r @ r - e @ e, rel=1e-9)
+    assert misfit_indices(r, jac, [True, True]) == ([5], False)
+    three = r[:3] - jac[:3] @ np.linalg.lstsq(jac[:3], r[:3], rcond=None)[0]
+    named, ambiguous = misfit_indices(40 * three, jac[:3], [True, True])
+    assert ambiguous and sorted(named) == [0, 1, 2]     # one degree of freedom: all alike
+
+
+def test_up_and_down_swapped_is_a_misfit(true_jumps):
+    data = _four(true_jumps)
+    res = geardyn.identify(_guess_model(), {"up": data["down"], "down": data["up"]},
+                           rel_sigma=0.01, omega_range=RANGE)
+    assert res.status == "misfit" and res.p_value < 1e-6 and res.misfits, res.message
+    assert all(math.isnan(res.estimate[p]) for p in ("b", "chi"))
+
+
+def test_a_fit_stopped_short_has_no_estimate(true_jumps, monkeypatch):
+    """A fit that does not converge (max_nfev) or uses up its work cap is "not_converged" with
+    the reason, and carries neither an estimate nor intervals."""
+    res = geardyn.identify(_guess_model(), _jumps(true_jumps), rel_sigma=0.01,
+                           omega_range=RANGE, max_nfev=1)
+    assert res.status == "not_converged" and "did not converge" in res.message
+    assert all(math.isnan(res.estimate[p]) and all(map(math.isnan, res.ci95[p]))
+               and all(map(math.isnan, res.ci95_joint[p])) for p in ("b", "chi"))
+    assert all(math.isfinite(res.best_fit[p]) for p in ("b", "chi"))
+    from geardyn.identify import core
+    monkeypatch.setattr(core, "WORK_PER_FOLD", 2)
+    capped = geardyn.identify(_guess_model(), _jumps(true_jumps), rel_sigma=0.01,
+                              omega_range=RANGE)
+    assert capped.status == "not_converged" and "work cap" in capped.message
+    assert all(math.isnan(capped.estimate[p]) for p in ("b", "chi"))
 
 
 def test_estimated_variance_without_sigma(true_jumps):
     rng = np.random.default_rng(3)
-    data = _noisy(true_jumps, rng, sweeps=2)
+    data = _noisy(_jumps(true_jumps), rng, sweeps=2)
     res = geardyn.identify(_guess_model(), data, omega_range=RANGE)
     assert res.status == "ok" and res.dof == 4 and res.sigma_source == "residuals"
+    assert math.isnan(res.p_value)      # no goodness-of-fit test without known errors
     two = {"up": true_jumps["up"][1:], "down": true_jumps["down"]}     # SN3 and SN4: m = n
     exact = geardyn.identify(_guess_model(), two, omega_range=RANGE)
     assert exact.status == "no_variance" and "sigma" in exact.message
@@ -148,7 +242,7 @@ def test_rpm_through_a_physical_operating_point(true_jumps):
     from geardyn.gears import HelicalPair, OperatingPoint
     sc = OperatingPoint(torque_Nm=28.0, speed_rpm=9000.0, backlash_um=12.0).scaling(
         HelicalPair.seed_table2())
-    rpm = {k: [float(sc.rpm_of_omega(w)) for w in v] for k, v in true_jumps.items()}
+    rpm = {k: [float(sc.rpm_of_omega(w)) for w in v] for k, v in _jumps(true_jumps).items()}
     res = geardyn.identify(_guess_model(), rpm, units="rpm", scaling=sc, rel_sigma=0.01,
                            omega_range=RANGE)
     assert res.status == "ok"
@@ -244,7 +338,8 @@ def test_runup_bad_input(true_runup):
 
 
 def test_jumps_and_runup_together(true_jumps, true_runup):
-    res = geardyn.identify(_guess_model(), true_jumps, amplitude=true_runup, rel_sigma=0.01,
+    res = geardyn.identify(_guess_model(), _jumps(true_jumps), amplitude=true_runup,
+                           rel_sigma=0.01,
                            omega_range=RANGE)
     assert res.status == "ok", res.message
     assert res.estimate["b"] == pytest.approx(TRUE["b"], abs=1e-5)
