@@ -79,7 +79,7 @@ def test_import_geardyn_loads_no_numerics():
 def test_lazy_names_resolve_and_shadowed_functions_stay_functions():
     code = ("import geardyn, geardyn.identify, geardyn.lyapunov, geardyn.basins; "
             "assert callable(geardyn.identify) and not hasattr(geardyn.identify, '__path__'); "
-            "assert geardyn.identify.__module__ == 'geardyn.identify'; "
+            "assert geardyn.identify.__name__ == 'identify'; "
             "assert geardyn.lyapunov.__name__ == 'lyapunov'; "
             "assert callable(geardyn.basins) and callable(geardyn.continuation); "
             "missing = [n for n in geardyn.__all__ if getattr(geardyn, n, None) is None]; "
