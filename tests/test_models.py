@@ -143,9 +143,13 @@ def test_chatter_ends_in_sticking_and_release_is_exact():
     releases = log[log[:, 1] == K.EV_RELEASE][:, 0]
     expected = [4 * math.pi - math.acos(5 / 7), 6 * math.pi - math.acos(5 / 7)]
     np.testing.assert_allclose(releases, expected, atol=1e-12)
-    xr, _, crossings, sticking = reference_flow(model, [0.1, 0.2], 3)
+    xr, _, crossings, sticking, ev = reference_flow(model, [0.1, 0.2], 3, events=True)
     assert sticking == 2
-    np.testing.assert_array_equal(crossings, stats.crossings)
+    # how many impacts of a chatter sequence are resolved before its accumulation point depends
+    # on the resolution (the reference's 1e-6 against the kernels' window); the rest agrees
+    np.testing.assert_array_equal(ev["isolated"], stats.isolated_crossings)
+    assert stats.chatter.tolist() == [2, 0]
+    np.testing.assert_allclose(log[log[:, 1] == K.EV_STICK][:, 0], ev["stick"], atol=1e-8)
     assert np.abs(xr - x).max() <= 1e-9
 
 
@@ -298,7 +302,12 @@ def test_resources_are_checked_for_any_model():
 #: outputs of the generic flow as committed in 39a8a45..501d8ce (before the workspace / surface
 #: table rewrite of kernels/pwl/flow.py), written by ``python tests/test_models.py``; the
 #: impact_pair statistics were updated deliberately when s_min / s_max came to include the event
-#: states (an impacted stop's extremum is 0; tests/test_flow_extrema.py), nothing else changed
+#: states (an impacted stop's extremum is 0; tests/test_flow_extrema.py), nothing else changed;
+#: impact_pair outputs were updated again with the exact contact bookkeeping of issue 18: 9 of
+#: its 200 states stick on the lower stop and are released, and the stored outputs had kept
+#: them on the stop by a storm of ~4000 zero-speed impacts after the release (the solve_ivp
+#: reference and the kernels now agree that the mass leaves the stop; chatter sequences are
+#: accumulated instead of cut); the other four models are unchanged
 STORED_FLOW = Path(__file__).parent / "data" / "pwl_flow_outputs.npz"
 STORED_MODELS = ("gear_seed", "multi_harmonic_gear", "one_sided_stop", "impact_pair",
                  "two_clearance")

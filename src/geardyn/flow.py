@@ -39,9 +39,11 @@ EVENT_NAMES = {
     K.EV_TURNING: "turning point of a surface function",
     K.EV_CROSSING: "crossing",
     K.EV_IMPACT: "impact (reset)",
-    K.EV_STICK: "sticking starts",
+    K.EV_STICK: "sticking starts (at the accumulation point after a chatter sequence)",
     K.EV_RELEASE: "release from the stop",
-    K.EV_CHATTER_CUT: "chatter sequence cut",
+    K.EV_CHATTER: "chatter sequence accumulated (its last resolved impact)",
+    K.EV_SLIDE: "sliding starts (Filippov motion on the surface)",
+    K.EV_SLIDE_EXIT: "sliding ends (one side's field turns tangent)",
 }
 
 STATUS_TEXT = {
@@ -49,6 +51,8 @@ STATUS_TEXT = {
     K.STATUS_DIVERGENT: "trajectory diverged",
     K.STATUS_EVENT_OVERFLOW: "too many events in one step",
     K.STATUS_FORBIDDEN: "reached a region the model does not declare",
+    K.STATUS_SLIDING_UNSUPPORTED: "needs sliding on a surface whose field jump is not along one "
+                                  "direction (unsupported)",
 }
 
 
@@ -139,7 +143,7 @@ def flow_tables(model: PiecewiseLinearModel, n_steps: int | None = None) -> Flow
     stab = build_surface_tables(coef, normals, first, unique)
     P = (coef, endmap, rates, desc.normals, desc.offsets, desc.lookup, signs_all, harm,
          desc.resets, desc.reset_velocity, desc.sticking, desc.stick_of,
-         np.array([h, desc.Omega]), stab, first, unique)
+         np.array([h, desc.Omega]), stab, first, unique, desc.sliding)
     return FlowTables(model, desc, P, n, degree, float(tail))
 
 
@@ -149,37 +153,70 @@ class FlowStats:
     """Per-trajectory statistics over the mapped periods (leading batch axis for batches).
 
     crossings (..., m, 2): crossings of surface i in direction -1 (column 0) and +1 (column 1),
-        impacts included; s_min, s_max (..., m): the range of ``n_i . x - c_i`` over the periods
-        (step ends, exact turning points and event states: a crossing, impact, sticking or
-        release lies on its surface, distance 0, and the other surfaces take their values
-        there and after a reset); grazing (..., m): ``n_i . x - c_i`` at the turning point of that
-        surface function nearest to the surface (1e300 if none); sticking (...): sticking phases
-        entered; chatter_cut (...): chatter sequences cut; status (...): 0 ok, 1 divergent,
-        2 event overflow, 3 undeclared region.
+        every resolved impact included; s_min, s_max (..., m): the range of ``n_i . x - c_i``
+        over the periods (step ends, exact turning points and event states: a crossing,
+        impact, sticking or release lies on its surface, distance 0, and the other surfaces
+        take their values there and after a reset); grazing (..., m): ``n_i . x - c_i`` at the
+        turning point of that surface function nearest to the surface (1e300 if none);
+        chatter_impacts (..., m, 2): the resolved impacts (in ``crossings``) that belong to a
+        chatter sequence, the uninterrupted run of impacts on one stop that ends in sticking
+        (how many are resolved before the accumulation point depends on the resolution, so
+        labels count the sequence instead); chatter (..., m): chatter sequences per surface;
+        sticking (...): sticking phases entered; chatter_cut (...): chatter sequences whose
+        accumulation point was computed (the name of the counter of the earlier chatter cut);
+        sliding (...): sliding phases entered; status (...): 0 ok, 1 divergent, 2 event
+        overflow, 3 undeclared region.
     """
 
     crossings: np.ndarray
     s_min: np.ndarray
     s_max: np.ndarray
     grazing: np.ndarray
+    chatter_impacts: np.ndarray
+    chatter: np.ndarray
     sticking: np.ndarray
     chatter_cut: np.ndarray
+    sliding: np.ndarray
     status: np.ndarray
 
     @classmethod
     def from_kernel(cls, st: np.ndarray, m: int) -> FlowStats:
+        """Split the kernel's statistics vector (layout: ``n_stats`` and the ``st_*`` helpers
+        of ``geardyn.kernels.pwl.flow``)."""
         st = np.asarray(st)
         lead = st.shape[:-1]
-        return cls(crossings=st[..., : 2 * m].reshape(*lead, m, 2).astype(np.int64),
-                   s_min=st[..., 2 * m: 3 * m], s_max=st[..., 3 * m: 4 * m],
-                   grazing=st[..., 4 * m: 5 * m],
-                   sticking=st[..., 5 * m].astype(np.int64),
-                   chatter_cut=st[..., 5 * m + 1].astype(np.int64),
-                   status=st[..., 5 * m + 3].astype(np.int64))
+
+        def block(start, n):
+            return st[..., start: start + n]
+
+        return cls(crossings=block(K.st_cross(0, -1), 2 * m).reshape(*lead, m, 2)
+                   .astype(np.int64),
+                   s_min=block(K.st_smin(m, 0), m), s_max=block(K.st_smax(m, 0), m),
+                   grazing=block(K.st_graze(m, 0), m),
+                   chatter_impacts=block(K.st_chrun(m, 0, -1), 2 * m).reshape(*lead, m, 2)
+                   .astype(np.int64),
+                   chatter=block(K.st_chseq(m, 0), m).astype(np.int64),
+                   sticking=st[..., K.st_stick(m)].astype(np.int64),
+                   chatter_cut=st[..., K.st_chatter(m)].astype(np.int64),
+                   sliding=st[..., K.st_slide(m)].astype(np.int64),
+                   status=st[..., K.st_status(m)].astype(np.int64))
+
+    @property
+    def isolated_crossings(self) -> np.ndarray:
+        """``crossings`` without the impacts of chatter sequences (independent of how many of
+        a sequence's impacts were resolved before its accumulation point)."""
+        return self.crossings - self.chatter_impacts
 
     def label_counts(self, events) -> tuple:
-        """The counts of the ``(surface, direction)`` label events (batch: arrays)."""
-        return tuple(self.crossings[..., i, 1 if direction > 0 else 0] for i, direction in events)
+        """The counts of the ``(surface, direction)`` label events (batch: arrays); impacts of
+        chatter sequences are not counted (``named_counts`` counts the sequences)."""
+        iso = self.isolated_crossings
+        return tuple(iso[..., i, 1 if direction > 0 else 0] for i, direction in events)
+
+    def named_counts(self) -> tuple:
+        """``(("ch", chatter sequences), ("sl", sliding phases))``: the event kinds an orbit
+        label names after its counts (batch: arrays)."""
+        return (("ch", self.chatter.sum(axis=-1)), ("sl", self.sliding))
 
 
 @dataclass(frozen=True)

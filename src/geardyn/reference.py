@@ -110,7 +110,8 @@ def reference_map(model: GearModel, y0, periods: int = 1, *, rtol: float = 1e-12
 
 # -- any PiecewiseLinearModel ------------------------------------------------------------------
 def reference_flow(model, y0, periods: int = 1, *, rtol: float = 1e-12, atol: float = 1e-13,
-                   max_step: float | None = None, chatter_time: float = 1e-6):
+                   max_step: float | None = None, chatter_time: float = 1e-6,
+                   events: bool = False):
     """Map ``y0`` of any ``geardyn.models.PiecewiseLinearModel`` over ``periods`` periods with
     solve_ivp (DOP853) and the variational equations, segment by segment.
 
@@ -121,8 +122,13 @@ def reference_flow(model, y0, periods: int = 1, *, rtol: float = 1e-12, atol: fl
     state-transition matrix is multiplied by the saltation matrix
     ``S = R + (f+ - R f-) n^T / (n . f-)``.  Impacts whose predicted remaining chatter time
     ``2 v+ / (|a| (1 - r))`` is below ``chatter_time`` stick on the stop until the free field's
-    normal acceleration turns away from it.  Returns ``(y_end, monodromy, crossings (m, 2),
-    sticking phases)``, crossings per surface in direction -1 (column 0) and +1 (column 1).
+    normal acceleration turns away from it; the sequence's accumulation point is taken as the
+    closed form of the constant local field, ``tau + 2 v+ / (|a| (1 - r))`` (the kernels iterate
+    the flights under a varying field instead).  Returns ``(y_end, monodromy, crossings (m, 2),
+    sticking phases)``, crossings per surface in direction -1 (column 0) and +1 (column 1), every
+    resolved impact included; with ``events=True`` also a dict with ``"isolated"`` (the
+    crossings without the impacts of chatter sequences: runs of impacts on one stop that end in
+    sticking), ``"stick"`` (the accumulation times) and ``"release"`` (the release times).
     """
     desc = model.description
     d, m = desc.d, desc.n_surfaces
@@ -135,6 +141,9 @@ def reference_flow(model, y0, periods: int = 1, *, rtol: float = 1e-12, atol: fl
     if region < 0:
         raise ValueError(f"y0 = {x.tolist()} lies in a region the model does not declare")
     crossings = np.zeros((m, 2), dtype=np.int64)
+    in_runs = np.zeros((m, 2), dtype=np.int64)
+    run = [-1, 0]  # the surface of the current run of impacts, its impacts
+    stick_times, release_times = [], []
     sticking = 0
     flight = math.inf  # predicted flight time 2 v+ / |a| after an impact pressed into its stop
 
@@ -142,23 +151,51 @@ def reference_flow(model, y0, periods: int = 1, *, rtol: float = 1e-12, atol: fl
         a = desc.field_at(r, t)
         return a[:d, :d] @ state + a[:d, d]
 
+    def filippov(r, t, state):
+        """Filippov's sliding field on the surface of sliding region r and its Jacobian:
+        ``(1 - alpha) f- + alpha f+``, ``alpha = n.f- / n.(f- - f+)``."""
+        i, _, rm, rp = desc.stick_of[r]
+        n = desc.normals[i]
+        am, ap = desc.field_at(rm, t), desc.field_at(rp, t)
+        fm = am[:d, :d] @ state + am[:d, d]
+        fp = ap[:d, :d] @ state + ap[:d, d]
+        den = n @ (fm - fp)
+        alpha = (n @ fm) / den
+        grad = (n @ am[:d, :d] * den - (n @ fm) * (n @ (am[:d, :d] - ap[:d, :d]))) / den ** 2
+        jac = (1 - alpha) * am[:d, :d] + alpha * ap[:d, :d] + np.outer(fp - fm, grad)
+        return (1 - alpha) * fm + alpha * fp, jac
+
+    def field_any(r, t, state):
+        return filippov(r, t, state)[0] if desc.stick_of[r, 1] == 2 else field(r, t, state)
+
     while tau < t_end:
         r = region
         stuck = desc.stick_of[r, 0]
         base = desc.stick_of[r, 2]
+        sliding_here = stuck >= 0 and desc.stick_of[r, 1] == 2
         sg = desc.signs[base]
         watched = [i for i in range(m) if i != stuck]
 
-        def rhs(t, z, r=r):
+        def rhs(t, z, r=r, sliding_here=sliding_here):
+            if sliding_here:
+                f, jac = filippov(r, t, z[:d])
+                return np.concatenate((f, (jac @ z[d:].reshape(d, d)).ravel()))
             a = desc.field_at(r, t)
             return np.concatenate((a[:d, :d] @ z[:d] + a[:d, d],
                                    (a[:d, :d] @ z[d:].reshape(d, d)).ravel()))
 
-        def inside(ts, X, sg=sg, stuck=stuck, base=base, watched=watched, r=r):
-            """(len(watched) [+ 1], n) values, positive inside the region."""
+        def inside(ts, X, sg=sg, stuck=stuck, base=base, watched=watched, r=r,
+                   sliding_here=sliding_here):
+            """(len(watched) [+ 1 or 2], n) values, positive inside the region."""
             s = desc.normals[watched] @ X[:d] - desc.offsets[watched][:, None]
             vals = [np.where(sg[watched][:, None] > 0, s, -s)]
-            if stuck >= 0:
+            if sliding_here:  # sliding while n.f- > 0 > n.f+
+                n = desc.normals[stuck]
+                other = desc.stick_of[r, 3]
+                vals.append(np.array([[n @ field(base, t, X[:d, q]) for q, t in enumerate(ts)],
+                                      [-(n @ field(other, t, X[:d, q]))
+                                       for q, t in enumerate(ts)]]))
+            elif stuck >= 0:
                 side = -1.0 if desc.stick_of[r, 1] == 0 else 1.0
                 jv = desc.reset_velocity[stuck]
                 acc = np.array([field(base, t, X[:d, q])[jv] for q, t in enumerate(ts)])
@@ -183,12 +220,18 @@ def reference_flow(model, y0, periods: int = 1, *, rtol: float = 1e-12, atol: fl
         xm = z[:d].copy()
         phi = z[d:].reshape(d, d).copy()
         flight = math.inf
+        if which >= len(watched) and sliding_here:  # one side's field turns tangent
+            x, region = xm, (base if which == len(watched) else int(desc.stick_of[r, 3]))
+            release_times.append(tau)
+            continue
         if which == len(watched):  # release from the stop
             x, region = xm, base
+            release_times.append(tau)
             continue
         i = watched[which]
         col = 0 if sg[i] < 0 else 1
         crossings[i, 1 - col] += 1
+        run = [i, run[1] + 1] if run[0] == i else [i, 1]
         fm = field(r, tau, xm)
         R = np.eye(d)
         xp = xm.copy()
@@ -203,23 +246,50 @@ def reference_flow(model, y0, periods: int = 1, *, rtol: float = 1e-12, atol: fl
                 vplus = sg[i] * xp[jv]
                 if acc < 0.0 and (e == 0.0 or vplus <= 0.0 or (
                         e < 1.0 and 2.0 * vplus < chatter_time * (-acc) * (1.0 - e))):
+                    stick_times.append(tau + (2.0 * vplus / (-acc * (1.0 - e)) if vplus > 0.0
+                                              else 0.0))
                     xp[jv] = 0.0
                     R[jv, jv] = 0.0
                     rn = int(desc.sticking[i, col, base])
                     sticking += 1
+                    in_runs[i, 1 - col] += run[1]
+                    run = [-1, 0]
                 elif acc < 0.0:
                     flight = 2.0 * vplus / -acc
         else:
+            run = [-1, 0]
             flipped = sg.copy()
             flipped[i] = -flipped[i]
             rn = int(desc.lookup[int(sum(1 << q for q in range(m) if flipped[q] > 0))])
             if rn >= 0 and stuck >= 0:
-                rn = int(desc.sticking[stuck, desc.stick_of[r, 1], rn])
+                rn = int(desc.sliding[stuck, rn] if sliding_here else
+                         desc.sticking[stuck, desc.stick_of[r, 1], rn])
             if rn < 0:
                 raise ValueError(f"reached an undeclared region at tau = {tau}")
-        fp = field(rn, tau, xp)
-        phi = (R + np.outer(fp - R @ fm, desc.normals[i]) / (desc.normals[i] @ fm)) @ phi
+            slide = int(desc.sliding[i, rn]) if desc.sliding is not None and stuck < 0 else -1
+            if slide != -1 and flipped[i] * (desc.normals[i] @ field(rn, tau, xm)) < 0.0:
+                if slide < 0:
+                    raise ValueError(f"sliding on surface {i} at tau = {tau} is not supported "
+                                     "(its field jump is not along one direction)")
+                crossings[i, 1 - col] -= 1  # an entry into sliding is not a crossing
+                rn = slide
+        fp = field_any(rn, tau, xp)
+        rate = desc.normals[i] @ fm
+        if desc.stick_of[rn, 0] >= 0 and stuck < 0 and abs(rate) <= 1e-12 * (1 + abs(xm).max()):
+            # entering sticking at zero normal speed: the limit of (f_s - R f-) / (n . f-) as the
+            # speed vanishes, -e_p - A[o, v] (the field's dependence on the stop's velocity)
+            jv = desc.reset_velocity[i]
+            q = -desc.field_at(base, tau)[:d, jv].copy()
+            q[desc.normals[i] != 0.0] = -1.0
+            q[jv] = 0.0
+            phi = (R + np.outer(q, desc.normals[i])) @ phi
+        else:
+            phi = (R + np.outer(fp - R @ fm, desc.normals[i]) / rate) @ phi
         x, region = xp, rn
+    if events:
+        return x, phi, crossings, sticking, {"isolated": crossings - in_runs,
+                                             "stick": np.array(stick_times),
+                                             "release": np.array(release_times)}
     return x, phi, crossings, sticking
 
 

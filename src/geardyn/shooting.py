@@ -76,10 +76,14 @@ def orbit_label(period: int, p: int, q: int, stable: bool) -> str:
     return counts_label(period, (p, q), stable)
 
 
-def counts_label(period: int, counts, stable: bool) -> str:
+def counts_label(period: int, counts, stable: bool, named=()) -> str:
     """``"n-c1-c2-..."`` from the period and a model's label counts, ``U`` prefix when unstable
-    (the one label rule: ``orbit_label``, ``model_label``, the diagrams' run labels)."""
-    return ("" if stable else "U") + "-".join(str(int(c)) for c in (period, *counts))
+    (the one label rule: ``orbit_label``, ``model_label``, the diagrams' run labels); ``named``
+    ``(name, count)`` pairs follow as ``-<name><count>`` where the count is not zero (e.g.
+    ``"1-2-0-ch1"``: one chatter sequence, ``"-sl2"``: two sliding phases)."""
+    parts = [str(int(c)) for c in (period, *counts)]
+    parts += [f"{name}{int(c)}" for name, c in named if int(c)]
+    return ("" if stable else "U") + "-".join(parts)
 
 
 #: the label of a trajectory that did not complete its periods, by kernel status
@@ -223,7 +227,8 @@ class ModelOrbit:
     grazing (m,) : ``n_i . x - c_i`` at the turning point nearest to each surface (continuous
         through grazing, zero at grazing; 1e300 when the surface function has none).
     s_min, s_max (m,) : extrema of the surface functions; sticking, chatter_cut : sticking
-        phases entered and chatter sequences cut over the n periods.
+        phases entered and chatter sequences accumulated over the n periods; sliding : sliding
+        phases entered.
     """
 
     model: object
@@ -244,11 +249,15 @@ class ModelOrbit:
     residual: float
     message: str
     status: int = 0
+    sliding: int = 0
 
 
 def model_label(model, period: int, stats, stable: bool) -> str:
-    """``"n-c1-c2-..."`` (``U`` prefix when unstable) from the model's label events."""
-    return counts_label(period, stats.label_counts(model.description.label_events), stable)
+    """``"n-c1-c2-..."`` (``U`` prefix when unstable) from the model's label events, impacts of
+    chatter sequences not counted, then the chatter sequences and sliding phases by name
+    (``FlowStats.named_counts``)."""
+    return counts_label(period, stats.label_counts(model.description.label_events), stable,
+                        stats.named_counts())
 
 
 def characterise_model(model, y0, period: int, *, converged=True, iterations=0, residual=0.0,
@@ -272,7 +281,7 @@ def characterise_model(model, y0, period: int, *, converged=True, iterations=0, 
                       s_max=stats.s_max, sticking=int(stats.sticking),
                       chatter_cut=int(stats.chatter_cut), converged=converged and ok,
                       iterations=iterations, residual=residual if ok else float("inf"),
-                      message=message, status=status)
+                      message=message, status=status, sliding=int(stats.sliding))
 
 
 def shoot_model(model, guess, period: int = 1, *, tol: float = 1e-11, max_iter: int = 60,

@@ -128,8 +128,22 @@ class Description:
     resets (m, 2): restitution of the reset on (surface, side index 0: from -1, 1: from +1),
     -1 where none; reset_velocity (m,): the coordinate equal to ``n_i . x'``;
     sticking (m, 2, R): the sticking region entered on that stop from each free region (-1:
-    none); stick_of (R_all, 3): (surface, side index, base region) of each region's stop,
-    surface -1 for a free region; label_events: the ``(surface, direction)`` label counts.
+    none); stick_of (R_all, 4): (surface, kind, base region, other region) of each constrained
+    region, surface -1 for a free region; kind 0 / 1: sticking on a stop reached from side
+    -1 / +1 (other -1), kind 2: Filippov sliding on the surface between the base region (side
+    -1) and the other (side +1); sliding (m, R): the sliding region entered on surface i from
+    free region r (-1: the normal component of the field does not jump there, so the surface
+    never attracts; -2: it jumps in a way sliding is not supported for, reported as a status
+    if the flow ever needs it); label_events: the ``(surface, direction)`` label counts.
+
+    Constrained regions (sticking and sliding) follow the free ones; each has the field
+    ``f_s = P f_base`` of a constant projection ``P``: sticking on ``x[p] = c`` (velocity
+    ``x[v]``) zeroes rows p and v; sliding on ``n . x = c`` between regions whose fields jump by
+    ``f+ - f- = u phi(x, tau)`` along a constant direction ``u`` with ``n . u != 0`` has
+    ``P = I - u n^T / (n . u)``, which is Filippov's convex combination
+    ``(1 - alpha) f- + alpha f+``, ``alpha = n.f- / n.(f- - f+)``: ``alpha (f+ - f-) =
+    -u (n . f-) / (n . u)``.  ``P u = 0``, so ``P f- = P f+`` and ``n^T P = 0`` (the motion
+    stays on the surface).
     """
 
     d: int
@@ -144,6 +158,7 @@ class Description:
     sticking: np.ndarray
     stick_of: np.ndarray
     label_events: tuple
+    sliding: np.ndarray | None = None
 
     @property
     def n_surfaces(self) -> int:
@@ -284,7 +299,9 @@ class PiecewiseLinearModel:
                 add(x, "")
         surfaces = None
         for rq in range(desc.n_regions, desc.harmonics.shape[0]):
-            i, col, r = (int(v) for v in desc.stick_of[rq])
+            i, col, r = (int(v) for v in desc.stick_of[rq, :3])
+            if col == 2:  # sliding regions: no stop, no rest state of their own here
+                continue
             side = 1 if col == 1 else -1
             p = int(np.flatnonzero(desc.normals[i])[0])
             v = int(desc.reset_velocity[i])
@@ -455,19 +472,25 @@ def describe(model: PiecewiseLinearModel) -> Description:
                 hc[:, :, pos[0], :] = 0.0
                 hc[:, :, v, :] = 0.0
                 stick_fields.append((i, col, r, hc))
-    # sticking regions follow the free ones: index R + position in stick_fields
+    # constrained regions follow the free ones: sticking (index R + position in stick_fields),
+    # then sliding
     R = len(fields)
     K = max(f.shape[0] for f in fields)
-    allf = fields + [sf[3] for sf in stick_fields]
+    slide_fields, slide_map = _sliding_regions(name, normals, resets, signs, fields, lookup)
+    allf = fields + [sf[3] for sf in stick_fields] + [sf[3] for sf in slide_fields]
     harm = np.zeros((len(allf), K, 2, d + 1, d + 1))
     for r, f in enumerate(allf):
         harm[r, : f.shape[0]] = f
     stick_map = np.full((m, 2, R), -1, dtype=np.int64)
-    stick_of = np.full((len(allf), 3), -1, dtype=np.int64)
+    stick_of = np.full((len(allf), 4), -1, dtype=np.int64)
     stick_of[:R, 2] = np.arange(R)
     for q, (i, col, r, _) in enumerate(stick_fields):
         stick_map[i, col, r] = R + q
-        stick_of[R + q] = (i, col, r)
+        stick_of[R + q, :3] = (i, col, r)
+    base = R + len(stick_fields)
+    for q, (i, rm, rp, _) in enumerate(slide_fields):
+        slide_map[i, rm] = slide_map[i, rp] = base + q
+        stick_of[base + q] = (i, 2, rm, rp)
     if model.label_events is None:
         label = tuple((i, -1 if resets[i, 1] >= 0 else 1) if resets[i].max() >= 0 else (i, 1)
                       for i in range(m))
@@ -476,7 +499,68 @@ def describe(model: PiecewiseLinearModel) -> Description:
     return Description(d=d, Omega=float(model.Omega), normals=normals, offsets=offsets,
                        signs=np.array(signs, dtype=np.int64).reshape(R, m), lookup=lookup,
                        harmonics=harm, resets=resets, reset_velocity=reset_velocity,
-                       sticking=stick_map, stick_of=stick_of, label_events=label)
+                       sticking=stick_map, stick_of=stick_of, label_events=label,
+                       sliding=slide_map)
+
+
+#: relative tolerance of the rank-one test of a field jump (``_sliding_regions``)
+JUMP_RANK_TOL = 1e-12
+
+
+def _sliding_regions(name, normals, resets, signs, fields, lookup):
+    """The Filippov sliding regions of a model: ``(slide_fields, slide_map)``.
+
+    For every surface i without an impact law and every pair of declared regions ``r-``,
+    ``r+`` that differ only in the sign of i, the jump of the augmented fields
+    ``D = H+ - H-`` (every harmonic, cosine and sine, matrix and inhomogeneous columns) is
+    examined.  When ``n_i . D = 0`` the normal component of the field does not jump: on the
+    surface both sides have the same normal rate, the surface never attracts, and no sliding
+    region is built (``slide_map`` -1).  When the columns of ``D`` all lie along one direction
+    ``u`` (rank one, singular values beyond the first below ``JUMP_RANK_TOL`` of the first) with
+    ``n_i . u != 0``, the sliding field is ``P f-`` with ``P = I - u n_i^T / (n_i . u)`` (see
+    :class:`Description`) and the region is built; dry friction, friction clutches and
+    dampers have such jumps (the friction force jumps by ``2 mu N`` along a fixed direction).
+    Otherwise sliding is not supported on that surface: ``slide_map`` is -2 and the flow
+    reports a status if a trajectory ever needs to slide there."""
+    m, d = normals.shape
+    R = len(fields)
+    slide_map = np.full((m, R), -1, dtype=np.int64)
+    out = []
+    for i in range(m):
+        if resets[i].max() >= 0.0:
+            continue
+        for rm, sv in enumerate(signs):
+            if sv[i] > 0:
+                continue
+            code = _sign_code(sv) + (1 << i)
+            rp = int(lookup[code])
+            if rp < 0:
+                continue
+            hm, hp = fields[rm], fields[rp]
+            K = max(hm.shape[0], hp.shape[0])
+            jump = np.zeros((K, 2, d + 1, d + 1))
+            jump[: hp.shape[0]] += hp
+            jump[: hm.shape[0]] -= hm
+            cols = jump[:, :, :d, :].transpose(2, 0, 1, 3).reshape(d, -1)
+            n = normals[i]
+            if not np.any(n @ cols != 0.0):
+                continue
+            sv_ = np.linalg.svd(cols, compute_uv=False)
+            u = np.linalg.svd(cols)[0][:, 0]
+            if sv_.size > 1 and sv_[1] > JUMP_RANK_TOL * sv_[0] or abs(n @ u) <= \
+                    JUMP_RANK_TOL * np.linalg.norm(n):
+                slide_map[i, rm] = slide_map[i, rp] = -2
+                continue
+            proj = np.eye(d) - np.outer(u, n) / (n @ u)
+            # exact where the jump is along a coordinate axis and the normal is that axis
+            axis = np.flatnonzero(np.abs(u) > JUMP_RANK_TOL * np.abs(u).max())
+            if len(axis) == 1 and np.count_nonzero(n) == 1 and n[axis[0]] != 0.0:
+                proj = np.eye(d)
+                proj[axis[0], axis[0]] = 0.0
+            hs = hm.copy()
+            hs[:, :, :d, :] = np.einsum("ab,kcbj->kcaj", proj, hm[:, :, :d, :])
+            out.append((i, rm, rp, hs))
+    return out, slide_map
 
 
 def _velocity_index(fields, normal, d) -> int:

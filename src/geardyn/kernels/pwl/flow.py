@@ -3,7 +3,7 @@
 Kernel tuple ``P`` (built by ``geardyn.flow.flow_tables``)::
 
     P = (coef, endmap, rates, normals, offsets, lookup, signs, harm, resets, rvel,
-         stick_map, stick_of, hw, stab, first, unique)
+         stick_map, stick_of, hw, stab, first, unique, slide_map)
 
 ``coef``/``endmap`` are the step propagators of every region (``tables.build_tables``), ``rates``
 the surface rates at the grid points, ``normals`` (m, d) / ``offsets`` (m,) the surfaces
@@ -11,8 +11,11 @@ the surface rates at the grid points, ``normals`` (m, d) / ``offsets`` (m,) the 
 vectors (sticking regions carry their base region's); ``harm`` the fields' harmonics;
 ``resets`` (m, 2) the restitution on reaching surface i from side -1 (column 0) or +1 (column 1),
 -1 where none; ``rvel`` (m,) the velocity coordinate ``n_i . x'``; ``stick_map`` (m, 2, R_free)
-the sticking region entered from a base region (-1: no sticking); ``stick_of`` (R, 3) for each
-region (surface, column, base region) of its stop, surface -1 for a free region; ``hw`` = (h,
+the sticking region entered from a base region (-1: no sticking); ``stick_of`` (R, 4) for each
+constrained region (surface, kind, base region, other region): kind 0 / 1 sticking on a stop
+reached from side -1 / +1, kind 2 sliding between the base (side -1) and the other region (side
++1), surface -1 for a free region; ``slide_map`` (m, R_free) the sliding region entered on
+surface i from a free region (-1 none, -2 sliding there is not supported); ``hw`` = (h,
 Omega); ``stab`` (n_steps, R, U, d + 1, nc) the theta-polynomials of ``n . x`` for the U distinct
 normals (``tables.build_surface_tables``), ``first`` / ``unique`` (m,) for each surface the first
 surface with the same normal and the index of its normal among the distinct ones
@@ -29,12 +32,40 @@ saltation matrix
     S = R + (f+ - R f-) n_i^T / (n_i . f-),
 
 with ``R`` the reset's matrix (identity without reset, ``I - (1 + r) e_v e_v^T`` for an impact
-with restitution ``r``).  Complete chatter is cut when the predicted remaining chatter time
-``2 v+ / (|a| (1 - r))`` (post-impact normal velocity ``v+``, normal acceleration ``a``
-pressing into the stop) is below ``CHATTER_TIME``: the state then sticks on the stop (a
-constrained region whose stop position and normal velocity stay fixed) until the normal
-acceleration of the free field, ``a(tau)``, turns away from the stop; that release time is a
-root of ``a`` located by bracketing on 8 sub-intervals per step and the Illinois method.
+with restitution ``r``).
+
+Contact bookkeeping.  Every event that puts the state on a stop puts it there exactly: an
+impact, the start of sticking and a release set ``x[p] = c`` (an impact surface is a coordinate
+surface) and sticking and release the normal velocity to 0, to the bit, and a sticking region's
+virtual state carries them exactly (its propagator keeps them).  The virtual state that
+continues after an event is reconstructed through the new region's propagator, so the surface
+polynomials reproduce the event state only to rounding: right after an event, and at the start
+of a step, the surfaces the state lies on within ``delta_i = NOISE_KAPPA eps (|c_i| + |n_i|_1
+|x|_inf)`` (``noise_band``, 256 eps times the size of the terms of ``s_i``) have their noise
+band armed for the rest of the step, and a crossing of such a surface is taken only where the
+surface function lies beyond it by more than ``delta_i`` (``beyond``).  An excursion shallower
+than that is rounding, never a crossing: without the band a state released one ulp beyond its
+stop started thousands of zero-speed impacts at one instant.
+
+Sticking and chatter.  An impact whose post-impact field presses into a stop that allows
+sticking (normal acceleration ``a < 0`` towards it) starts sticking at once when the speed
+after it is zero (restitution 0, or a contact at zero speed).  Otherwise its flights are
+resolved as impacts while they can be, and the sequence is accumulated once its predicted
+remaining time ``2 v+ / (|a| (1 - r))`` is below ``ACC_WINDOW`` of a grid step or its next
+flight rises less than ``ACC_NOISE`` noise bands: ``accumulation_time`` sums the remaining
+flights under the local field (closed form under a constant field, first order in its rate
+otherwise) and the sticking phase is logged from that accumulation point; the constrained
+flow holds the stuck state from the last resolved impact on (within the window the true state
+is within the sequence's amplitude, ``v+`` in velocity, of the stuck one).  The uninterrupted
+run of impacts on one stop that ends in sticking is one chatter sequence: its impacts are
+counted apart (``st_chrun``) so that orbit labels count the sequence, not the impacts resolved
+before its accumulation point.  The state-transition matrix enters sticking through
+``S = R + (f_s - R f-) n^T / (n . f-)`` with ``R = I - e_v e_v^T`` written in closed form
+(column p: ``-A[o, v]`` in the rows o of the other coordinates, zero in rows p and v), which is
+also its limit at a zero-speed contact; release has ``S = I`` (the free and the constrained
+field agree where the normal acceleration vanishes).  The stuck state stays on the stop until
+the normal acceleration of the free field, ``a(tau)``, turns away from it; that release time is
+a root of ``a`` located by bracketing on 8 sub-intervals per step and the Illinois method.
 
 Cost.  A resolved step allocates nothing: every scratch array lives in the trajectory's workspace
 (``make_workspace``, allocated once per trajectory by the batch and orbit kernels;
@@ -71,22 +102,33 @@ from ..stepper import hermite_vertex
 MAX_EVENTS_PER_STEP = 4096
 #: trajectories per work item of ``strobe_batch`` (one workspace per item)
 BATCH_CHUNK = 32
-CHATTER_TIME = 1e-6
+#: a chatter sequence is accumulated (``accumulation_time``) once its predicted remaining time
+#: ``2 v+ / (|a| (1 - r))`` is below this fraction of a grid step, or once its next flight
+#: rises less than ``ACC_NOISE`` noise bands above the stop (no longer resolvable)
+ACC_WINDOW = 1e-3
+ACC_NOISE = 1e3
 #: after a turning point of a surface function the next one is sought from this theta later
 TURNING_GAP = 1e-7
 NO_TURNING_POINT = 1e300
+#: the noise band of a surface function: ``delta_i = NOISE_KAPPA * eps * scale_i`` with
+#: ``scale_i = |c_i| + sum_p |n_ip x_p|`` (``noise_band``)
+NOISE_KAPPA = 256.0
+EPS = 2.220446049250313e-16
 
 STATUS_OK = 0
 STATUS_DIVERGENT = 1
 STATUS_EVENT_OVERFLOW = 2
 STATUS_FORBIDDEN = 3
+STATUS_SLIDING_UNSUPPORTED = 4
 
 EV_TURNING = 0
 EV_CROSSING = 1
 EV_IMPACT = 2
 EV_STICK = 3
 EV_RELEASE = 4
-EV_CHATTER_CUT = 5
+EV_CHATTER = 5
+EV_SLIDE = 6
+EV_SLIDE_EXIT = 7
 
 
 # -- statistics layout (m surfaces) -------------------------------------------------------------
@@ -94,8 +136,10 @@ EV_CHATTER_CUT = 5
 def n_stats(m):
     """Length of the statistics vector: crossings (2m: surface i, direction -/+), s_min (m),
     s_max (m) (the range of ``n_i . x - c_i``: step ends, turning points and event states),
-    grazing distance (m), sticking phases, chatter cuts, log count, status."""
-    return 5 * m + 4
+    grazing distance (m), impacts that belong to chatter sequences (2m, as the crossings),
+    chatter sequences per surface (m), sticking phases, chatter sequences, log count, status,
+    the current impact run (surface, impacts), sliding phases."""
+    return 8 * m + 7
 
 
 @njit(cache=True, error_model="numpy")
@@ -119,23 +163,48 @@ def st_graze(m, i):
 
 
 @njit(cache=True, error_model="numpy")
+def st_chrun(m, i, direction):
+    """Impacts on surface i (direction as ``st_cross``) that belong to a chatter sequence: the
+    uninterrupted run of impacts on one stop that ends in sticking."""
+    return 5 * m + 2 * i + (1 if direction > 0 else 0)
+
+
+@njit(cache=True, error_model="numpy")
+def st_chseq(m, i):
+    """Chatter sequences (runs of impacts ending in sticking) on surface i."""
+    return 7 * m + i
+
+
+@njit(cache=True, error_model="numpy")
 def st_stick(m):
-    return 5 * m
+    return 8 * m
 
 
 @njit(cache=True, error_model="numpy")
 def st_chatter(m):
-    return 5 * m + 1
+    """Chatter sequences whose accumulation point was computed (``accumulation_time``)."""
+    return 8 * m + 1
 
 
 @njit(cache=True, error_model="numpy")
 def st_nlog(m):
-    return 5 * m + 2
+    return 8 * m + 2
 
 
 @njit(cache=True, error_model="numpy")
 def st_status(m):
-    return 5 * m + 3
+    return 8 * m + 3
+
+
+@njit(cache=True, error_model="numpy")
+def st_run(m):
+    """The surface of the current run of impacts (-1: none); ``st_run(m) + 1`` its impacts."""
+    return 8 * m + 4
+
+
+@njit(cache=True, error_model="numpy")
+def st_slide(m):
+    return 8 * m + 6
 
 
 # -- small dense helpers --------------------------------------------------------------------------
@@ -400,15 +469,93 @@ def outside(sign, s):
     return s <= 0.0 if sign > 0 else s > 0.0
 
 
+@njit(cache=True, error_model="numpy")
+def beyond(sign, s, band):
+    """``outside`` with a noise band: with ``band > 0`` the value must lie beyond the side
+    ``sign`` by more than ``band`` (a state on the surface within rounding is not a crossing)."""
+    if band == 0.0:
+        return outside(sign, s)
+    return s < -band if sign > 0 else s > band
+
+
+@njit(cache=True, error_model="numpy")
+def noise_band(normals, offsets, i, x):
+    """``delta_i = NOISE_KAPPA eps (|c_i| + |n_i|_1 |x|_inf)``: the rounding level of the
+    surface function ``s_i = n_i . x - c_i`` at the state ``x`` (after an event the state is
+    reconstructed through a propagator that mixes every coordinate, so the size of the whole
+    state counts, not only of the coordinates the normal names: on ``v = 0`` at ``v = 0``)."""
+    nrm = 0.0
+    big = 0.0
+    for p in range(x.shape[0]):
+        nrm += abs(normals[i, p])
+        big = max(big, abs(x[p]))
+    return NOISE_KAPPA * EPS * (abs(offsets[i]) + nrm * big)
+
+
+@njit(cache=True, error_model="numpy")
+def arm_bands(normals, offsets, x, band):
+    """Arm the noise band of every surface that the state ``x`` lies on within rounding
+    (``|s_i| <= delta_i``); bands already armed in the step stay."""
+    for i in range(normals.shape[0]):
+        b = noise_band(normals, offsets, i, x)
+        if abs(surface_value(normals, offsets, i, x)) <= b:
+            band[i] = b
+
+
+@njit(cache=True, error_model="numpy")
+def on_surface(normals, offsets, i, x):
+    """Put ``x`` on surface i: exactly (``x[p] = c / n_p`` to the bit for a coordinate surface
+    with ``n_p = +-1``), otherwise by the orthogonal projection (to rounding)."""
+    p = -1
+    nn = 0.0
+    for a in range(x.shape[0]):
+        if normals[i, a] != 0.0:
+            p = a if nn == 0.0 else -2
+            nn += normals[i, a] * normals[i, a]
+    if p >= 0 and abs(normals[i, p]) == 1.0:
+        x[p] = offsets[i] * normals[i, p]
+        return
+    s = surface_value(normals, offsets, i, x) / nn
+    for a in range(x.shape[0]):
+        x[a] -= s * normals[i, a]
+
+
+@njit(cache=True, error_model="numpy")
+def axis_of(normals, i):
+    """The first coordinate with a nonzero component of normal i (the coordinate p of an
+    impact surface ``x[p] = c``)."""
+    for p in range(normals.shape[1]):
+        if normals[i, p] != 0.0:
+            return p
+    return -1
+
+
+@njit(cache=True, error_model="numpy")
+def field_column(harm, r, omega, tau, j, out):
+    """``out = A_r(tau)[:, j]`` (column ``j`` of the field's matrix)."""
+    K = harm.shape[1]
+    d = out.shape[0]
+    for i in range(d):
+        out[i] = 0.0
+    for q in range(K):
+        c = math.cos(q * omega * tau)
+        s = math.sin(q * omega * tau)
+        for i in range(d):
+            out[i] += c * harm[r, q, 0, i, j] + s * harm[r, q, 1, i, j]
+
+
 # -- release of a sticking phase ------------------------------------------------------------------
 @njit(error_model="numpy", **STEP_KERNEL)
-def release_function(P, k, r, w, tau0, t, xs, fs):
-    """``sigma a(tau)``: the free field's normal acceleration at the stuck state, signed so that
-    it is positive when it pulls away from the stop (release)."""
+def release_function(P, k, r, w, tau0, t, xs, fs, f2):
+    """The exit function of the constrained region ``r`` at ``theta = t``, positive where the
+    state leaves the constraint: sticking on a stop, ``sigma a(tau)``, the free field's normal
+    acceleration at the stuck state signed so that it is positive when it pulls away from the
+    stop; sliding on ``n . x = c`` between the base region (side -1, field ``f-``) and the other
+    (side +1, ``f+``), ``max(-n.f-, n.f+)`` at the sliding state (sliding needs ``n.f- > 0 >
+    n.f+``).  ``xs`` receives the constrained state, ``fs`` / ``f2`` the fields there."""
     coef = P[0]
     stick_of = P[11]
     i = stick_of[r, 0]
-    sign = -1.0 if stick_of[r, 1] == 0 else 1.0
     nc = coef.shape[2]
     d = w.shape[0]
     for a in range(d):
@@ -419,18 +566,29 @@ def release_function(P, k, r, w, tau0, t, xs, fs):
                 row += coef[k, r, n, a, j] * w[j]
             acc = acc * t + row
         xs[a] = acc
-    field_value(P[7], stick_of[r, 2], P[12][1], tau0 + t * P[12][0], xs, fs)
+    tau = tau0 + t * P[12][0]
+    field_value(P[7], stick_of[r, 2], P[12][1], tau, xs, fs)
+    if stick_of[r, 1] == 2:
+        field_value(P[7], stick_of[r, 3], P[12][1], tau, xs, f2)
+        normals = P[3]
+        gm = 0.0
+        gp = 0.0
+        for a in range(d):
+            gm += normals[i, a] * fs[a]
+            gp += normals[i, a] * f2[a]
+        return max(-gm, gp)
+    sign = -1.0 if stick_of[r, 1] == 0 else 1.0
     return sign * fs[P[9][i]]
 
 
 @njit(error_model="numpy", **STEP_KERNEL)
-def release_time(P, k, r, w, tau0, ta, tb, xs, fs):
+def release_time(P, k, r, w, tau0, ta, tb, xs, fs, f2):
     """First time in (ta, tb] where the release function turns positive, or -1."""
-    ga = release_function(P, k, r, w, tau0, ta, xs, fs)
+    ga = release_function(P, k, r, w, tau0, ta, xs, fs, f2)
     n_sub = 8
     for j in range(1, n_sub + 1):
         t = ta + (tb - ta) * j / n_sub
-        g = release_function(P, k, r, w, tau0, t, xs, fs)
+        g = release_function(P, k, r, w, tau0, t, xs, fs, f2)
         if g > 0.0:
             if ga > 0.0:
                 return ta
@@ -444,7 +602,7 @@ def release_time(P, k, r, w, tau0, ta, tb, xs, fs):
                 tm = (lo * fhi - hi * flo) / (fhi - flo)
                 if not (lo <= tm <= hi):
                     tm = 0.5 * (lo + hi)
-                fm = release_function(P, k, r, w, tau0, tm, xs, fs)
+                fm = release_function(P, k, r, w, tau0, tm, xs, fs, f2)
                 if fm > 0.0:
                     hi = tm
                     fhi = fm
@@ -462,6 +620,63 @@ def release_time(P, k, r, w, tau0, ta, tb, xs, fs):
             return hi
         ga = g
     return -1.0
+
+
+@njit(error_model="numpy", **STEP_KERNEL)
+def accumulation_time(harm, r, omega, tau, xs, p, jv, sg, u, e, fs):
+    """Remaining time of a chatter sequence on the stop ``x[p] = c`` (normal velocity ``x[jv]``)
+    after an impact at ``tau`` with post-impact speed ``u > 0`` away from it, restitution
+    ``0 < e < 1``, in the free region ``r`` on the side ``sg``; ``xs`` is the stuck state (on the
+    stop, zero normal velocity), ``fs`` scratch.
+
+    In the oriented distance ``s = sg (x[p] - c) >= 0`` the flights obey
+    ``s'' = a0 + a1 t + beta s'`` to first order: ``a0 < 0`` the normal acceleration at the stuck
+    state (pressing), ``a1`` its rate along the constrained flow (``d/dtau`` of
+    ``sg (A x + g)[jv]`` with ``x' = f_s``), ``beta = A[jv, jv]``.  A flight from speed ``u``
+    lasts ``t = t0 (1 + beta t0 / 6 + a1 t0 / (3 |a|))`` and returns with speed
+    ``u (1 + beta t0 / 3 - a1 t0 / (3 |a|))``, ``t0 = 2 u / |a|``, ``a = a0 + a1 (elapsed)``;
+    the flights are summed until the next one is below rounding of the sum, and the rest of
+    the geometric sequence ``t e / (1 - e)`` is added.  Under a constant field (the bouncing
+    ball) this is the closed form ``2 u / (|a0| (1 - e))``; otherwise its error is
+    ``O(T^3 (|beta| + |a1 / a0|)^2)`` for a remaining time ``T``.  Returns 0 when the field does
+    not press into the stop."""
+    field_value(harm, r, omega, tau, xs, fs)
+    a0 = sg * fs[jv]
+    if not a0 < 0.0:
+        return 0.0
+    fs[p] = 0.0
+    fs[jv] = 0.0
+    K = harm.shape[1]
+    d = xs.shape[0]
+    beta = 0.0
+    a1 = 0.0
+    for q in range(K):
+        c = math.cos(q * omega * tau)
+        s = math.sin(q * omega * tau)
+        dc = -q * omega * s
+        ds = q * omega * c
+        beta += c * harm[r, q, 0, jv, jv] + s * harm[r, q, 1, jv, jv]
+        acc = dc * harm[r, q, 0, jv, d] + ds * harm[r, q, 1, jv, d]
+        for j in range(d):
+            acc += (dc * harm[r, q, 0, jv, j] + ds * harm[r, q, 1, jv, j]) * xs[j]
+            acc += (c * harm[r, q, 0, jv, j] + s * harm[r, q, 1, jv, j]) * fs[j]
+        a1 += acc
+    a1 *= sg
+    total = 0.0
+    for _ in range(1_000_000):
+        a = a0 + a1 * total
+        if not a < 0.0:
+            break  # the field stops pressing: the sequence ends here
+        t0 = 2.0 * u / -a
+        t = t0 * (1.0 + beta * t0 / 6.0 + a1 * t0 / (-3.0 * a))
+        total += t
+        u *= e * (1.0 + beta * t0 / 3.0 - a1 * t0 / (-3.0 * a))
+        if not u > 0.0:
+            break
+        if t * e <= EPS * total * (1.0 - e):
+            total += t * e / (1.0 - e)
+            break
+    return total
 
 
 @njit(cache=True, error_model="numpy")
@@ -484,21 +699,23 @@ def make_workspace(P, d):
     once per trajectory (resolving a step allocates nothing):
 
     ``(w, jw, sc, dsc, phi, phin, xm, xp, fm, fp, salt, tmp, lu, rhs, sv, pa, xn, jt, pv,
-    no_trace)``: the virtual state and its state-transition matrix, the surface polynomials and
-    their derivatives (m, nc), affine maps, states and fields at an event, saltation and
-    elimination scratch; ``sv`` (8, m) holds per surface the theta of its last turning point,
-    its crossing candidate, ``s_i`` and ``s_i'`` at theta = 1, its offset-free constant term and
-    the (start, root, method) of its turning-point search in the current event iteration;
+    no_trace, band, xs, fs)``: the virtual state and its state-transition matrix, the surface
+    polynomials and their derivatives (m, nc), affine maps, states and fields at an event,
+    saltation and elimination scratch; ``sv`` (8, m) holds per surface the theta of its last
+    turning point, its crossing candidate, ``s_i`` and ``s_i'`` at theta = 1, its offset-free
+    constant term and the (start, root, method) of its turning-point search in the current
+    event iteration;
     ``pa`` (2, m) the surface values and derivatives at the current theta; ``pv`` (4, m) the
     surface values and rates at the current and next grid point in ``run_period_ws``;
-    ``no_trace`` an empty trace."""
+    ``no_trace`` an empty trace; ``band`` (m,) the armed noise bands of the current step; ``xs``,
+    ``fs`` (d,) the stuck state and a field for ``accumulation_time``."""
     m = P[3].shape[0]
     nc = P[0].shape[2]
     return (np.empty(d), np.empty((d, d)), np.empty((m, nc)), np.empty((m, nc)),
             np.empty((d, d + 1)), np.empty((d, d + 1)), np.empty(d), np.empty(d), np.empty(d),
             np.empty(d), np.empty((d, d)), np.empty((d, d)), np.empty((d, d)), np.empty((d, 1)),
             np.empty((8, m)), np.empty((2, m)), np.empty(d), np.empty((d, d)), np.empty((4, m)),
-            np.empty((0, d)))
+            np.empty((0, d)), np.empty(m), np.empty(d), np.empty(d))
 
 
 # -- one step with events -------------------------------------------------------------------------
@@ -527,6 +744,7 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
     rvel = P[9]
     stick_map = P[10]
     stick_of = P[11]
+    slide_map = P[16]
     h = P[12][0]
     omega = P[12][1]
     d = x.shape[0]
@@ -548,9 +766,13 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
     rhs = W[13]
     sv = W[14]
     twin = P[14]
+    band = W[20]
     logging = log.shape[0] > 0
     for a in range(d):
         w[a] = x[a]
+    for i in range(m):
+        band[i] = 0.0
+    arm_bands(normals, offsets, x, band)
     if want_stm:
         for a in range(d):
             for b in range(d):
@@ -615,7 +837,7 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
                         t_tp = proot(dsc, i, nc - 1, ta, tv, da, dv)
             if t_tp >= 0.0:
                 ftp = peval(sc, i, nc, t_tp)[0]
-                if outside(sg, ftp):
+                if beyond(sg, ftp, band[i]):
                     tcr = proot(sc, i, nc, tc, t_tp, fa, ftp)
                     sv[1, i] = tcr
                     if tcr < best_t:
@@ -626,7 +848,7 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
                     best_t = t_tp
                     best_kind = EV_TURNING
                     best_i = i
-            elif outside(sg, fb):
+            elif beyond(sg, fb, band[i]):
                 tcr = proot(sc, i, nc, tc, 1.0, fa, fb)
                 sv[1, i] = tcr
                 if tcr < best_t:
@@ -634,7 +856,7 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
                     best_kind = EV_CROSSING
                     best_i = i
         if stuck_on >= 0:
-            t_rel = release_time(P, k, r, w, tau0, tc, min(best_t, 1.0), xm, fm)
+            t_rel = release_time(P, k, r, w, tau0, tc, min(best_t, 1.0), xm, fm, fp)
             if t_rel >= 0.0 and t_rel <= best_t:
                 best_t = t_rel
                 best_kind = EV_RELEASE
@@ -673,7 +895,27 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
                 salt[a, b] = 1.0 if a == b else 0.0
         i = best_i
         base = stick_of[r, 2] if stuck_on >= 0 else r
-        if best_kind == EV_RELEASE:
+        sticks = False
+        if best_kind == EV_RELEASE and stick_of[r, 1] == 2:
+            # exit from sliding to the side whose field points away from the surface
+            on_surface(normals, offsets, i, xm)
+            for a in range(d):
+                xp[a] = xm[a]
+            field_value(harm, base, omega, tau, xm, fm)
+            field_value(harm, stick_of[r, 3], omega, tau, xm, fp)
+            gm = 0.0
+            gp = 0.0
+            for a in range(d):
+                gm += normals[i, a] * fm[a]
+                gp += normals[i, a] * fp[a]
+            rn = stick_of[r, 3] if gp >= -gm else base
+            log_event(st, log, m, tau, EV_SLIDE_EXIT, i, gp if gp >= -gm else gm, xm)
+        elif best_kind == EV_RELEASE:
+            # the stuck state lies on the stop with zero normal velocity, exactly
+            xm[axis_of(normals, i)] = offsets[i]
+            xm[rvel[i]] = 0.0
+            for a in range(d):
+                xp[a] = xm[a]
             rn = base
             log_event(st, log, m, tau, EV_RELEASE, i, 0.0, xm)
         else:
@@ -685,24 +927,51 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
             e = resets[i, col]
             if e >= 0.0:
                 jv = rvel[i]
+                # the impact state lies on the stop exactly (an impact surface is x[p] = c)
+                xm[axis_of(normals, i)] = offsets[i]
+                xp[axis_of(normals, i)] = offsets[i]
                 xp[jv] = -e * xm[jv]
                 salt[jv, jv] = -e
                 rn = r
                 log_event(st, log, m, tau, EV_IMPACT, i, xm[jv], xm)
+                # the run of impacts on this stop (a chatter sequence if it ends in sticking)
+                if st[st_run(m)] == i:
+                    st[st_run(m) + 1] += 1.0
+                else:
+                    st[st_run(m)] = i
+                    st[st_run(m) + 1] = 1.0
                 if stick_map[i, col, base] >= 0:
                     field_value(harm, r, omega, tau, xp, fp)
                     acc = sg * fp[jv]
                     vplus = sg * xp[jv]
-                    if acc < 0.0 and (e == 0.0 or vplus <= 0.0 or (
-                            e < 1.0 and 2.0 * vplus < CHATTER_TIME * (-acc) * (1.0 - e))):
-                        if vplus > 0.0:
+                    stick_now = acc < 0.0 and (e == 0.0 or vplus <= 0.0)
+                    t_acc = 0.0
+                    if acc < 0.0 and not stick_now and e < 1.0:
+                        # accumulating impacts: resolved while the flights are, then summed
+                        dt = 2.0 * vplus / (-acc * (1.0 - e))
+                        if dt <= ACC_WINDOW * h or vplus * vplus <= (
+                                -2.0 * acc * ACC_NOISE * noise_band(normals, offsets, i, xp)):
+                            xs = W[21]
+                            for a in range(d):
+                                xs[a] = xp[a]
+                            xs[jv] = 0.0
+                            t_acc = accumulation_time(harm, r, omega, tau, xs,
+                                                      axis_of(normals, i), jv, sg, vplus, e,
+                                                      W[22])
+                            stick_now = True
                             st[st_chatter(m)] += 1.0
-                            log_event(st, log, m, tau, EV_CHATTER_CUT, i, xp[jv], xp)
+                            log_event(st, log, m, tau, EV_CHATTER, i, xp[jv], xp)
+                    if stick_now:
                         xp[jv] = 0.0
                         salt[jv, jv] = 0.0
                         rn = stick_map[i, col, base]
+                        sticks = True
                         st[st_stick(m)] += 1.0
-                        log_event(st, log, m, tau, EV_STICK, i, 0.0, xp)
+                        st[st_chrun(m, i, -sg)] += st[st_run(m) + 1]
+                        st[st_chseq(m, i)] += 1.0
+                        st[st_run(m)] = -1.0
+                        st[st_run(m) + 1] = 0.0
+                        log_event(st, log, m, tau + t_acc, EV_STICK, i, 0.0, xp)
             else:
                 rn = lookup[flipped_code(signs, r, i)]
                 if rn < 0:
@@ -718,14 +987,59 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
                             rn = lookup[flipped_code(signs, r, i)]
                             break
                 if rn >= 0 and stuck_on >= 0:
-                    rn = stick_map[stuck_on, stick_of[r, 1], rn]
+                    if stick_of[r, 1] == 2:
+                        rn = slide_map[stuck_on, rn]
+                        if rn < 0:
+                            for a in range(d):
+                                x[a] = xm[a]
+                            return -4
+                    else:
+                        rn = stick_map[stuck_on, stick_of[r, 1], rn]
                 if rn < 0:
                     for a in range(d):
                         x[a] = xm[a]
                     return -3
-                rate = peval(sc, i, nc, t)[1] / h if room else 0.0
-                log_event(st, log, m, tau, EV_CROSSING, i, rate, xm)
-            if want_stm:
+                st[st_run(m)] = -1.0  # a crossing ends any run of impacts
+                st[st_run(m) + 1] = 0.0
+                rs = slide_map[i, rn] if stuck_on < 0 else -1
+                slides = False
+                if rs != -1:
+                    # the new side's field pointing back into the surface: Filippov sliding
+                    field_value(harm, rn, omega, tau, xm, fp)
+                    if not want_stm:
+                        field_value(harm, r, omega, tau, xm, fm)
+                    qn = 0.0
+                    qs = 0.0
+                    for a in range(d):
+                        qn += normals[i, a] * fp[a]
+                        qs += abs(normals[i, a]) * (abs(fp[a]) + abs(fm[a]))
+                    slides = signs[rn, i] * qn < -NOISE_KAPPA * EPS * qs
+                    if slides and rs < 0:
+                        for a in range(d):
+                            x[a] = xm[a]
+                        return -4
+                if slides:
+                    st[st_cross(i, -sg)] -= 1.0  # an entry into sliding is not a crossing
+                    on_surface(normals, offsets, i, xm)
+                    for a in range(d):
+                        xp[a] = xm[a]
+                    rn = rs
+                    st[st_slide(m)] += 1.0
+                    log_event(st, log, m, tau, EV_SLIDE, i, qn, xm)
+                else:
+                    rate = peval(sc, i, nc, t)[1] / h if room else 0.0
+                    log_event(st, log, m, tau, EV_CROSSING, i, rate, xm)
+            if want_stm and sticks:
+                # S = R + (f_s - R f-) n^T / (n . f-) with R = I - e_v e_v^T, in closed form:
+                # n = e_p, and f_s - R f- is -v- (row p), 0 (row v) and -A[o, v] v- (rows o)
+                p = axis_of(normals, i)
+                field_column(harm, r, omega, tau, jv, fp)
+                for a in range(d):
+                    if a == p:
+                        salt[a, p] -= 1.0
+                    elif a != jv:
+                        salt[a, p] -= fp[a]
+            elif want_stm:
                 # S = R + (f+ - R f-) n^T / (n . f-)
                 field_value(harm, rn, omega, tau, xp, fp)
                 rate = 0.0
@@ -779,6 +1093,19 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
         solve_in_place(lu, rhs)
         for a in range(d):
             w[a] = rhs[a, 0]
+        q = stick_of[rn, 0]
+        if q >= 0 and stick_of[rn, 1] < 2:
+            # a sticking region's propagator keeps the stop's position and normal velocity:
+            # its virtual state carries them exactly
+            w[axis_of(normals, q)] = offsets[q]
+            w[rvel[q]] = 0.0
+        elif q >= 0:
+            # sliding on a coordinate surface keeps that coordinate
+            on_surface(normals, offsets, q, w)
+        # the state lies on surface i (and maybe others) within rounding: a crossing right after
+        # must exceed the noise band
+        arm_bands(normals, offsets, xp, band)
+        band[i] = max(band[i], noise_band(normals, offsets, i, xp))
         r = rn
         tc = t
         surface_coefs(P[13], k, r, w, offsets, twin, P[15], sc, dsc, ends)
@@ -936,6 +1263,7 @@ def reset_stats(P, st, x):
     normals = P[3]
     m = normals.shape[0]
     st[:] = 0.0
+    st[st_run(m)] = -1.0
     for i in range(m):
         s = surface_value(normals, P[4], i, x)
         st[st_smin(m, i)] = s
@@ -1041,7 +1369,8 @@ def run_period_ws(P, x, r, jac, want_stm, st, log, tau0, bound, trace, W):
         else:
             r = resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0 + k * h, W)
             if r < 0:
-                st[st_status(m)] = STATUS_EVENT_OVERFLOW if r == -1 else STATUS_FORBIDDEN
+                st[st_status(m)] = STATUS_EVENT_OVERFLOW if r == -1 else (
+                    STATUS_FORBIDDEN if r == -3 else STATUS_SLIDING_UNSUPPORTED)
                 return -1
             for i in range(m):
                 s0[i] = surface_value(normals, offsets, i, x)
