@@ -143,3 +143,36 @@ def test_friction_example_of_the_docs_runs():
     assert orbit.converged and orbit.stable and orbit.sliding == 2
     assert orbit.label.endswith("-sl2")
     assert np.min(np.abs(orbit.multipliers)) <= 1e-12
+
+
+def test_liouville_through_discontinuous_crossings():
+    """Non-stop motion with viscous damping crosses v = 0 where the friction force jumps: each
+    crossing's saltation has det S = n.f+ / n.f-, so det M = exp(-c T) prod (n.f+ / n.f-)."""
+    mu, P, c, omega = 0.2, 1.0, 0.05, 0.7
+    model = Coulomb(mu=mu, P=P, c=c, Omega=omega)
+    orbit = _periodic(model, [2.0, 0.0], settle=200)
+    assert orbit.sliding == 0
+    _, _, _, log, _ = orbit_flow(model, orbit.y0, 1, log_capacity=100)
+    ratio = 1.0
+    for tau, _, _, rate, x, _ in log[log[:, 1] == K.EV_CROSSING]:
+        force = P * math.cos(omega * tau) - x
+        # upwards (rate > 0) from v < 0, where the friction is +mu, into v > 0 (-mu)
+        before, after = (force + mu, force - mu) if rate > 0 else (force - mu, force + mu)
+        assert abs(before - rate) <= 1e-9
+        ratio *= after / before
+    expected = math.exp(-c * model.period) * ratio
+    assert abs(np.linalg.det(orbit.monodromy) - expected) <= 1e-10 * abs(expected)
+
+
+@pytest.mark.parametrize("model, y0", [(Coulomb(mu=0.4, P=1.0, c=0.1, Omega=0.6), [0.3, 0.4]),
+                                       (ObliqueSwitch(), [1.5, 0.8])])
+def test_sliding_agrees_with_the_solve_ivp_reference(model, y0):
+    """geardyn.reference_flow slides with its own logic (the convex combination and its
+    Jacobian): states and monodromies agree with the kernels'."""
+    from geardyn.reference import reference_flow
+
+    x, phi, _, _ = reference_flow(model, y0, 2)
+    res = strobe_flow(model, y0, 2, monodromy=True)
+    assert res.status == 0 and res.stats.sliding > 0
+    assert np.abs(res.y - x).max() <= 1e-9
+    assert np.abs(res.monodromy - phi).max() <= 1e-6 * max(1.0, np.abs(phi).max())

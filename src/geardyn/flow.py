@@ -143,7 +143,8 @@ def flow_tables(model: PiecewiseLinearModel, n_steps: int | None = None) -> Flow
     stab = build_surface_tables(coef, normals, first, unique)
     P = (coef, endmap, rates, desc.normals, desc.offsets, desc.lookup, signs_all, harm,
          desc.resets, desc.reset_velocity, desc.sticking, desc.stick_of,
-         np.array([h, desc.Omega]), stab, first, unique, desc.sliding)
+         np.array([h, desc.Omega]), stab, first, unique, desc.sliding,
+         np.ascontiguousarray(desc.slide_projection))
     return FlowTables(model, desc, P, n, degree, float(tail))
 
 

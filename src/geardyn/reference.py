@@ -124,7 +124,12 @@ def reference_flow(model, y0, periods: int = 1, *, rtol: float = 1e-12, atol: fl
     ``2 v+ / (|a| (1 - r))`` is below ``chatter_time`` stick on the stop until the free field's
     normal acceleration turns away from it; the sequence's accumulation point is taken as the
     closed form of the constant local field, ``tau + 2 v+ / (|a| (1 - r))`` (the kernels iterate
-    the flights under a varying field instead).  Returns ``(y_end, monodromy, crossings (m, 2),
+    the flights under a varying field instead).  On a sliding region (``Description.stick_of``
+    kind 2) the state follows Filippov's convex combination ``(1 - alpha) f- + alpha f+``,
+    ``alpha = n.f- / n.(f- - f+)``, with its Jacobian in the variational equations (computed
+    here from the two fields, not from the kernels' projection); it slides from a crossing whose
+    new side's field points back into the surface and leaves where ``n.f-`` or ``-n.f+``
+    turns non-positive (events like the others).  Returns ``(y_end, monodromy, crossings (m, 2),
     sticking phases)``, crossings per surface in direction -1 (column 0) and +1 (column 1), every
     resolved impact included; with ``events=True`` also a dict with ``"isolated"`` (the
     crossings without the impacts of chatter sequences: runs of impacts on one stop that end in

@@ -34,9 +34,10 @@ class Trajectory:
     period.  ``events`` has rows ``(tau, y1, y2, kind)`` with ``kind`` one of ``EVENT_NAMES``;
     crossing rows carry the velocity at the crossing (impact velocity), turning points
     ``y2 = 0``.  ``status`` is 0, or 1 (divergent) / 2 (chattering) with the samples up to that
-    point.  For a model other than the gear pair, ``stats`` holds the ``geardyn.flow.FlowStats``
-    of the dense periods (crossings per surface and direction, extrema and grazing distances of
-    the surface functions, sticking phases, chatter cuts); None for the gear pair.
+    point (3: an undeclared region, 4: sliding where it is not supported).  For a model other
+    than the gear pair, ``stats`` holds the ``geardyn.flow.FlowStats`` of the dense periods
+    (crossings per surface and direction, extrema and grazing distances of the surface
+    functions, sticking phases, chatter sequences, sliding phases); None for the gear pair.
     """
 
     model: GearModel

@@ -134,7 +134,9 @@ class Description:
     -1) and the other (side +1); sliding (m, R): the sliding region entered on surface i from
     free region r (-1: the normal component of the field does not jump there, so the surface
     never attracts; -2: it jumps in a way sliding is not supported for, reported as a status
-    if the flow ever needs it); label_events: the ``(surface, direction)`` label counts.
+    if the flow ever needs it); slide_projection (n_sliding, d, d): the projection ``P`` of
+    each sliding region (in the order of the regions); label_events: the ``(surface,
+    direction)`` label counts.
 
     Constrained regions (sticking and sliding) follow the free ones; each has the field
     ``f_s = P f_base`` of a constant projection ``P``: sticking on ``x[p] = c`` (velocity
@@ -159,6 +161,7 @@ class Description:
     stick_of: np.ndarray
     label_events: tuple
     sliding: np.ndarray | None = None
+    slide_projection: np.ndarray | None = None
 
     @property
     def n_surfaces(self) -> int:
@@ -488,9 +491,11 @@ def describe(model: PiecewiseLinearModel) -> Description:
         stick_map[i, col, r] = R + q
         stick_of[R + q, :3] = (i, col, r)
     base = R + len(stick_fields)
-    for q, (i, rm, rp, _) in enumerate(slide_fields):
+    projections = np.zeros((len(slide_fields), d, d))
+    for q, (i, rm, rp, _, proj) in enumerate(slide_fields):
         slide_map[i, rm] = slide_map[i, rp] = base + q
         stick_of[base + q] = (i, 2, rm, rp)
+        projections[q] = proj
     if model.label_events is None:
         label = tuple((i, -1 if resets[i, 1] >= 0 else 1) if resets[i].max() >= 0 else (i, 1)
                       for i in range(m))
@@ -500,7 +505,7 @@ def describe(model: PiecewiseLinearModel) -> Description:
                        signs=np.array(signs, dtype=np.int64).reshape(R, m), lookup=lookup,
                        harmonics=harm, resets=resets, reset_velocity=reset_velocity,
                        sticking=stick_map, stick_of=stick_of, label_events=label,
-                       sliding=slide_map)
+                       sliding=slide_map, slide_projection=projections)
 
 
 #: relative tolerance of the rank-one test of a field jump (``_sliding_regions``)
@@ -508,7 +513,8 @@ JUMP_RANK_TOL = 1e-12
 
 
 def _sliding_regions(name, normals, resets, signs, fields, lookup):
-    """The Filippov sliding regions of a model: ``(slide_fields, slide_map)``.
+    """The Filippov sliding regions of a model: ``(slide_fields, slide_map)``, each entry of
+    ``slide_fields`` ``(surface, r-, r+, harmonics, P)``.
 
     For every surface i without an impact law and every pair of declared regions ``r-``,
     ``r+`` that differ only in the sign of i, the jump of the augmented fields
@@ -545,8 +551,8 @@ def _sliding_regions(name, normals, resets, signs, fields, lookup):
             n = normals[i]
             if not np.any(n @ cols != 0.0):
                 continue
-            sv_ = np.linalg.svd(cols, compute_uv=False)
-            u = np.linalg.svd(cols)[0][:, 0]
+            left, sv_, _ = np.linalg.svd(cols, full_matrices=False)
+            u = left[:, 0]
             if sv_.size > 1 and sv_[1] > JUMP_RANK_TOL * sv_[0] or abs(n @ u) <= \
                     JUMP_RANK_TOL * np.linalg.norm(n):
                 slide_map[i, rm] = slide_map[i, rp] = -2
@@ -559,7 +565,7 @@ def _sliding_regions(name, normals, resets, signs, fields, lookup):
                 proj[axis[0], axis[0]] = 0.0
             hs = hm.copy()
             hs[:, :, :d, :] = np.einsum("ab,kcbj->kcaj", proj, hm[:, :, :d, :])
-            out.append((i, rm, rp, hs))
+            out.append((i, rm, rp, hs, proj))
     return out, slide_map
 
 

@@ -3,7 +3,7 @@
 Kernel tuple ``P`` (built by ``geardyn.flow.flow_tables``)::
 
     P = (coef, endmap, rates, normals, offsets, lookup, signs, harm, resets, rvel,
-         stick_map, stick_of, hw, stab, first, unique, slide_map)
+         stick_map, stick_of, hw, stab, first, unique, slide_map, slide_proj)
 
 ``coef``/``endmap`` are the step propagators of every region (``tables.build_tables``), ``rates``
 the surface rates at the grid points, ``normals`` (m, d) / ``offsets`` (m,) the surfaces
@@ -15,7 +15,8 @@ the sticking region entered from a base region (-1: no sticking); ``stick_of`` (
 constrained region (surface, kind, base region, other region): kind 0 / 1 sticking on a stop
 reached from side -1 / +1, kind 2 sliding between the base (side -1) and the other region (side
 +1), surface -1 for a free region; ``slide_map`` (m, R_free) the sliding region entered on
-surface i from a free region (-1 none, -2 sliding there is not supported); ``hw`` = (h,
+surface i from a free region (-1 none, -2 sliding there is not supported), ``slide_proj``
+(n_sliding, d, d) the projection of each sliding region (the last ones); ``hw`` = (h,
 Omega); ``stab`` (n_steps, R, U, d + 1, nc) the theta-polynomials of ``n . x`` for the U distinct
 normals (``tables.build_surface_tables``), ``first`` / ``unique`` (m,) for each surface the first
 surface with the same normal and the index of its normal among the distinct ones
@@ -66,6 +67,20 @@ also its limit at a zero-speed contact; release has ``S = I`` (the free and the 
 field agree where the normal acceleration vanishes).  The stuck state stays on the stop until
 the normal acceleration of the free field, ``a(tau)``, turns away from it; that release time is
 a root of ``a`` located by bracketing on 8 sub-intervals per step and the Illinois method.
+
+Sliding.  A sliding region (``Description``, ``models.base._sliding_regions``) is a constrained
+region like sticking: its field is ``P f-`` with ``P = I - u n^T / (n . u)`` for a field jump
+``f+ - f- = u phi`` along a constant direction, Filippov's convex combination.  A crossing of
+its surface enters it when the new side's field points back into the surface by more than the
+rounding of the normal rates, ``sigma n . f_new < -NOISE_KAPPA eps sum_a |n_a| (|f-_a| +
+|f+_a|)``; the crossing is then not counted, the state is put on the surface and the
+state-transition matrix jumps by the entry saltation ``S = I + (f_s - f-) n^T / (n . f-)``,
+which for such a jump is ``P`` itself (``(f_s - f-) / (n . f-) = -u / (n . u)`` from either
+side), so ``P`` is used: exact, and bounded at a tangential entry.  Sliding ends at the first
+root of ``max(-n . f-, n . f+)`` along the sliding flow (``release_function``, located like a
+release) into the side whose field then points away, with ``S = I``.  A crossing whose new side
+points back on a surface with ``slide_map`` -2 stops the trajectory with
+``STATUS_SLIDING_UNSUPPORTED``.
 
 Cost.  A resolved step allocates nothing: every scratch array lives in the trajectory's workspace
 (``make_workspace``, allocated once per trajectory by the batch and orbit kernels;
@@ -496,9 +511,18 @@ def noise_band(normals, offsets, i, x):
 def arm_bands(normals, offsets, x, band):
     """Arm the noise band of every surface that the state ``x`` lies on within rounding
     (``|s_i| <= delta_i``); bands already armed in the step stay."""
+    big = 0.0
+    for p in range(x.shape[0]):
+        big = max(big, abs(x[p]))
     for i in range(normals.shape[0]):
-        b = noise_band(normals, offsets, i, x)
-        if abs(surface_value(normals, offsets, i, x)) <= b:
+        # surface_value and noise_band in one pass over the coordinates
+        acc = -offsets[i]
+        nrm = 0.0
+        for p in range(x.shape[0]):
+            acc += normals[i, p] * x[p]
+            nrm += abs(normals[i, p])
+        b = NOISE_KAPPA * EPS * (abs(offsets[i]) + nrm * big)
+        if abs(acc) <= b:
             band[i] = b
 
 
@@ -1019,6 +1043,7 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
                             x[a] = xm[a]
                         return -4
                 if slides:
+                    sticks = True  # the saltation is the region's projection (below)
                     st[st_cross(i, -sg)] -= 1.0  # an entry into sliding is not a crossing
                     on_surface(normals, offsets, i, xm)
                     for a in range(d):
@@ -1029,7 +1054,13 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
                 else:
                     rate = peval(sc, i, nc, t)[1] / h if room else 0.0
                     log_event(st, log, m, tau, EV_CROSSING, i, rate, xm)
-            if want_stm and sticks:
+            if want_stm and sticks and stick_of[rn, 1] == 2:
+                sp = P[17]
+                q = rn - (stick_of.shape[0] - sp.shape[0])
+                for a in range(d):
+                    for b in range(d):
+                        salt[a, b] = sp[q, a, b]
+            elif want_stm and sticks:
                 # S = R + (f_s - R f-) n^T / (n . f-) with R = I - e_v e_v^T, in closed form:
                 # n = e_p, and f_s - R f- is -v- (row p), 0 (row v) and -A[o, v] v- (rows o)
                 p = axis_of(normals, i)
