@@ -703,6 +703,62 @@ def accumulation_time(harm, r, omega, tau, xs, p, jv, sg, u, e, fs):
     return total
 
 
+@njit(error_model="numpy", **STEP_KERNEL)
+def chatter_accumulates(P, i, r, tau, xp, jv, sg, vplus, acc, e, xs, fs):
+    """The remaining time of the chatter sequence after an impact on surface i (post-impact
+    state ``xp``, speed ``vplus`` away from the stop, normal acceleration ``acc < 0``), or -1
+    while its flights are still resolved: it is accumulated once ``2 v+ / (|a| (1 - e))`` is
+    below ``ACC_WINDOW`` of a grid step or the next flight rises less than ``ACC_NOISE`` noise
+    bands (``accumulation_time`` from the stuck state ``xs``)."""
+    normals = P[3]
+    dt = 2.0 * vplus / (-acc * (1.0 - e))
+    if dt <= ACC_WINDOW * P[12][0] or vplus * vplus <= (
+            -2.0 * acc * ACC_NOISE * noise_band(normals, P[4], i, xp)):
+        for a in range(xp.shape[0]):
+            xs[a] = xp[a]
+        xs[jv] = 0.0
+        return accumulation_time(P[7], r, P[12][1], tau, xs, axis_of(normals, i), jv, sg,
+                                 vplus, e, fs)
+    return -1.0
+
+
+@njit(error_model="numpy", **STEP_KERNEL)
+def points_back(P, i, r, rn, tau, xm, fm, fp):
+    """At a crossing of surface i from region r into rn at ``xm``: whether rn's field points
+    back into the surface beyond the rounding of the normal rates (``sigma n . f_rn <
+    -NOISE_KAPPA eps sum_a |n_a| (|f_r,a| + |f_rn,a|)``), and ``n . f_rn`` (``fm``, ``fp``
+    receive the two fields)."""
+    normals = P[3]
+    field_value(P[7], rn, P[12][1], tau, xm, fp)
+    field_value(P[7], r, P[12][1], tau, xm, fm)
+    qn = 0.0
+    qs = 0.0
+    for a in range(xm.shape[0]):
+        qn += normals[i, a] * fp[a]
+        qs += abs(normals[i, a]) * (abs(fp[a]) + abs(fm[a]))
+    return P[6][rn, i] * qn < -NOISE_KAPPA * EPS * qs, qn
+
+
+@njit(error_model="numpy", **STEP_KERNEL)
+def sliding_exit(P, r, i, tau, xm, fm, fp):
+    """Leave the sliding region r on surface i at ``xm`` (put on the surface): ``(region,
+    rate)``, the side whose field points away (``n.f+ >= -n.f-``: the side +1) and its normal
+    rate."""
+    normals = P[3]
+    stick_of = P[11]
+    on_surface(normals, P[4], i, xm)
+    field_value(P[7], stick_of[r, 2], P[12][1], tau, xm, fm)
+    field_value(P[7], stick_of[r, 3], P[12][1], tau, xm, fp)
+    gm = 0.0
+    gp = 0.0
+    for a in range(xm.shape[0]):
+        gm += normals[i, a] * fm[a]
+        gp += normals[i, a] * fp[a]
+    if gp >= -gm:
+        return stick_of[r, 3], gp
+    return stick_of[r, 2], gm
+
+
 @njit(cache=True, error_model="numpy")
 def log_event(st, log, m, tau, kind, surface, rate, x):
     n = int(st[st_nlog(m)])
@@ -922,18 +978,10 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
         sticks = False
         if best_kind == EV_RELEASE and stick_of[r, 1] == 2:
             # exit from sliding to the side whose field points away from the surface
-            on_surface(normals, offsets, i, xm)
+            rn, rate = sliding_exit(P, r, i, tau, xm, fm, fp)
             for a in range(d):
                 xp[a] = xm[a]
-            field_value(harm, base, omega, tau, xm, fm)
-            field_value(harm, stick_of[r, 3], omega, tau, xm, fp)
-            gm = 0.0
-            gp = 0.0
-            for a in range(d):
-                gm += normals[i, a] * fm[a]
-                gp += normals[i, a] * fp[a]
-            rn = stick_of[r, 3] if gp >= -gm else base
-            log_event(st, log, m, tau, EV_SLIDE_EXIT, i, gp if gp >= -gm else gm, xm)
+            log_event(st, log, m, tau, EV_SLIDE_EXIT, i, rate, xm)
         elif best_kind == EV_RELEASE:
             # the stuck state lies on the stop with zero normal velocity, exactly
             xm[axis_of(normals, i)] = offsets[i]
@@ -972,19 +1020,14 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
                     t_acc = 0.0
                     if acc < 0.0 and not stick_now and e < 1.0:
                         # accumulating impacts: resolved while the flights are, then summed
-                        dt = 2.0 * vplus / (-acc * (1.0 - e))
-                        if dt <= ACC_WINDOW * h or vplus * vplus <= (
-                                -2.0 * acc * ACC_NOISE * noise_band(normals, offsets, i, xp)):
-                            xs = W[21]
-                            for a in range(d):
-                                xs[a] = xp[a]
-                            xs[jv] = 0.0
-                            t_acc = accumulation_time(harm, r, omega, tau, xs,
-                                                      axis_of(normals, i), jv, sg, vplus, e,
-                                                      W[22])
+                        t_acc = chatter_accumulates(P, i, r, tau, xp, jv, sg, vplus, acc, e,
+                                                    W[21], W[22])
+                        if t_acc >= 0.0:
                             stick_now = True
                             st[st_chatter(m)] += 1.0
                             log_event(st, log, m, tau, EV_CHATTER, i, xp[jv], xp)
+                        else:
+                            t_acc = 0.0
                     if stick_now:
                         xp[jv] = 0.0
                         salt[jv, jv] = 0.0
@@ -1027,17 +1070,10 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
                 st[st_run(m) + 1] = 0.0
                 rs = slide_map[i, rn] if stuck_on < 0 else -1
                 slides = False
+                qn = 0.0
                 if rs != -1:
                     # the new side's field pointing back into the surface: Filippov sliding
-                    field_value(harm, rn, omega, tau, xm, fp)
-                    if not want_stm:
-                        field_value(harm, r, omega, tau, xm, fm)
-                    qn = 0.0
-                    qs = 0.0
-                    for a in range(d):
-                        qn += normals[i, a] * fp[a]
-                        qs += abs(normals[i, a]) * (abs(fp[a]) + abs(fm[a]))
-                    slides = signs[rn, i] * qn < -NOISE_KAPPA * EPS * qs
+                    slides, qn = points_back(P, i, r, rn, tau, xm, fm, fp)
                     if slides and rs < 0:
                         for a in range(d):
                             x[a] = xm[a]
