@@ -779,7 +779,7 @@ def make_workspace(P, d):
     once per trajectory (resolving a step allocates nothing):
 
     ``(w, jw, sc, dsc, phi, phin, xm, xp, fm, fp, salt, tmp, lu, rhs, sv, pa, xn, jt, pv,
-    no_trace, band, xs, fs)``: the virtual state and its state-transition matrix, the surface
+    no_trace, band)``: the virtual state and its state-transition matrix, the surface
     polynomials and their derivatives (m, nc), affine maps, states and fields at an event,
     saltation and elimination scratch; ``sv`` (8, m) holds per surface the theta of its last
     turning point, its crossing candidate, ``s_i`` and ``s_i'`` at theta = 1, its offset-free
@@ -787,15 +787,14 @@ def make_workspace(P, d):
     event iteration;
     ``pa`` (2, m) the surface values and derivatives at the current theta; ``pv`` (4, m) the
     surface values and rates at the current and next grid point in ``run_period_ws``;
-    ``no_trace`` an empty trace; ``band`` (m,) the armed noise bands of the current step; ``xs``,
-    ``fs`` (d,) the stuck state and a field for ``accumulation_time``."""
+    ``no_trace`` an empty trace; ``band`` (m,) the armed noise bands of the current step."""
     m = P[3].shape[0]
     nc = P[0].shape[2]
     return (np.empty(d), np.empty((d, d)), np.empty((m, nc)), np.empty((m, nc)),
             np.empty((d, d + 1)), np.empty((d, d + 1)), np.empty(d), np.empty(d), np.empty(d),
             np.empty(d), np.empty((d, d)), np.empty((d, d)), np.empty((d, d)), np.empty((d, 1)),
             np.empty((8, m)), np.empty((2, m)), np.empty(d), np.empty((d, d)), np.empty((4, m)),
-            np.empty((0, d)), np.empty(m), np.empty(d), np.empty(d))
+            np.empty((0, d)), np.empty(m))
 
 
 # -- one step with events -------------------------------------------------------------------------
@@ -1020,8 +1019,9 @@ def resolve_step_ws(P, k, x, r, jac, want_stm, st, log, tau0, W):
                     t_acc = 0.0
                     if acc < 0.0 and not stick_now and e < 1.0:
                         # accumulating impacts: resolved while the flights are, then summed
+                        # scratch: xn (free inside a resolved step) and fp (recomputed below)
                         t_acc = chatter_accumulates(P, i, r, tau, xp, jv, sg, vplus, acc, e,
-                                                    W[21], W[22])
+                                                    W[16], fp)
                         if t_acc >= 0.0:
                             stick_now = True
                             st[st_chatter(m)] += 1.0
