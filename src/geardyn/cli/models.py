@@ -18,10 +18,11 @@ import click
 from .common import emit, json_option
 
 
-def _rules(cls) -> dict:
-    """``{parameter: rule text}``: the class's ``rules``, or its module's ``_RULES`` table (the
-    gear pair validates its fields from that table); ``Omega > 0`` always."""
-    table = dict(getattr(cls, "rules", {}) or {})
+def _rules(cls, model) -> dict:
+    """``{parameter: rule text}``: the model's ``rules`` (read from the instance: a built
+    mechanical model derives them), or its module's ``_RULES`` table (the gear pair validates
+    its fields from that table); ``Omega > 0`` always."""
+    table = dict(getattr(model, "rules", {}) or {})
     if not table:
         table = dict(getattr(sys.modules[cls.__module__], "_RULES", {}) or {})
     out = {name: text for name, (_ok, text) in table.items() if text != "finite"}
@@ -50,8 +51,8 @@ def describe_model(name: str, cls) -> dict:
     module_doc = inspect.getdoc(sys.modules[cls.__module__]) or ""
     return {"name": name, "class": f"{cls.__module__}.{cls.__qualname__}",
             "summary": doc.split("\n\n")[0].replace("\n", " ").strip(),
-            "dimension": int(cls.dimension), "state": list(cls.state_names),
-            "parameters": params, "rules": _rules(cls),
+            "dimension": int(model.dimension), "state": list(model.state_names),
+            "parameters": params, "rules": _rules(type(model), model),
             "description": doc, "equation": module_doc}
 
 
