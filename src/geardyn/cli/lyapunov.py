@@ -1,4 +1,4 @@
-"""``geardyn lyapunov``: both Lyapunov exponents of one trajectory."""
+"""``geardyn lyapunov``: the Lyapunov spectrum of one trajectory of any model."""
 
 from __future__ import annotations
 
@@ -31,8 +31,10 @@ from .common import (
 @out_option(help_text="also write lyapunov.json (with the convergence history) here")
 @json_option
 def lyapunov_cmd(model, y0, periods, transient, out, as_json):
-    """Both Lyapunov exponents (per unit tau, largest first) from the exact tangent dynamics
-    of the stroboscopic map; checks the sum rule lambda1 + lambda2 = -2 zeta cos(beta)."""
+    """All Lyapunov exponents (per unit tau, largest first) of one trajectory of any model,
+    from the exact tangent dynamics of the stroboscopic map (QR every period), with their sum
+    (Liouville: the mean trace of A, plus 2 ln r per impact); the gear pair also prints its
+    sum-rule error against -2 zeta cos(beta) and its impact counts."""
     from ..lyapunov import lyapunov
     from ..model import GearModel
 

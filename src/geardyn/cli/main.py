@@ -53,11 +53,14 @@ class LazyGroup(click.Group):
                                               "max_content_width": 100})
 @click.version_option(package_name="geardyn", prog_name="geardyn")
 def cli():
-    """geardyn: nonlinear dynamics of a helical gear pair with backlash.
+    """geardyn: nonlinear dynamics of gear transmissions with backlash and of any forced
+    piecewise-linear oscillator (clearances, impacts, sticking, dry friction).
 
     Exact non-smooth stroboscopic maps, periodic orbits by shooting, continuation through
     SN / PD / grazing bifurcations, multi-initial-condition bifurcation diagrams with Lyapunov
-    exponents, basins of attraction, and the seed study end to end.
+    exponents, basins of attraction, and the seed study end to end.  Every analysis takes the
+    gear pair (the default, with its flags) or any shipped or user model: --model NAME --set
+    name=value,...
 
     \b
     Examples:
