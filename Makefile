@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 LOCK   := constraints.txt
 LOCKENV := .lock-venv
 
-.PHONY: demo test test-fast bench lint lock clean
+.PHONY: demo test test-fast bench lint lock golden clean
 
 $(STAMP): pyproject.toml $(LOCK)
 	$(PYTHON) -m venv $(VENV)
@@ -43,6 +43,13 @@ lock:
 	{ sed -n '/^#/p' $(LOCK); $(LOCKENV)/bin/python -m pip freeze --exclude-editable; } > $(LOCK).new
 	mv $(LOCK).new $(LOCK)
 	rm -rf $(LOCKENV)
+
+# regenerate the golden claims of the quick study (tests/test_golden.py) after a deliberate change
+golden: $(STAMP)
+	rm -rf results/golden
+	$(PY) -m geardyn.cli.main reproduce --profile quick --out results/golden --progress quiet
+	mkdir -p tests/data/golden
+	cp results/golden/claims.json tests/data/golden/claims_quick.json
 
 clean:
 	rm -rf $(VENV) $(LOCKENV) results .pytest_cache

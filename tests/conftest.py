@@ -12,6 +12,7 @@ from geardyn import GearModel
 #: module named without ``::`` is slow as a whole; tests/test_suite_marks.py checks that every
 #: entry names an existing test.
 SLOW_TESTS = (
+    "tests/test_golden.py::test_quick_study_claims_equal_the_golden_file",
     "tests/test_study_resume.py::test_sigkill_at_several_points_then_resume",
     "tests/test_basins.py::test_single_attractor_fills_the_window",
     "tests/test_report_browser.py",
