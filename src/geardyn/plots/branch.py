@@ -7,6 +7,7 @@ label annotated with its n-p-q label.  Labels are placed without overlaps (``pla
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import matplotlib
@@ -182,7 +183,7 @@ def observable_name(branch) -> str:
     """The quantity a branch's ``y1_max`` / ``y1_min`` measure: ``y_1`` for the gear pair,
     otherwise ``n_0 . x`` of the model's first switching surface, named by its state coordinate
     when the normal is one (``y`` for the impact pair)."""
-    model = getattr(branch.problem, "model", None)
+    model = getattr(getattr(branch, "problem", None), "model", None)
     desc = getattr(model, "description", None)
     if desc is None or type(model).__name__ == "GearModel" or desc.n_surfaces == 0:
         return "$y_1$"
@@ -209,8 +210,9 @@ def _measure_of(sp, measure, branch) -> float:
     if measure == "poincare":
         return float(sp.y0[0])
     orb = sp.orbit
-    if hasattr(orb, "y1_max"):
-        lo, hi = float(orb.y1_min), float(orb.y1_max)
+    need = {"y1_max": ("y1_max",), "y1_min": ("y1_min",), "amplitude": ("y1_min", "y1_max")}
+    if all(hasattr(orb, k) for k in need[measure]):
+        lo, hi = (float(getattr(orb, k, math.nan)) for k in ("y1_min", "y1_max"))
     else:
         ev = branch.problem.evaluate(np.asarray(sp.y0, dtype=float), float(sp.value),
                                      jacobian=False, details=True)

@@ -861,10 +861,6 @@ def load_text(text: str, source: str = "<study>") -> Study:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{source}: invalid TOML: {exc}") from None
-    if not data:
-        raise SpecError(f"{source}: the study file is empty (no table, no key): a study names "
-                        "what it runs, e.g. [study] parts = [\"figure1\"] with its tables; "
-                        "'geardyn reproduce' runs the seed study")
     st = Study(resolve(data, source), source, text)
     st.parts()  # name clashes
     return st
@@ -885,4 +881,12 @@ def load(path) -> Study:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise SpecError(f"{p}: not UTF-8 text (byte {exc.start}); study files are TOML") from None
+    try:
+        empty = not tomllib.loads(text)
+    except tomllib.TOMLDecodeError:
+        empty = False  # load_text names the syntax error
+    if empty:  # load_text("") is the default seed study; a file that says nothing is a mistake
+        raise SpecError(f"{p}: the study file is empty (no table, no key): a study names what "
+                        "it runs, e.g. [study] parts = [\"figure1\"] with its tables; "
+                        "'geardyn reproduce' runs the seed study")
     return load_text(text, str(p))
