@@ -134,6 +134,9 @@ def test_labels_come_from_orbit_label():
         def label_counts(self, events):
             return [4, 5]
 
+        def named_counts(self):  # no chatter sequence, no sliding phase
+            return (("ch", 0), ("sl", 0))
+
     assert model_label(GearModel(), 3, Stats(), False) == orbit_label(3, 4, 5, False)
 
 

@@ -49,15 +49,18 @@ def test_markdown_sections_and_tables(ref):
            "GR1, SN1." in md
     # the Table 2 pair: which events move, and by how much in rpm (500 rpm steps)
     assert "| seed one-harmonic | [5500, 6500] |" in md
-    assert "| down | jump | 1-1-1 -> 1-0-0 | 5250 | 5750 | +500 |" in md
-    assert re.search(r"Events that move: [^.]*down jump 1-1-1 -> 1-0-0: 5250 -> 5750 rpm "
-                     r"\(\+500 rpm, geometric labels 1-1-1 -> 1-2-0\)", md)
-    assert re.search(r"Events that stay: [^.]*down jump 1-1-0 -> 1-1-1 at 6250 rpm", md)
+    # (the geometric side as the loaded-contact model gives it since issue 22: the seed side
+    # is unchanged)
+    assert "| up | grazing | 1-0-0 -> 1-1-0 | 6250 | 5750 | -500 | 1-1-0 -> 1-0-0 |" in md
+    assert re.search(r"Events that move: [^.]*up grazing 1-0-0 -> 1-1-0: 6250 -> 5750 rpm "
+                     r"\(-500 rpm, geometric labels 1-1-0 -> 1-0-0\)", md)
+    assert re.search(r"Seed events with no geometric counterpart: [^.]*down jump 1-1-0 -> "
+                     r"1-1-1 at 6250 rpm", md)
     assert "### Danger zones: seed model vs stiffness and TE from the geometry" in md
-    assert "| [5500, 6500] (coexistence, double-sided) | [6000, 7000] (coexistence, " \
-           "double-sided) | +500 | +500 |" in md
-    assert "Zones that move: [5500, 6500] -> [6000, 7000] rpm (lower end +500, upper end " \
-           "+500 rpm)." in md
+    assert "| [5500, 6500] (coexistence, double-sided) | [6500, 8000] (coexistence) | +1000 | " \
+           "+1500 |" in md
+    assert "Zones that move: [5500, 6500] -> [6500, 8000] rpm (lower end +1000, upper end " \
+           "+1500 rpm; reasons coexistence, double-sided -> coexistence)." in md
     # every figure referenced by the markdown exists
     figs = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
     assert len(figs) >= 8

@@ -243,7 +243,7 @@ def test_cli_simulate_starts_the_impact_pair_on_its_stop(capsys, force):
     stop = m.upper if force > 0 else m.lower
     assert data["y0"] == list(m.static_equilibrium) and "origin" not in cap.err
     assert data["y0"][1] == 0.0 and abs(data["y0"][0] - stop) < 1e-15
-    assert data["status"] == 0 and data["sticking"] >= 1
+    assert data["status"] == "ok" and data["sticking"] >= 1
     if abs(force) > 1.0:
         # the mean force outweighs the harmonic (amplitude 1): the mass never leaves the stop
         assert all(abs(y - stop) < 1e-15 for y in data["ranges"]["y"])

@@ -69,7 +69,7 @@ def runup_signal(model, runup: RunUp, *, observable="dte", scaling=None,
     >>> import geardyn
     >>> from geardyn.nvh import runup_signal
     >>> m = geardyn.GearModel.seed_study(b=0.6)
-    >>> r = geardyn.run_up(m, geardyn.SpeedRamp(0.55, 0.56, 1e-3))
+    >>> r = geardyn.run_up(m, geardyn.SpeedRamp(0.55, 0.58, 1e-3))  # about 2.7 periods
     >>> runup_signal(m, r, observable="y1").value.shape[1]
     64
     """
