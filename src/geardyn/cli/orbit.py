@@ -113,7 +113,8 @@ def orbit_data(model, y0, orb) -> dict:
         counts = [int(orb.crossings[i, 0 if d < 0 else 1])
                   for i, d in model.description.label_events]
         sticking, chatter = int(orb.sticking), int(orb.chatter_cut)
-        det = _liouville(model, orb.period)
+        tr = model.description.common_trace()
+        det = None if tr is None else math.exp(tr * orb.period * model.period)
     return {"model": model_dict(model), "guess": [float(v) for v in y0], "period": orb.period,
             "label": orb.label, "label_counts": counts, **status_fields(orb.status, orb.converged),
             "converged": bool(orb.converged), "iterations": orb.iterations,
@@ -123,18 +124,6 @@ def orbit_data(model, y0, orb) -> dict:
             "liouville_det": det, "surfaces": names, "crossings": crossings,
             "grazing": grazing, "s_min": s_min, "s_max": s_max, "sticking": sticking,
             "chatter_cut": chatter}
-
-
-def _liouville(model, period: int):
-    """``exp(tr A n T)`` when every region of ``model`` has the same mean trace (and no
-    resets, no sticking): the determinant every n-periodic orbit's monodromy must have."""
-    desc = model.description
-    if (desc.resets >= 0.0).any():
-        return None
-    traces = {round(desc.mean_trace(r), 13) for r in range(desc.harmonics.shape[0])}
-    if len(traces) != 1:
-        return None
-    return math.exp(traces.pop() * period * model.period)
 
 
 def _model_orbit(model, y0, orb, out, as_json) -> int:

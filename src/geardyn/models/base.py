@@ -195,6 +195,15 @@ class Description:
         """The time average of ``tr A`` in ``region`` (the constant harmonic's trace)."""
         return float(np.trace(self.harmonics[region, 0, 0, : self.d, : self.d]))
 
+    def common_trace(self) -> float | None:
+        """The mean trace of ``A`` shared by every region (free, sticking and sliding) of a
+        model without resets, else None.  Then Liouville holds as ``det M = exp(tr nT)`` for
+        every n-periodic orbit and the Lyapunov exponents sum to it."""
+        if np.any(self.resets >= 0.0):
+            return None
+        tr = {round(self.mean_trace(r), 14) for r in range(self.harmonics.shape[0])}
+        return float(tr.pop()) if len(tr) == 1 else None
+
 
 class PiecewiseLinearModel:
     """Base class of every geardyn model (see the module docstring for the contract)."""

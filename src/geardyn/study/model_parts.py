@@ -225,21 +225,11 @@ def run_model_lyapunov_part(part, work: Path, progress):
             pieces.mark_done(key, {
                 "value": v, "status": "ok" if ok else STATUS_TEXT.get(int(st), "failed"),
                 "exponents": [float(x) for x in ex] if ok else None,
-                "sum": float(np.sum(ex)) if ok else None, "trace": _common_trace(m)})
+                "sum": float(np.sum(ex)) if ok else None, "trace": m.description.common_trace()})
         rows.append(pieces.meta(key))
     return {"model": s["model"], "param": p, "y0": s["y0"], "periods": s["periods"],
             "transient": s["transient"], "state_names": list(model.state_names),
             "spectra": rows}, []
-
-
-def _common_trace(model):
-    """The mean trace of A shared by every region of a model without resets (then the sum of
-    the Lyapunov exponents equals it, Liouville), else ``None``."""
-    desc = model.description
-    if np.any(desc.resets >= 0.0):
-        return None
-    tr = {round(desc.mean_trace(r), 14) for r in range(desc.n_regions)}
-    return float(tr.pop()) if len(tr) == 1 else None
 
 
 # -- basins on a slice ----------------------------------------------------------------------------
