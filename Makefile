@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 LOCK   := constraints.txt
 LOCKENV := .lock-venv
 
-.PHONY: demo test test-fast bench lint lock golden clean
+.PHONY: demo test test-fast bench lint docs lock golden clean
 
 $(STAMP): pyproject.toml $(LOCK)
 	$(PYTHON) -m venv $(VENV)
@@ -30,6 +30,13 @@ test-fast: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/run_all.py
 
+# the docs pages and the API reference from the numpydoc docstrings; warnings are errors
+# (numpydoc checks that every documented public name has Parameters, Returns and Examples)
+docs: $(STAMP)
+	$(PY) -m pip install --quiet -c $(LOCK) -e '.[docs]'
+	$(PY) -m sphinx -E -W --keep-going -b html -q docs docs/_build/html
+	@echo "docs: docs/_build/html/index.html"
+
 lint: $(STAMP)
 	$(PY) -m ruff check src tests benchmarks
 
@@ -39,7 +46,7 @@ lock:
 	rm -rf $(LOCKENV)
 	$(PYTHON) -m venv $(LOCKENV)
 	$(LOCKENV)/bin/python -m pip install --quiet --upgrade pip
-	$(LOCKENV)/bin/python -m pip install --quiet -e '.[test]'
+	$(LOCKENV)/bin/python -m pip install --quiet -e '.[test,docs]'
 	{ sed -n '/^#/p' $(LOCK); $(LOCKENV)/bin/python -m pip freeze --exclude-editable; } > $(LOCK).new
 	mv $(LOCK).new $(LOCK)
 	rm -rf $(LOCKENV)
@@ -52,4 +59,4 @@ golden: $(STAMP)
 	cp results/golden/claims.json tests/data/golden/claims_quick.json
 
 clean:
-	rm -rf $(VENV) $(LOCKENV) results .pytest_cache
+	rm -rf $(VENV) $(LOCKENV) results .pytest_cache docs/_build docs/api/generated

@@ -27,7 +27,8 @@ def _pins() -> dict:
 
 def test_lock_pins_every_declared_dependency_within_its_range():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
-    reqs = project["dependencies"] + project["optional-dependencies"]["test"]
+    extras = project["optional-dependencies"]
+    reqs = project["dependencies"] + extras["test"] + extras["docs"]
     pins = _pins()
     for spec in reqs:
         req = Requirement(spec)
@@ -47,6 +48,7 @@ def test_every_make_target_installs_from_the_lock():
     installs = [ln for ln in mk.splitlines() if "pip install" in ln and "-e" in ln]
     venv = [ln for ln in installs if "$(PY)" in ln]
     assert venv and all("-c $(LOCK)" in ln for ln in venv)
-    for target in ("demo", "test", "test-fast", "bench", "lint"):
+    for target in ("demo", "test", "test-fast", "bench", "lint", "docs"):
         assert re.search(rf"^{target}: \$\(STAMP\)", mk, re.M), target
-    assert "make test" in (ROOT / ".ci" / "run").read_text()
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert "make test" in ci and "make docs" in ci

@@ -6,11 +6,14 @@ import numbers
 
 import numpy as np
 
+from .limits import check_count
+
 
 def require_model(model):
-    from .model import GearModel
-
-    if not isinstance(model, GearModel):
+    """``model`` if the seed gear pair's hand-unrolled fast path applies to it (its class sets
+    ``FAST_PATH = True``: ``geardyn.GearModel``), else a ``TypeError``.  A capability test, so
+    this base module needs no import of the model classes."""
+    if not getattr(type(model), "FAST_PATH", False):
         raise TypeError(f"model must be a geardyn.GearModel, got {type(model).__name__}")
     return model
 
@@ -57,8 +60,6 @@ def as_count(value, name: str, minimum: int = 1) -> int:
     value = int(value)
     if value < minimum:
         raise ValueError(f"{name} must be >= {minimum}, got {value}")
-    from .limits import check_count
-
     return check_count(value, name)
 
 

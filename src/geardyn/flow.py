@@ -16,6 +16,7 @@ from functools import lru_cache
 import numpy as np
 
 from . import _checks, limits
+from .limits import MAX_STEP, MIN_STEPS, default_steps
 from .kernels.pwl import flow as K
 from .kernels.pwl.tables import (
     build_rates,
@@ -25,11 +26,8 @@ from .kernels.pwl.tables import (
 )
 from .models.base import Description, PiecewiseLinearModel
 
-#: largest grid step (in tau: keeps crossing detection local), fewest steps per period, Taylor
-#: degrees tried (lowest first; the first whose tail is below TAIL_TOLERANCE is used) -- the
-#: rules of every model's grid, the gear pair's fast path included
-MAX_STEP = 0.25
-MIN_STEPS = 16
+#: Taylor degrees tried (lowest first; the first whose tail is below TAIL_TOLERANCE is used) --
+#: the rules of every model's grid (with limits.MAX_STEP / MIN_STEPS), the fast path included
 TAYLOR_DEGREES = (12, 14, 16, 18, 20, 24, 28)
 TAIL_TOLERANCE = 1e-16
 DEFAULT_BOUND = 1e6
@@ -74,11 +72,6 @@ class FlowTables:
     n_steps: int
     degree: int
     tail: float
-
-
-def default_steps(model) -> int:
-    """Steps per period of the default grid: ``max(MIN_STEPS, ceil(T / MAX_STEP))``."""
-    return max(MIN_STEPS, math.ceil(model.period / MAX_STEP))
 
 
 #: the degree the last table of each model class needed: the search starts there

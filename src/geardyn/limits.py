@@ -31,12 +31,19 @@ import numbers
 import os
 import re
 
+import numpy as np
+
 DEFAULT_MAX_MEMORY = 2 * 2**30
 DEFAULT_MAX_WORK = 1e11
 ENV_MEMORY = "GEARDYN_MAX_MEMORY"
 ENV_WORK = "GEARDYN_MAX_WORK"
 #: the largest count (periods, states, samples) the compiled kernels take (int64 with margin)
 MAX_COUNT = 2**62
+
+#: the default integration grid: steps of at most MAX_STEP (dimensionless time), and at least
+#: MIN_STEPS per period
+MAX_STEP = 0.25
+MIN_STEPS = 16
 
 #: bytes per float64
 _F8 = 8
@@ -220,29 +227,26 @@ def table_bytes(model, n_steps: int) -> int:
     (``propagator_bytes``), or for any model R regions x (degree + 2) x d x (d + 1) floats per
     step plus the surface rates and the surface tables, at most m x (degree + 1) x (d + 1)
     (``geardyn.kernels.pwl.tables``)."""
-    from .model import GearModel
-
-    if isinstance(model, GearModel):
+    if getattr(type(model), "FAST_PATH", False):
         return propagator_bytes(n_steps)
     desc = model.description
     regions, d, m = desc.harmonics.shape[0], desc.d, desc.n_surfaces
     return int(n_steps) * regions * (d + 1) * (d + m) * (_FIRST_DEGREE + 2) * _F8
 
 
+def default_steps(model) -> int:
+    """Steps per period of the default grid: ``max(MIN_STEPS, ceil(T / MAX_STEP))``."""
+    return max(MIN_STEPS, math.ceil(model.period / MAX_STEP))
+
+
 def steps_per_period(model, n_steps: int | None = None) -> int:
     """The grid steps per period ``model`` is integrated on (``n_steps`` if given)."""
-    from .flow import default_steps
-
     return int(n_steps) if n_steps is not None else default_steps(model)
 
 
 def total_steps(model, param: str, values) -> float:
     """Sum over ``values`` of the steps per period of ``model`` with ``param`` set to each
     (closed form, vectorised: only Omega changes the grid)."""
-    import numpy as np
-
-    from .flow import MAX_STEP, MIN_STEPS, default_steps
-
     if param != "Omega":
         return float(default_steps(model)) * len(values)
     v = np.asarray(values, dtype=float)
@@ -252,8 +256,6 @@ def total_steps(model, param: str, values) -> float:
 def check_omega(omega: float, what: str = "") -> int:
     """Check the propagator tables at frequency ``omega`` (default grid) against
     ``max_memory``, from Omega alone (no model needed).  Returns the steps per period."""
-    from .flow import MAX_STEP, MIN_STEPS
-
     n = max(MIN_STEPS, math.ceil(2.0 * math.pi / float(omega) / MAX_STEP))
     check_memory(propagator_bytes(n), f"{what}the exact propagators at Omega = {omega:g} "
                                       f"({format_count(n)} steps per period)")
@@ -263,9 +265,7 @@ def check_omega(omega: float, what: str = "") -> int:
 def check_model(model, n_steps: int | None = None, what: str = "") -> int:
     """Check that ``model``'s propagators can be built: a finite forcing amplitude and tables
     within ``max_memory``.  Returns the steps per period."""
-    from .model import GearModel
-
-    if isinstance(model, GearModel):
+    if getattr(type(model), "FAST_PATH", False):
         forcing = abs(model.We) * model.Omega * model.Omega  # float product: inf, no exception
         if not math.isfinite(forcing):
             raise ValueError(f"{what}Omega = {model.Omega:g} is too large: the forcing "

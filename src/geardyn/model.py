@@ -80,6 +80,10 @@ class GearModel(PiecewiseLinearModel):
     dimension = 2
     state_names = ("y1", "y2")
     label_events = GEAR_LABEL_EVENTS
+    PRESETS = {"seed_study": {"phi": math.pi}}
+    DEFAULT_PRESET = "seed_study"
+    #: the hand-unrolled 2-state kernels (kernels/stepper.py, periodmap.py) apply to this class
+    FAST_PATH = True
 
     def __post_init__(self):
         for name, (ok, rule) in _RULES.items():
@@ -90,8 +94,9 @@ class GearModel(PiecewiseLinearModel):
 
     @classmethod
     def seed_study(cls, **changes) -> GearModel:
-        """The preset of the seed study: Table 1 with ``phi = pi`` (see module docstring)."""
-        return cls(**{"phi": math.pi, **changes})
+        """The preset of the seed study: Table 1 with ``phi = pi`` (see module docstring);
+        the same as ``GearModel.preset("seed_study", **changes)``."""
+        return cls.preset("seed_study", **changes)
 
     def replace(self, **changes) -> GearModel:
         """A copy with some fields changed (validated). Unknown names raise ``TypeError``."""

@@ -212,6 +212,12 @@ class PiecewiseLinearModel:
     state_names: ClassVar[tuple] = ()
     rules: ClassVar[dict] = {}
     label_events: ClassVar[tuple | None] = None
+    #: named parameter presets: ``name -> {parameter: value}`` applied over the defaults
+    #: (e.g. the gear pair's ``"seed_study"``); see :meth:`preset`
+    PRESETS: ClassVar[dict] = {}
+    #: the preset a study file or the command line uses when it names the model alone
+    #: (``None``: the plain defaults)
+    DEFAULT_PRESET: ClassVar[str | None] = None
 
     # -- the contract ---------------------------------------------------------------------------
     def surfaces(self) -> list[Surface]:
@@ -260,6 +266,57 @@ class PiecewiseLinearModel:
             raise TypeError(f"unknown {type(self).__name__} parameter(s) {sorted(unknown)}; "
                             f"parameters are {list(self.parameters)}")
         return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def presets(cls) -> tuple[str, ...]:
+        """The names of the model's parameter presets (:attr:`PRESETS`), in order.
+
+        Examples
+        --------
+        >>> from geardyn import GearModel
+        >>> from geardyn.models import TwoClearance
+        >>> GearModel.presets(), TwoClearance.presets()
+        (('seed_study',), ())
+        """
+        return tuple(cls.PRESETS)
+
+    @classmethod
+    def preset(cls, name: str | None = None, **changes):
+        """The model of a named preset, with some parameters changed.
+
+        Parameters
+        ----------
+        name : str or None
+            A name of :meth:`presets`; ``None`` is the model's :attr:`DEFAULT_PRESET` (the
+            plain defaults where it has none).
+        **changes
+            Parameter values applied over the preset (validated like the constructor's).
+
+        Returns
+        -------
+        PiecewiseLinearModel
+            ``cls(**{**PRESETS[name], **changes})``.
+
+        Raises
+        ------
+        ValueError
+            ``name`` is not one of the model's presets.
+
+        Examples
+        --------
+        >>> from geardyn import GearModel
+        >>> m = GearModel.preset("seed_study", Omega=0.61)
+        >>> round(m.phi, 6), m.Omega, GearModel.preset() == GearModel.seed_study()
+        (3.141593, 0.61, True)
+        """
+        if name is None:
+            name = cls.DEFAULT_PRESET
+            if name is None:
+                return cls(**changes)
+        if name not in cls.PRESETS:
+            raise ValueError(f"{cls.__name__} has no preset {name!r}; its presets are "
+                             f"{list(cls.PRESETS)}")
+        return cls(**{**cls.PRESETS[name], **changes})
 
     @property
     def period(self) -> float:
