@@ -9,14 +9,12 @@ that has no hand-written fast path.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
 from . import _checks, limits
-from .limits import MAX_STEP, MIN_STEPS, default_steps
 from .kernels.pwl import flow as K
 from .kernels.pwl.tables import (
     build_rates,
@@ -24,6 +22,7 @@ from .kernels.pwl.tables import (
     build_tables,
     surface_normal_classes,
 )
+from .limits import default_steps
 from .models.base import Description, PiecewiseLinearModel
 
 #: Taylor degrees tried (lowest first; the first whose tail is below TAIL_TOLERANCE is used) --
