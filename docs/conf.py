@@ -35,7 +35,10 @@ numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 #: every public name documents its parameters, returns and an example
 numpydoc_validation_checks = {"PR01", "RT01", "EX01"}
-numpydoc_validation_exclude = {r"\.__init__$", r"\.__post_init__$"}
+#: the members of the documented classes (properties, attributes, helpers) are described in
+#: the class docstrings and the guides
+numpydoc_validation_exclude = {r"\.__init__$", r"\.__post_init__$",
+                               r"\.(GearModel|SpeedRamp|PiecewiseLinearModel)\.\w+$"}
 
 html_theme = "alabaster"
 html_title = f"geardyn {version}"

@@ -115,7 +115,7 @@ def test_bad_state_and_model():
         lyapunov(m, (np.nan, 0.0))
     with pytest.raises(ValueError, match="one state"):
         lyapunov(m, [[0.8, 0.0], [0.1, 0.0]])
-    with pytest.raises(TypeError, match="GearModel"):
+    with pytest.raises(TypeError, match="model must be a geardyn model"):
         lyapunov("model", (0.8, 0.0))
     with pytest.raises(ValueError, match="d0"):
         lle_two_trajectories(m, (0.8, 0.0), periods=10, transient=0, d0=0.0)

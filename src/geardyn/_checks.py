@@ -9,11 +9,16 @@ import numpy as np
 from .limits import check_count
 
 
+def has_fast_path(model) -> bool:
+    """Whether the seed gear pair's hand-unrolled 2-state kernels apply to ``model`` (its class
+    sets ``FAST_PATH = True``: ``geardyn.GearModel``).  A capability test, so the analyses
+    dispatch without naming the model class (and this base module imports no model)."""
+    return bool(getattr(type(model), "FAST_PATH", False))
+
+
 def require_model(model):
-    """``model`` if the seed gear pair's hand-unrolled fast path applies to it (its class sets
-    ``FAST_PATH = True``: ``geardyn.GearModel``), else a ``TypeError``.  A capability test, so
-    this base module needs no import of the model classes."""
-    if not getattr(type(model), "FAST_PATH", False):
+    """``model`` if the fast path applies to it (:func:`has_fast_path`), else a ``TypeError``."""
+    if not has_fast_path(model):
         raise TypeError(f"model must be a geardyn.GearModel, got {type(model).__name__}")
     return model
 

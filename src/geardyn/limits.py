@@ -227,7 +227,7 @@ def table_bytes(model, n_steps: int) -> int:
     (``propagator_bytes``), or for any model R regions x (degree + 2) x d x (d + 1) floats per
     step plus the surface rates and the surface tables, at most m x (degree + 1) x (d + 1)
     (``geardyn.kernels.pwl.tables``)."""
-    if getattr(type(model), "FAST_PATH", False):
+    if bool(getattr(type(model), "FAST_PATH", False)):
         return propagator_bytes(n_steps)
     desc = model.description
     regions, d, m = desc.harmonics.shape[0], desc.d, desc.n_surfaces
@@ -265,7 +265,7 @@ def check_omega(omega: float, what: str = "") -> int:
 def check_model(model, n_steps: int | None = None, what: str = "") -> int:
     """Check that ``model``'s propagators can be built: a finite forcing amplitude and tables
     within ``max_memory``.  Returns the steps per period."""
-    if getattr(type(model), "FAST_PATH", False):
+    if bool(getattr(type(model), "FAST_PATH", False)):
         forcing = abs(model.We) * model.Omega * model.Omega  # float product: inf, no exception
         if not math.isfinite(forcing):
             raise ValueError(f"{what}Omega = {model.Omega:g} is too large: the forcing "

@@ -1,25 +1,36 @@
-"""Lyapunov exponents of a trajectory of the gear model.
+r"""Lyapunov exponents of a trajectory of any model.
 
-``lyapunov(model, y0, periods, transient)`` returns both exponents (per unit of dimensionless
+``lyapunov(model, y0, periods, transient)`` returns all d exponents (per unit of dimensionless
 time tau, largest first) from the exact tangent dynamics of the stroboscopic map: the product of
-the per-period state-transition matrices with QR renormalisation every period.
+the per-period state-transition matrices (saltation matrices included at every crossing, impact
+and sliding transition) with QR renormalisation every period,
 
-Why the tangent dynamics are exact here: the backlash force ``f(y1)`` is continuous across the
-switching surfaces ``y1 = +-b``; only its slope jumps.  At a transversal crossing the saltation
-matrix ``S = I + (f+ - f-) n^T / (n^T f-)`` is therefore the identity, and the Jacobian of the
-period map is the plain product of the regions' (exact, Taylor-tabulated) flow Jacobians between
-the exactly located crossings.  No finite differences, no smoothing.  Grazing orbits (tangential
-contact) are the only non-generic case: there the map is C^1 with a 3/2-power correction and the
-exponents remain well defined.
+.. math::
 
-Two checks hold for every trajectory and are part of the result: the exponents sum to the
-trace ``-2 zeta cos(beta)`` (Liouville; ``sum_rule_error``), and, independently of the tangent
-dynamics, ``lle_two_trajectories`` estimates the largest exponent from two nearby nonlinear
-trajectories.
+    \lambda_i = \lim_{N\to\infty} \frac{1}{N T} \sum_{k=1}^{N} \ln |R^{(k)}_{ii}|,
+    \qquad M_k Q_{k-1} = Q_k R^{(k)} .
+
+The gear pair runs on its hand-unrolled kernels, which also keep the convergence history, the
+end state and the impact counts; every other model on the generic kernels
+(``geardyn.flow.lyapunov_flow``).
+
+Why the tangent dynamics are exact for the gear pair: the backlash force ``f(y1)`` is
+continuous across the switching surfaces ``y1 = +-b``; only its slope jumps.  At a transversal
+crossing the saltation matrix ``S = I + (f+ - f-) n^T / (n^T f-)`` is therefore the identity,
+and the Jacobian of the period map is the plain product of the regions' (exact,
+Taylor-tabulated) flow Jacobians between the exactly located crossings.  No finite differences,
+no smoothing.  Grazing orbits (tangential contact) are the only non-generic case: there the map
+is C^1 with a 3/2-power correction and the exponents remain well defined.
+
+Two checks hold and are part of the result: where every region shares one mean trace (no
+resets), the exponents sum to it (Liouville; ``sum_rule_error``), and, independently of the
+tangent dynamics, ``lle_two_trajectories`` estimates the gear pair's largest exponent from two
+nearby nonlinear trajectories.
 """
 
 from __future__ import annotations
 
+import math
 import numbers
 from dataclasses import dataclass, field
 
@@ -27,8 +38,10 @@ import numpy as np
 
 from . import _checks, limits
 from .kernels import layout as L
+from .flow import lyapunov_flow
 from .kernels.lyapunov import lyapunov_batch, lyapunov_run, two_trajectory_lle
 from .model import GearModel
+from .models.base import PiecewiseLinearModel
 from .stroboscopic import DEFAULT_BOUND, propagators
 
 #: default cap on transient and averaging periods; lift it with ``max_periods=``
@@ -37,21 +50,36 @@ MAX_PERIODS = 1_000_000
 
 @dataclass(frozen=True)
 class LyapunovResult:
-    """Result of ``lyapunov``.
+    """Result of ``lyapunov``, for any model.
 
     Attributes
     ----------
-    exponents : (2,) both exponents per unit tau, largest first.
-    history_periods : (k,) numbers of averaging periods at which the history was sampled.
-    history : (k, 2) running estimates (per unit tau, largest first) after those periods.
-    periods, transient : averaging periods actually completed and the transient discarded.
-    period : the excitation period T (the exponents of the map per period are ``exponents T``).
-    trace : ``-2 zeta cos(beta)``, the value the exponents must sum to.
-    y_end : the final state; p, q : impacts over the averaging window.
-    status : 0 ok, 1 divergent, 2 chattering (then ``exponents`` cover ``periods`` only, or NaN).
+    model : PiecewiseLinearModel
+        The model.
+    exponents : ndarray, shape (d,)
+        All exponents per unit tau, largest first (NaN where no averaging period completed).
+    history_periods : ndarray, shape (k,)
+        Numbers of averaging periods at which the running estimate was sampled (the gear pair:
+        ``history`` evenly spaced points; other models: the end of the window only).
+    history : ndarray, shape (k, d)
+        The running estimates at those periods (per unit tau, largest first).
+    periods, transient : int
+        Averaging periods actually completed, and the transient discarded.
+    period : float
+        The excitation period T (the exponents of the map per period are ``exponents * T``).
+    trace : float
+        The mean trace every region shares, the value the exponents must sum to (NaN where the
+        regions' traces differ or the model has resets: no sum rule).
+    y_end : ndarray, shape (d,) or None
+        The final state (the gear pair's kernels; None for other models).
+    p, q : int or None
+        The gear pair's impacts over the averaging window (None for other models).
+    status : int
+        0 ok, 1 divergent, 2 chattering / too many events (then ``exponents`` cover
+        ``periods`` only, or are NaN); the kernels' status codes.
     """
 
-    model: GearModel
+    model: PiecewiseLinearModel
     exponents: np.ndarray
     history_periods: np.ndarray = field(repr=False)
     history: np.ndarray = field(repr=False)
@@ -59,9 +87,9 @@ class LyapunovResult:
     transient: int
     period: float
     trace: float
-    y_end: np.ndarray
-    p: int
-    q: int
+    y_end: np.ndarray | None
+    p: int | None
+    q: int | None
     status: int
 
     @property
@@ -71,7 +99,7 @@ class LyapunovResult:
 
     @property
     def sum_rule_error(self) -> float:
-        """``|lambda_1 + lambda_2 - (-2 zeta cos beta)|``."""
+        """``|sum_i lambda_i - trace|`` (NaN where the model has no common trace)."""
         return float(abs(self.exponents.sum() - self.trace))
 
     @property
@@ -93,20 +121,65 @@ def _check_periods(periods, transient, max_periods, model=None, states=1, n_step
     return periods, transient
 
 
-def lyapunov(model: GearModel, y0, periods: int = 2000, transient: int = 500, *,
+def lyapunov(model: PiecewiseLinearModel, y0, periods: int = 2000, transient: int = 500, *,
              history: int = 100, bound: float = DEFAULT_BOUND,
              max_periods: int = MAX_PERIODS, n_steps: int | None = None) -> LyapunovResult:
-    """Both Lyapunov exponents of the trajectory from ``y0`` (one state of shape (2,)).
+    """All Lyapunov exponents of the trajectory from one state of any model.
 
-    ``transient`` periods are discarded, the exponents are averaged over ``periods`` periods
-    (QR renormalisation every period) and the running estimate is kept at ``history`` evenly
-    spaced points of the averaging window (the convergence history).
+    ``transient`` periods are discarded, then the exponents are averaged over ``periods``
+    periods of the exact tangent dynamics with QR renormalisation every period.
+
+    Parameters
+    ----------
+    model : PiecewiseLinearModel
+        Any model (``GearModel`` or one written with the contract of ``geardyn.models.base``).
+    y0 : array_like, shape (d,)
+        The initial state.
+    periods : int
+        Averaging periods (>= 1).
+    transient : int
+        Periods discarded first (>= 0).
+    history : int
+        Points of the convergence history kept (the gear pair's kernels; >= 1).
+    bound : float
+        A trajectory leaving ``|y| <= bound`` is divergent (status 1).
+    max_periods : int
+        The cap on ``periods`` and ``transient`` (pass a larger one to lift it).
+    n_steps : int, optional
+        Grid steps per period (default: ``geardyn.limits.default_steps``).
+
+    Returns
+    -------
+    LyapunovResult
+        The d exponents (largest first), the convergence history, the sum-rule trace and the
+        status.
+
+    Raises
+    ------
+    ValueError
+        ``y0`` is not one finite state of the model's dimension; a count is out of range; the
+        run exceeds ``max_memory`` / ``max_work`` (``geardyn.limits``).
+    TypeError
+        ``model`` is not a model, or a count is not an integer.
+
+    Examples
+    --------
+    >>> import geardyn
+    >>> res = geardyn.lyapunov(geardyn.GearModel.seed_study(Omega=0.8), [0.8, 0.0],
+    ...                        periods=200, transient=100)
+    >>> res.exponents.shape, res.ok, res.sum_rule_error < 1e-12
+    ((2,), True, True)
+    >>> from geardyn.models import TwoClearance
+    >>> res = geardyn.lyapunov(TwoClearance(), [0.1, 0.0, 0.0, 0.0], periods=50, transient=10)
+    >>> res.exponents.shape, res.ok
+    ((4,), True)
     """
-    _checks.require_model(model)
+    if not _checks.has_fast_path(model):
+        return _lyapunov_generic(model, y0, periods, transient, bound, max_periods, n_steps)
     y, single = _checks.as_states(y0)
     if not single:
         raise ValueError(f"y0 must be one state of shape (2,), got shape {np.shape(y0)}; "
-                         f"use lyapunov_batch for many")
+                         f"use lyapunov_many for many")
     periods, transient = _check_periods(periods, transient, max_periods, model,
                                         n_steps=n_steps)
     history = _checks.as_count(history, "history", 1)
@@ -126,6 +199,24 @@ def lyapunov(model: GearModel, y0, periods: int = 2000, transient: int = 500, *,
     return LyapunovResult(model=model, exponents=ex, history_periods=hp[keep], history=hist,
                           periods=int(n_done), transient=transient, period=T,
                           trace=model.trace, y_end=x_end, p=p, q=q, status=int(status))
+
+
+def _lyapunov_generic(model, y0, periods, transient, bound, max_periods, n_steps):
+    """``lyapunov`` of a model without the fast path: the generic kernels' spectrum."""
+    if not isinstance(model, PiecewiseLinearModel):
+        raise TypeError(f"model must be a geardyn model (a PiecewiseLinearModel), got "
+                        f"{type(model).__name__}")
+    periods, transient = _check_periods(periods, transient, max_periods)
+    bound = _checks.as_positive(bound, "bound")
+    ex, status = lyapunov_flow(model, y0, periods, transient, bound=bound, n_steps=n_steps)
+    ok = status == L.STATUS_OK
+    trace = model.description.common_trace()
+    return LyapunovResult(model=model, exponents=ex.copy(),
+                          history_periods=np.array([periods] if ok else [], dtype=int),
+                          history=ex[None, :].copy() if ok else np.empty((0, ex.size)),
+                          periods=periods if ok else 0, transient=transient,
+                          period=model.period, trace=math.nan if trace is None else trace,
+                          y_end=None, p=None, q=None, status=int(status))
 
 
 def lyapunov_many(model: GearModel, y0, periods: int = 2000, transient: int = 500, *,

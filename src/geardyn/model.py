@@ -58,14 +58,29 @@ class GearModel(PiecewiseLinearModel):
 
     Parameters
     ----------
-    zeta : damping ratio (>= 0).
-    Wm : dimensionless mean load.
-    We : dimensionless transmission-error amplitude.
-    chi : mesh-stiffness fluctuation coefficient, ``0 <= chi < 1``.
-    beta_deg : helix angle in degrees, ``0 <= beta < 90``.
-    b : half backlash (>= 0).
-    Omega : excitation (mesh) frequency ratio (> 0).
-    phi : phase of the transmission-error forcing (radians); see the module docstring.
+    zeta : float
+        Damping ratio (>= 0).
+    Wm : float
+        Dimensionless mean load.
+    We : float
+        Dimensionless transmission-error amplitude.
+    chi : float
+        Mesh-stiffness fluctuation coefficient, ``0 <= chi < 1``.
+    beta_deg : float
+        Helix angle in degrees, ``0 <= beta < 90``.
+    b : float
+        Half backlash (>= 0).
+    Omega : float
+        Excitation (mesh) frequency ratio (> 0).
+    phi : float
+        Phase of the transmission-error forcing (radians); see the module docstring.
+
+    Examples
+    --------
+    >>> import geardyn
+    >>> m = geardyn.GearModel.seed_study(Omega=0.61)      # the preset "seed_study": phi = pi
+    >>> m.dimension, m.state_names, round(m.period, 4)
+    (2, ('y1', 'y2'), 10.3003)
     """
 
     zeta: float = 0.04

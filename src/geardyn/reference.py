@@ -134,6 +134,39 @@ def reference_flow(model, y0, periods: int = 1, *, rtol: float = 1e-12, atol: fl
     resolved impact included; with ``events=True`` also a dict with ``"isolated"`` (the
     crossings without the impacts of chatter sequences: runs of impacts on one stop that end in
     sticking), ``"stick"`` (the accumulation times) and ``"release"`` (the release times).
+
+    Parameters
+    ----------
+    model : PiecewiseLinearModel
+        Any model (the gear pair included).
+    y0 : array_like, shape (d,)
+        The initial state at ``tau = 0``.
+    periods : int
+        Forcing periods to integrate.
+    rtol, atol : float
+        solve_ivp's tolerances.
+    max_step : float, optional
+        solve_ivp's largest step (default ``T / 256``).
+    chatter_time : float
+        Impacts whose predicted remaining chatter time is below it stick (see above).
+    events : bool
+        Also return the event dict.
+
+    Returns
+    -------
+    tuple
+        ``(y_end (d,), monodromy (d, d), crossings (m, 2), sticking phases)``, and the event
+        dict with ``events=True``.
+
+    Examples
+    --------
+    >>> import numpy as np, geardyn
+    >>> from geardyn.models import TwoClearance
+    >>> m = TwoClearance()
+    >>> y_ref, M_ref, _, _ = geardyn.reference_flow(m, [0.3, 0.0, 0.1, 0.0], periods=2)
+    >>> res = geardyn.strobe(m, [0.3, 0.0, 0.1, 0.0], periods=2, monodromy=True)
+    >>> bool(np.max(np.abs(res.y - y_ref)) < 1e-9), bool(np.max(np.abs(res.monodromy - M_ref)) < 1e-7)
+    (True, True)
     """
     desc = model.description
     d, m = desc.d, desc.n_surfaces

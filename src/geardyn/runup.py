@@ -55,8 +55,22 @@ MAX_PERIODS = 2_000_000
 
 @dataclass(frozen=True)
 class SpeedRamp:
-    """``Omega`` from ``Omega_start`` to ``Omega_end`` at ``rate`` (dOmega/dtau, dimensionless;
-    positive for a run-up, negative for a run-down)."""
+    """A linear speed ramp ``Omega(tau) = Omega_start + rate tau`` up to ``Omega_end``.
+
+    Parameters
+    ----------
+    Omega_start, Omega_end : float
+        The first and last excitation frequency ratios (> 0, different).
+    rate : float
+        ``dOmega/dtau`` (dimensionless; positive for a run-up, negative for a run-down).
+
+    Examples
+    --------
+    >>> import geardyn
+    >>> ramp = geardyn.SpeedRamp(0.5, 1.5, 1e-3)
+    >>> round(ramp.duration, 6)
+    1000.0
+    """
 
     Omega_start: float
     Omega_end: float
@@ -213,8 +227,38 @@ def run_up(model, ramp: SpeedRamp, y0=None, *, scaling=None,
     """The transient of ``model`` along ``ramp`` from the state ``y0`` (default: the model's
     ``static_equilibrium`` where it has one, else the origin); see the module docstring.
 
-    ``model`` is any ``PiecewiseLinearModel`` with the parameter ``Omega`` and a switching surface
-    on its first coordinate; ``scaling`` (a ``geardyn.gears.Scaling``) adds the speed in rpm.
+    Parameters
+    ----------
+    model : PiecewiseLinearModel
+        Any model with the parameter ``Omega`` and a switching surface on its first coordinate.
+    ramp : SpeedRamp
+        The speed schedule (at least one excitation period long).
+    y0 : array_like, shape (d,), optional
+        The initial state (default: the static equilibrium, else the origin).
+    scaling : geardyn.gears.Scaling, optional
+        Adds the speed in rpm and engineering units.
+    bound : float
+        A trajectory leaving ``|y_i| <= bound`` is divergent.
+
+    Returns
+    -------
+    RunUp
+        The state at every period boundary, the per-period extrema of the first coordinate,
+        crossings per surface, the speed, the status and message.
+
+    Raises
+    ------
+    TypeError
+        ``ramp`` is not a ``SpeedRamp``; ``model`` is not a model.
+    ValueError
+        A ramp shorter than one period; a model without a surface on its first coordinate.
+
+    Examples
+    --------
+    >>> import geardyn
+    >>> ru = geardyn.run_up(geardyn.GearModel.seed_study(), geardyn.SpeedRamp(0.8, 0.9, 2e-3))
+    >>> ru.status, len(ru.Omega) > 5
+    (0, True)
     """
     require_pwl_model(model)
     if not isinstance(ramp, SpeedRamp):

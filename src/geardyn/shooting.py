@@ -125,18 +125,53 @@ def characterise(model: GearModel, y0, period: int, *, converged=True, iteration
 def shoot(model: GearModel, guess, period: int = 1, *, tol: float = 1e-11,
           max_iter: int = 60, bound: float = DEFAULT_BOUND,
           n_steps: int | None = None) -> PeriodicOrbit:
-    """Find an n-periodic orbit near ``guess`` (a state (2,) on the section tau = 0).
+    """Find an n-periodic orbit near ``guess``, with its Floquet multipliers.
 
-    Damped Newton on ``P^n(y) - y = 0`` with Jacobian ``M - I``.  Converged when
-    ``|G|_inf <= tol (1 + |y|_inf)``.  The returned orbit always carries the status
-    (``converged``, ``iterations``, ``residual``, ``message``); when not converged, its other
-    fields describe the last iterate.  Any ``geardyn.models.PiecewiseLinearModel`` other than
-    ``GearModel`` is shot on the generic flow and gives a ``ModelOrbit``.
+    Damped Newton on ``G(y) = P^n(y) - y = 0`` with the exact Jacobian ``M - I`` (``M`` the
+    monodromy matrix of the n-periodic orbit, saltation matrices of crossings, impacts and
+    sliding included).  Converged when ``|G|_inf <= tol (1 + |y|_inf)``.
+
+    Parameters
+    ----------
+    model : PiecewiseLinearModel
+        ``GearModel`` or any model of ``geardyn.models``.
+    guess : array_like, shape (d,)
+        A state on the section ``tau = 0`` near the orbit.
+    period : int
+        The orbit's period n in forcing periods (>= 1).
+    tol : float
+        Relative residual tolerance (> 0).
+    max_iter : int
+        Newton iterations at most (>= 1).
+    bound : float
+        A trajectory leaving ``|y_i| <= bound`` is divergent.
+    n_steps : int, optional
+        Grid steps per period (default: ``geardyn.limits.default_steps``).
+
+    Returns
+    -------
+    PeriodicOrbit or ModelOrbit
+        The orbit (fixed point, monodromy, multipliers, stability, label ``n-p-q``) with its
+        status (``converged``, ``iterations``, ``residual``, ``message``); when not converged
+        its other fields describe the last iterate.  The gear pair gives a ``PeriodicOrbit``,
+        other models a ``ModelOrbit`` with per-surface counts and extrema.
+
+    Raises
+    ------
+    ValueError
+        ``guess`` of the wrong shape or not finite; ``period``, ``tol`` or ``max_iter`` out of
+        range.
+
+    Examples
+    --------
+    >>> import geardyn
+    >>> orb = geardyn.shoot(geardyn.GearModel.seed_study(Omega=0.8), [0.8, 0.0])
+    >>> orb.converged, orb.stable, orb.residual < 1e-10
+    (True, True, True)
     """
-    if not isinstance(model, GearModel):
+    if not _checks.has_fast_path(model):
         return shoot_model(model, guess, period, tol=tol, max_iter=max_iter, bound=bound,
                            n_steps=n_steps)
-    _checks.require_model(model)
     y, single = _checks.as_states(guess, "guess")
     if not single:
         raise ValueError(f"guess must be one state of shape (2,), got shape {np.shape(guess)}")

@@ -120,23 +120,65 @@ def strobe(model: GearModel, y0, periods: int = 1, *, monodromy: bool = False,
            n_steps: int | None = None, lean: bool = False) -> StrobeResult:
     """Apply the stroboscopic map ``P: y(0) -> y(T)`` ``periods`` times, exactly.
 
-    ``y0`` is one state (shape (2,)) or a batch (m, 2); batches run in parallel over states.
-    With ``monodromy=True`` the product of the state-transition matrices (the Jacobian of
-    ``P^periods``) is returned as well.  ``record`` keeps the states after each of the last
-    ``record`` periods.  Trajectories leaving ``|y1|, |y2| <= bound`` are flagged divergent.
-    Any ``geardyn.models.PiecewiseLinearModel`` other than ``GearModel`` runs on the generic
-    flow (``geardyn.flow.strobe_flow``) and gives a ``FlowResult``.
+    The map of ``x' = A_r(tau) x + g_r(tau)`` in each region ``r`` of the model, every crossing,
+    turning point, impact, sticking and sliding transition located exactly (no step-size
+    control), with the Jacobian of ``P^periods`` (saltation matrices included) on request.
+    Batches run in parallel over states.
 
-    ``lean=True`` is the lean map mode for brute-force work: crossings are located exactly as
-    always, turning points only where a bound says the extremum may reach ``y1 = +-b``; the
-    states, monodromy, impacts and status are those of the full map, ``y1_min`` / ``y1_max``
-    are NaN (not computed).  The generic flow of other models ignores it (full map).
+    Parameters
+    ----------
+    model : PiecewiseLinearModel
+        ``GearModel`` (hand-unrolled kernels) or any model of ``geardyn.models`` (the generic
+        flow, ``geardyn.flow.strobe_flow``).
+    y0 : array_like, shape (d,) or (m, d)
+        One state or a batch of states on the section ``tau = 0``.
+    periods : int
+        Number of map iterations (>= 1).
+    monodromy : bool
+        Also return the Jacobian of ``P^periods`` (the product of the state-transition
+        matrices).
+    record : int
+        Keep the states after each of the last ``record`` periods (``0 <= record <= periods``).
+    bound : float
+        Trajectories leaving ``|y_i| <= bound`` stop and are flagged divergent.
+    n_steps : int, optional
+        Grid steps per period (default: ``geardyn.limits.default_steps``).
+    lean : bool
+        The gear pair's lean map mode for brute-force work: crossings located exactly as
+        always, turning points only where a bound says the extremum may reach ``y1 = +-b``;
+        states, monodromy, impacts and status as the full map, ``y1_min`` / ``y1_max`` NaN.
+        Other models ignore it.
+
+    Returns
+    -------
+    StrobeResult or geardyn.flow.FlowResult
+        End states, recorded Poincare points, monodromy (or None), event counts and status per
+        state (the gear pair: ``StrobeResult``; other models: ``FlowResult`` with per-surface
+        statistics).
+
+    Raises
+    ------
+    ValueError
+        A state of the wrong shape or not finite; ``record > periods``; the run exceeds
+        ``max_memory`` / ``max_work`` (``geardyn.limits``).
+    TypeError
+        A count that is not an integer, ``lean`` not a bool.
+
+    Examples
+    --------
+    >>> import numpy as np, geardyn
+    >>> m = geardyn.GearModel.seed_study(Omega=0.8)
+    >>> res = geardyn.strobe(m, [0.8, 0.0], periods=50, monodromy=True)
+    >>> res.y.shape, res.monodromy.shape, int(res.status)
+    ((2,), (2, 2), 0)
+    >>> # Liouville: det M = exp(trace * periods * T)
+    >>> bool(np.isclose(np.linalg.det(res.monodromy), np.exp(m.trace * 50 * m.period)))
+    True
     """
     lean = check_lean(lean)
-    if not isinstance(model, GearModel):
+    if not _checks.has_fast_path(model):
         return strobe_flow(model, y0, periods, monodromy=monodromy, record=record, bound=bound,
                            n_steps=n_steps)
-    _checks.require_model(model)
     states, single = _checks.as_states(y0)
     periods = _checks.as_count(periods, "periods", 1)
     record = _checks.as_count(record, "record", 0)

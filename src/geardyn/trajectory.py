@@ -78,10 +78,42 @@ def simulate(model: GearModel, y0, periods: int = 1, *, samples_per_period: int 
     interpolated), with every turning point and crossing of ``y1 = +-b`` located.  Any other
     ``PiecewiseLinearModel`` runs on the generic flow; its events are rows ``(tau, kind,
     surface, rate, x_1 .. x_d)`` (``geardyn.flow.EVENT_NAMES``).
+
+    Parameters
+    ----------
+    model : PiecewiseLinearModel
+        ``GearModel`` or any model of ``geardyn.models``.
+    y0 : array_like, shape (d,)
+        The initial state at ``tau = 0``.
+    periods : int
+        Periods recorded (>= 1).
+    samples_per_period : int
+        Dense samples per period (>= 2).
+    transient : int
+        Periods discarded first (>= 0).
+    bound : float
+        A trajectory leaving ``|y_i| <= bound`` is divergent.
+
+    Returns
+    -------
+    Trajectory
+        Times ``tau``, states ``y`` (exact at the samples), the located events, status.
+
+    Raises
+    ------
+    ValueError
+        ``y0`` of the wrong shape or not finite; the dense output exceeds ``max_memory``.
+
+    Examples
+    --------
+    >>> import geardyn
+    >>> tr = geardyn.simulate(geardyn.GearModel.seed_study(Omega=0.8), [0.8, 0.0], periods=2,
+    ...                       samples_per_period=64)
+    >>> tr.y.shape, tr.poincare.shape
+    ((129, 2), (3, 2))
     """
-    if not isinstance(model, GearModel):
+    if not _checks.has_fast_path(model):
         return _simulate_model(model, y0, periods, samples_per_period, transient, bound)
-    _checks.require_model(model)
     states, single = _checks.as_states(y0)
     if not single:
         raise ValueError(f"y0 must be one state of shape (2,), got shape {np.shape(y0)}")

@@ -196,17 +196,50 @@ class Description:
         return float(np.trace(self.harmonics[region, 0, 0, : self.d, : self.d]))
 
     def common_trace(self) -> float | None:
-        """The mean trace of ``A`` shared by every region (free, sticking and sliding) of a
-        model without resets, else None.  Then Liouville holds as ``det M = exp(tr nT)`` for
-        every n-periodic orbit and the Lyapunov exponents sum to it."""
-        if np.any(self.resets >= 0.0):
+        """The mean trace of ``A`` shared by every region of a model without resets and without
+        constrained (sticking or sliding) regions, else None.  Then Liouville holds as
+        ``det M = exp(tr nT)`` for every n-periodic orbit and the Lyapunov exponents sum to it.
+        (An impact multiplies the volume by ``r``; entering a sliding or sticking phase
+        projects the state onto the surface, so ``det M = 0`` for an orbit that slides.)"""
+        if np.any(self.resets >= 0.0) or np.any(self.stick_of[:, 0] >= 0):
             return None
         tr = {round(self.mean_trace(r), 14) for r in range(self.harmonics.shape[0])}
         return float(tr.pop()) if len(tr) == 1 else None
 
 
 class PiecewiseLinearModel:
-    """Base class of every geardyn model (see the module docstring for the contract)."""
+    """Base class of every geardyn model (see the module docstring for the contract).
+
+    A model is a frozen dataclass whose ``float`` fields are its parameters (``Omega`` among
+    them); it declares its switching surfaces, the linear field of each region and its resets,
+    and every analysis of geardyn runs on it.
+
+    Examples
+    --------
+    >>> from dataclasses import dataclass
+    >>> import numpy as np
+    >>> from geardyn.models import LinearField, PiecewiseLinearModel, Surface
+    >>> @dataclass(frozen=True)
+    ... class SoftStop(PiecewiseLinearModel):
+    ...     # y'' + c y' + y + k H(y - gap) (y - gap) = cos(Omega tau)
+    ...     c: float = 0.1
+    ...     k: float = 20.0
+    ...     gap: float = 0.63
+    ...     Omega: float = 0.8
+    ...     dimension = 2
+    ...     state_names = ("y", "v")
+    ...     def surfaces(self):
+    ...         return [Surface((1.0, 0.0), self.gap, "stop y = gap")]
+    ...     def field(self, signs):
+    ...         k = 1.0 + (self.k if signs[0] > 0 else 0.0)
+    ...         g0 = self.k * self.gap if signs[0] > 0 else 0.0
+    ...         return LinearField(A=[np.array([[0.0, 1.0], [-k, -self.c]])],
+    ...                            g=[np.array([0.0, g0]), (np.array([0.0, 1.0]), np.zeros(2))])
+    >>> import geardyn
+    >>> orb = geardyn.shoot(SoftStop(), [0.5, 0.0])
+    >>> orb.converged, orb.stable
+    (True, True)
+    """
 
     dimension: ClassVar[int] = 0
     state_names: ClassVar[tuple] = ()
