@@ -37,8 +37,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _checks, limits
-from .kernels import layout as L
 from .flow import lyapunov_flow
+from .kernels import layout as L
 from .kernels.lyapunov import lyapunov_batch, lyapunov_run, two_trajectory_lle
 from .model import GearModel
 from .models.base import PiecewiseLinearModel

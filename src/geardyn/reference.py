@@ -165,7 +165,8 @@ def reference_flow(model, y0, periods: int = 1, *, rtol: float = 1e-12, atol: fl
     >>> m = TwoClearance()
     >>> y_ref, M_ref, _, _ = geardyn.reference_flow(m, [0.3, 0.0, 0.1, 0.0], periods=2)
     >>> res = geardyn.strobe(m, [0.3, 0.0, 0.1, 0.0], periods=2, monodromy=True)
-    >>> bool(np.max(np.abs(res.y - y_ref)) < 1e-9), bool(np.max(np.abs(res.monodromy - M_ref)) < 1e-7)
+    >>> err_y, err_m = np.max(np.abs(res.y - y_ref)), np.max(np.abs(res.monodromy - M_ref))
+    >>> bool(err_y < 1e-9), bool(err_m < 1e-7)
     (True, True)
     """
     desc = model.description
