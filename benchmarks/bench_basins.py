@@ -28,7 +28,7 @@ from geardyn.kernels.periodmap import strobe_batch
 
 
 def _calibrate(model, n=100_000):
-    prop = geardyn.propagators(model)
+    prop = geardyn.stroboscopic.propagators(model)
     rng = np.random.default_rng(0)
     (a1, b1), (a2, b2) = gb.DEFAULT_WINDOW
     y = np.ascontiguousarray(np.column_stack((rng.uniform(a1, b1, n), rng.uniform(a2, b2, n))))

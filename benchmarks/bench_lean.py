@@ -261,7 +261,7 @@ def figure1(n_values=48, repeats=3):
 
 def basin(n=1000, omega=0.61, repeats=3):
     model = geardyn.GearModel.seed_study(b=0.6, Omega=omega)
-    args = geardyn.propagators(model).args
+    args = geardyn.stroboscopic.propagators(model).args
     (a1, b1), (a2, b2) = gb.DEFAULT_WINDOW
     i1, i2 = np.divmod(np.arange(n * n), n)
     y0 = np.ascontiguousarray(np.column_stack((a1 + (i1 + 0.5) * (b1 - a1) / n,

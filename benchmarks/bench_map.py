@@ -44,7 +44,7 @@ def main(n_ic: int = 100_000, periods: int = 10, n_check: int = 12) -> dict:
 
     # reference on a subset, accurate solve_ivp with event localisation
     check = y0[:n_check]
-    ref = np.array([geardyn.reference_map(model, y, periods)[0]
+    ref = np.array([geardyn.reference.reference_map(model, y, periods)[0]
                     for y in check])
 
     # (1) the exact map
@@ -71,7 +71,7 @@ def main(n_ic: int = 100_000, periods: int = 10, n_check: int = 12) -> dict:
     t0 = time.perf_counter()
     n_ivp = 4
     for y in check[:n_ivp]:
-        geardyn.reference_map(model, y, periods, rtol=1e-10, atol=1e-12)
+        geardyn.reference.reference_map(model, y, periods, rtol=1e-10, atol=1e-12)
     t_ivp = time.perf_counter() - t0
     rate_ivp = n_ivp * periods / t_ivp
 

@@ -200,7 +200,7 @@ def test_events_period_doubling_located_by_shooting():
     guess = (1.0249, -0.0596)
     oa = geardyn.shoot(m.replace(Omega=a - 0.005), guess)
     ob = geardyn.shoot(m.replace(Omega=b), oa.y0)
-    assert geardyn.flip_test(oa.monodromy) * geardyn.flip_test(ob.monodromy) < 0
+    assert geardyn.floquet.flip_test(oa.monodromy) * geardyn.floquet.flip_test(ob.monodromy) < 0
 
 
 def test_events_jumps_and_chaos(hysteresis_ds):

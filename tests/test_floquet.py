@@ -1,6 +1,6 @@
 import numpy as np
 
-from geardyn import escape_type, flip_test, fold_test, is_stable, multipliers, ns_test
+from geardyn.floquet import escape_type, flip_test, fold_test, is_stable, multipliers, ns_test
 
 
 def test_multipliers_sorted_by_modulus():

@@ -203,7 +203,7 @@ def test_monodromy_carries_the_friction_saltation():
         direction = 1.0 if a > 0 else -1.0           # v rises through 0 where a > 0
         det *= (a - direction * 0.15) / (a + direction * 0.15)
     assert abs(np.linalg.det(orbit.monodromy) - det) <= 1e-10
-    exps = geardyn.lyapunov_spectrum(model, orbit.y0, periods=40, transient=0)
+    exps = geardyn.flow.lyapunov_flow(model, orbit.y0, periods=40, transient=0)
     exps = exps[0] if isinstance(exps, tuple) else exps
     assert abs(np.sum(exps) * model.period - math.log(abs(det))) <= 1e-9
 

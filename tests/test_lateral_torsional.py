@@ -183,6 +183,6 @@ def test_bad_parameters_are_refused(cls, changes, match):
 def test_lyapunov_sum_rule(clearance_orbit):
     """The six exponents sum to the constant tr A (Liouville per unit time)."""
     m, orbit = clearance_orbit
-    ex, status = geardyn.lyapunov_spectrum(m, orbit.y0, periods=200, transient=20)
+    ex, status = geardyn.flow.lyapunov_flow(m, orbit.y0, periods=200, transient=20)
     assert status == 0 and ex.shape == (6,)
     assert abs(ex.sum() - m.trace) <= 1e-10

@@ -64,7 +64,7 @@ def test_lean_near_grazing_orbits():
     """Trajectories that graze y1 = b within 1e-12 .. 1e-3: states started on the grazing
     point of their own turning point (found with the full map's event log)."""
     model = geardyn.GearModel.seed_study(Omega=1.22, b=0.6)
-    prop = geardyn.propagators(model)
+    prop = geardyn.stroboscopic.propagators(model)
     rng = np.random.default_rng(3)
     starts = []
     for d in 10.0 ** rng.uniform(-12, -3, size=300):
@@ -91,7 +91,7 @@ def test_step_range_bound_never_violated(omega, b):
     """The enclosure of y1 on a step contains the exact values (dense sampling, which only
     underestimates the true range) and is tight (within 1e-3 of them)."""
     model = geardyn.GearModel.seed_study(Omega=omega, b=b)
-    coef, endmap, h, _ = geardyn.propagators(model).args
+    coef, endmap, h, _ = geardyn.stroboscopic.propagators(model).args
     rng = np.random.default_rng(7)
     worst = 0.0
     for _ in range(300):
@@ -113,7 +113,7 @@ def test_chord_bound_encloses_step(omega, b):
     """|y1 - chord| <= A1 |w1| + A2 |w2| + A3 on every step (dense sampling), the bound is
     tight enough to be useful, and a step that chord_stays accepts stays in its region."""
     model = geardyn.GearModel.seed_study(Omega=omega, b=b)
-    coef, endmap, h, _ = geardyn.propagators(model).args
+    coef, endmap, h, _ = geardyn.stroboscopic.propagators(model).args
     bounds = chord_bounds(coef)
     assert bounds.shape == (endmap.shape[0], 3, 3) and np.all(bounds >= 0.0)
     rng = np.random.default_rng(11)
@@ -140,7 +140,7 @@ def test_chord_bound_encloses_step(omega, b):
 def _crossing_steps(omega, b, n, seed):
     """(k, r, w1, w2) of steps whose end in the start region lies in another region."""
     model = geardyn.GearModel.seed_study(Omega=omega, b=b)
-    coef, endmap, h, b = geardyn.propagators(model).args
+    coef, endmap, h, b = geardyn.stroboscopic.propagators(model).args
     rng = np.random.default_rng(seed)
     out = []
     while len(out) < n:
@@ -220,7 +220,7 @@ def test_lean_bifurcation_diagram_unchanged():
 def test_basin_cells_unchanged():
     """The SCM kernel (always lean) gives the image cells of the full map."""
     model = geardyn.GearModel.seed_study(Omega=0.61, b=0.6)
-    args = geardyn.propagators(model).args
+    args = geardyn.stroboscopic.propagators(model).args
     lo1, lo2, n1, n2 = -1.5, -2.0, 70, 60
     d1, d2 = 4.0 / n1, 4.0 / n2
     dest = scm_destinations(*args, lo1, lo2, d1, d2, n1, n2, 1e6, 0)
@@ -249,7 +249,7 @@ def test_lyapunov_kernels_share_one_exponent_step(omega):
     from geardyn.kernels.sweep import FO_LE2, FO_LLE, run_tasks
 
     model = geardyn.GearModel.seed_study(Omega=omega, b=0.6)
-    coef, endmap, h, b = geardyn.propagators(model).args
+    coef, endmap, h, b = geardyn.stroboscopic.propagators(model).args
     y0 = np.array([[0.8, 0.1], [1.0, -0.5]])
     n_tr, n_lle = 40, 60
     sums, nd, *_ = lyapunov_run(coef, endmap, h, b, y0[1], n_tr, n_lle, n_lle + 1, 1e6)

@@ -3,7 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from geardyn import PARAMETERS, GearModel
+from geardyn import GearModel
+from geardyn.model import PARAMETERS
 
 
 def test_defaults_are_table_1():

@@ -167,7 +167,7 @@ def test_sticking_orbit_is_found_and_labelled():
 
 def test_lyapunov_sum_rule_for_four_states():
     model = TwoClearance(Omega=1.3)
-    ex, status = geardyn.lyapunov_spectrum(model, [0.3, 0.1, -0.2, 0.4], periods=300,
+    ex, status = geardyn.flow.lyapunov_flow(model, [0.3, 0.1, -0.2, 0.4], periods=300,
                                            transient=50)
     assert status == 0 and ex.shape == (4,)
     assert abs(ex.sum() - (-2 * model.zeta1 - 2 * model.zeta2)) <= 1e-10
@@ -178,7 +178,7 @@ def test_lyapunov_sum_rule_with_impacts():
     """Resets add 2 ln r per impact to ln|det M|, so sum(lambda) = -c + 2 ln(r) impacts/time."""
     model = RATTLE
     orbit = geardyn.shoot(model, [0.5, 0.5], 1)
-    ex, status = geardyn.lyapunov_spectrum(model, orbit.y0, periods=200, transient=0)
+    ex, status = geardyn.flow.lyapunov_flow(model, orbit.y0, periods=200, transient=0)
     assert status == 0
     expected = -model.damping + 2 * math.log(model.restitution) * 3 / model.period
     assert abs(ex.sum() - expected) <= 1e-10
@@ -293,7 +293,7 @@ def test_resources_are_checked_for_any_model():
     with pytest.raises(ValueError, match="max_work"):
         geardyn.strobe(TwoClearance(), [0.0, 0.0, 0.0, 0.0], periods=10**12)
     with pytest.raises(ValueError, match="max_work"):
-        geardyn.lyapunov_spectrum(TwoClearance(), [0.0, 0.0, 0.0, 0.0], periods=10**12)
+        geardyn.flow.lyapunov_flow(TwoClearance(), [0.0, 0.0, 0.0, 0.0], periods=10**12)
     with pytest.raises(ValueError, match="max_memory"):
         geardyn.simulate(OneSidedStop(), [0.0, 0.0], 10**6, samples_per_period=8192)
 

@@ -165,7 +165,7 @@ def test_bad_speeds_orders_and_windows(table2, runup):
         nvh.order_track(s, periods_per_block=100000)
     with pytest.raises(ValueError, match=r"order 0.3 is not a multiple of 1 / periods_per_block"):
         nvh.order_track(s, periods_per_block=4, orders=[0.3])
-    with pytest.raises(TypeError, match="runup must be a geardyn.RunUp"):
+    with pytest.raises(TypeError, match="runup must be a geardyn.runup.RunUp"):
         nvh.runup_signal(model, s)
 
 

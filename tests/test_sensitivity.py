@@ -81,8 +81,8 @@ def test_bad_input(seed_branch):
         sensitivities(sp, params=())
     with pytest.raises(TypeError, match="SpecialPoint"):
         sensitivities(np.zeros(2))
-    broken = geardyn.SpecialPoint("SN", sp.value + 0.05, sp.y0, 1, sp.multipliers, "", "", 0,
-                                  "Omega", problem=sp.problem)
+    broken = geardyn.continuation.SpecialPoint("SN", sp.value + 0.05, sp.y0, 1, sp.multipliers,
+                                               "", "", 0, "Omega", problem=sp.problem)
     with pytest.raises(ValueError, match="not a located SN"):
         sensitivities(broken)
 

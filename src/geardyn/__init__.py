@@ -9,7 +9,10 @@ The front door::
 
 Every public name is imported on first use (PEP 562): ``import geardyn`` costs milliseconds,
 so the command line answers ``--help`` and argument errors at once, and only the numerics a
-call needs are loaded.
+call needs are loaded.  The namespace holds the front doors (the models, the analyses, their
+subpackages); result types and kernel-level functions live in their modules
+(``geardyn.floquet.fold_test``, ``geardyn.stroboscopic.propagators``, ...), each reachable
+as ``geardyn.<module>`` on first use.
 """
 
 from __future__ import annotations
@@ -28,43 +31,19 @@ _LAZY = {
     "continuation": ("geardyn.continuation", None),
     "diagram": ("geardyn.diagram", None),
     "gears": ("geardyn.gears", None),
+    "hb": ("geardyn.hb", None),
     "models": ("geardyn.models", None),
-    "Branch": ("geardyn.continuation", "Branch"),
-    "ContinuationOptions": ("geardyn.continuation", "ContinuationOptions"),
-    "SpecialPoint": ("geardyn.continuation", "SpecialPoint"),
-    "follow_cascade": ("geardyn.continuation", "follow_cascade"),
+    "nvh": ("geardyn.nvh", None),
     "bifurcation_diagram": ("geardyn.diagram", "bifurcation_diagram"),
     "parameter_plane": ("geardyn.diagram", "parameter_plane"),
-    "escape_type": ("geardyn.floquet", "escape_type"),
-    "flip_test": ("geardyn.floquet", "flip_test"),
-    "fold_test": ("geardyn.floquet", "fold_test"),
-    "is_stable": ("geardyn.floquet", "is_stable"),
-    "multipliers": ("geardyn.floquet", "multipliers"),
-    "ns_test": ("geardyn.floquet", "ns_test"),
-    "FlowResult": ("geardyn.flow", "FlowResult"),
-    "FlowStats": ("geardyn.flow", "FlowStats"),
-    "lyapunov_spectrum": ("geardyn.flow", "lyapunov_flow"),
-    "Identification": ("geardyn.identify", "Identification"),
     "identify": ("geardyn.identify", "identify"),
-    "LyapunovResult": ("geardyn.lyapunov", "LyapunovResult"),
     "lyapunov": ("geardyn.lyapunov", "lyapunov"),
-    "PARAMETERS": ("geardyn.model", "PARAMETERS"),
     "GearModel": ("geardyn.model", "GearModel"),
     "reference_flow": ("geardyn.reference", "reference_flow"),
-    "reference_map": ("geardyn.reference", "reference_map"),
-    "RunUp": ("geardyn.runup", "RunUp"),
     "SpeedRamp": ("geardyn.runup", "SpeedRamp"),
     "run_up": ("geardyn.runup", "run_up"),
-    "ModelOrbit": ("geardyn.shooting", "ModelOrbit"),
-    "PeriodicOrbit": ("geardyn.shooting", "PeriodicOrbit"),
-    "characterise": ("geardyn.shooting", "characterise"),
-    "orbit_label": ("geardyn.shooting", "orbit_label"),
     "shoot": ("geardyn.shooting", "shoot"),
-    "Propagators": ("geardyn.stroboscopic", "Propagators"),
-    "StrobeResult": ("geardyn.stroboscopic", "StrobeResult"),
-    "propagators": ("geardyn.stroboscopic", "propagators"),
     "strobe": ("geardyn.stroboscopic", "strobe"),
-    "Trajectory": ("geardyn.trajectory", "Trajectory"),
     "simulate": ("geardyn.trajectory", "simulate"),
 }
 
@@ -74,10 +53,20 @@ _SHADOWED = frozenset(name for name, (mod, attr) in _LAZY.items()
 
 
 def __getattr__(name: str):
-    try:
-        mod, attr = _LAZY[name]
-    except KeyError:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+    """A front door of ``_LAZY``, or any submodule (``geardyn.floquet``), imported on first
+    use."""
+    if name not in _LAZY:
+        if name.startswith("_"):
+            raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+        try:
+            value = importlib.import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"{__name__}.{name}":
+                raise
+            raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+        globals()[name] = value
+        return value
+    mod, attr = _LAZY[name]
     value = importlib.import_module(mod)
     if attr is not None:
         value = getattr(value, attr)
@@ -101,47 +90,4 @@ class _Package(types.ModuleType):
 
 sys.modules[__name__].__class__ = _Package
 
-__all__ = [
-    "__version__",
-    "models",
-    "FlowResult",
-    "FlowStats",
-    "ModelOrbit",
-    "lyapunov_spectrum",
-    "reference_flow",
-    "basins",
-    "Branch",
-    "ContinuationOptions",
-    "SpecialPoint",
-    "continuation",
-    "diagram",
-    "bifurcation_diagram",
-    "parameter_plane",
-    "Identification",
-    "identify",
-    "LyapunovResult",
-    "lyapunov",
-    "follow_cascade",
-    "PARAMETERS",
-    "GearModel",
-    "PeriodicOrbit",
-    "Propagators",
-    "StrobeResult",
-    "characterise",
-    "escape_type",
-    "flip_test",
-    "fold_test",
-    "is_stable",
-    "multipliers",
-    "ns_test",
-    "orbit_label",
-    "propagators",
-    "reference_map",
-    "shoot",
-    "strobe",
-    "simulate",
-    "Trajectory",
-    "RunUp",
-    "SpeedRamp",
-    "run_up",
-]
+__all__ = ["__version__", *_LAZY]

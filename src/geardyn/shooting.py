@@ -165,9 +165,9 @@ def shoot(model: GearModel, guess, period: int = 1, *, tol: float = 1e-11,
     Examples
     --------
     >>> import geardyn
-    >>> orb = geardyn.shoot(geardyn.GearModel.seed_study(Omega=0.8), [0.8, 0.0])
-    >>> orb.converged, orb.stable, orb.residual < 1e-10
-    (True, True, True)
+    >>> orb = geardyn.shoot(geardyn.GearModel.seed_study(Omega=0.61), [0.8, 0.0])
+    >>> orb.converged, orb.stable, orb.label, bool(orb.residual < 1e-10)
+    (True, True, '1-0-0', True)
     """
     if not _checks.has_fast_path(model):
         return shoot_model(model, guess, period, tol=tol, max_iter=max_iter, bound=bound,

@@ -77,7 +77,7 @@ def lyapunov_cmd(model, y0, periods, transient, out, as_json):
 
 
 def _spectrum(model, y, periods, transient, out, as_json) -> int:
-    """All d exponents of a model other than the gear pair (``geardyn.lyapunov_spectrum``)."""
+    """All d exponents of a model other than the gear pair (``geardyn.flow.lyapunov_flow``)."""
     from ..flow import STATUS_TEXT, lyapunov_flow
 
     ex, status = lyapunov_flow(model, list(y), periods=periods, transient=transient)

@@ -287,8 +287,8 @@ def sensitivities(special_point, params=DEFAULT_PARAMS, *, step: float = 1e-6
     and is refused.
     """
     if not isinstance(special_point, SpecialPoint):
-        raise TypeError(f"special_point must be a geardyn.SpecialPoint of a branch, got "
-                        f"{type(special_point).__name__}")
+        raise TypeError(f"special_point must be a geardyn.continuation.SpecialPoint of a "
+                        f"branch, got {type(special_point).__name__}")
     sp = special_point
     if sp.problem is None or not isinstance(sp.problem, GearProblem | ModelProblem):
         raise ValueError(f"{sp.name or sp.kind}: the special point has no model problem (only "

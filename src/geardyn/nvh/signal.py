@@ -44,7 +44,7 @@ def runup_signal(model, runup: RunUp, *, observable="dte", scaling=None,
     ----------
     model : the model ``runup`` was computed for (``geardyn.GearModel`` or any
         ``PiecewiseLinearModel``).
-    runup : a ``geardyn.RunUp`` (``geardyn.run_up(model, ramp)``).
+    runup : a ``geardyn.runup.RunUp`` (``geardyn.run_up(model, ramp)``).
     observable : ``"dte"``, ``"force"``, a state name or index (``geardyn.nvh.observable``).
     scaling : a ``geardyn.gears.Scaling`` for physical units (rpm, s, um, N), or None.
     samples_per_period : samples S per excitation period (>= 8).
@@ -76,7 +76,7 @@ def runup_signal(model, runup: RunUp, *, observable="dte", scaling=None,
     import xarray as xr
 
     if not isinstance(runup, RunUp):
-        raise TypeError(f"runup must be a geardyn.RunUp (from geardyn.run_up), got "
+        raise TypeError(f"runup must be a geardyn.runup.RunUp (from geardyn.run_up), got "
                         f"{type(runup).__name__}")
     S = _checks.as_count(samples_per_period, "samples_per_period", 8)
     obs = resolve(model, observable, scaling)

@@ -14,7 +14,7 @@ model from the part's settings (``geardyn.study.spec.build_model``):
   (``geardyn.shoot``) and continued to the last (``geardyn.continuation``: SN, PD, NS, grazing
   of each switching surface, GR-SN), branch and bifurcation table stored, figure drawn; a start
   that does not converge is a reported status with no branch;
-* ``model_lyapunov``: all d Lyapunov exponents (``geardyn.lyapunov_spectrum``) at each value of
+* ``model_lyapunov``: all d Lyapunov exponents (``geardyn.flow.lyapunov_flow``) at each value of
   ``param``, with their sum;
 * ``model_basins``: ``geardyn.basins.slice_basins`` at each value of ``param`` on the 2-D slice,
   its labels stored, the basin fractions (the census on the slice) and attractors tabulated,
