@@ -47,12 +47,18 @@ def identify(model, jumps=None, *, amplitude=None, params=("b", "chi"), sigma=No
         model's quasi-static run-up, ``geardyn.identify.forward.RunUp``).  Jumps and amplitudes
         may be given together (one residual vector).
     params : the names to estimate (of ``b``, ``chi``, ``zeta``, ``Wm``, ``We``).
-    sigma : measurement standard deviation(s) in Omega (scalar or one per jump); rel_sigma :
-        the same relative to each measurement (jumps and amplitudes); amplitude_sigma : of the
-        amplitudes (absolute; default rel_sigma x amplitude); none: one common sigma estimated
-        from the residuals (and no goodness-of-fit test).
-    units : ``"Omega"`` (dimensionless) or ``"rpm"`` (pinion speed; ``scaling`` is then a
-        ``geardyn.gears.Scaling``, e.g. ``OperatingPoint(...).scaling(pair)``).
+    sigma : float or sequence of float, optional
+        Measurement standard deviation(s) in Omega (scalar or one per jump).  With none of
+        ``sigma``, ``rel_sigma``, ``amplitude_sigma``: one common sigma estimated from the
+        residuals (and no goodness-of-fit test).
+    rel_sigma : float, optional
+        The standard deviation relative to each measurement (jumps and amplitudes).
+    amplitude_sigma : float, optional
+        The amplitudes' standard deviation (absolute; default ``rel_sigma x amplitude``).
+    units : str
+        ``"Omega"`` (dimensionless) or ``"rpm"`` (pinion speed).
+    scaling : geardyn.gears.Scaling, optional
+        With ``units="rpm"``: the speed scale, e.g. ``OperatingPoint(...).scaling(pair)``.
     omega_range : the admissible Omega interval: measurements outside it are an error; the
         reference branch is continued from its lower end (static equilibrium, permanent
         contact) to ``REACH`` times the highest jump (at most its upper end).
@@ -81,10 +87,12 @@ def identify(model, jumps=None, *, amplitude=None, params=("b", "chi"), sigma=No
 
     Examples
     --------
-    >>> guess = geardyn.GearModel.seed_study().replace(b=0.57, chi=0.115)   # doctest: +SKIP
+    >>> import geardyn
+    >>> guess = geardyn.GearModel.seed_study().replace(b=0.57, chi=0.115)
     >>> res = geardyn.identify(guess, {"up": [0.689, 0.719], "down": [0.566]},
-    ...                        rel_sigma=0.01)                              # doctest: +SKIP
-    >>> res.status, res.estimate, res.ci95, res.p_value                     # doctest: +SKIP
+    ...                        rel_sigma=0.01, intervals="linear")
+    >>> res.status, round(res.estimate["b"], 2), round(res.estimate["chi"], 2)
+    ('ok', 0.6, 0.1)
     """
     names = _check_call(model, jumps, amplitude, params, intervals)
     lo, hi = parse_range(omega_range)
