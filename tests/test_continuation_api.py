@@ -159,7 +159,7 @@ def test_netcdf_roundtrip_or_clear_error(short_branch, tmp_path):
 
 def test_restart_from_point(short_branch):
     k = len(short_branch) // 2
-    br = short_branch.restart(k, 0.70)
+    br = geardyn.continuation.restart(short_branch, k, 0.70)
     assert br.param[0] == pytest.approx(short_branch.param[k], abs=1e-14)
     assert br.end_reason == short_branch.end_reason
     # the same special points as the original beyond point k

@@ -39,20 +39,20 @@ def b06():
 @pytest.fixture(scope="module")
 def sn_curve(b06):
     """The SN curve through the seed's GR2-SN2 fold, b in [0.55, 0.72]."""
-    return geardyn.continuation(b06.problem.model, ("Omega", "b"), _sp(b06, "GR2-SN2"),
+    return geardyn.continuation.curve(b06.problem.model, ("Omega", "b"), _sp(b06, "GR2-SN2"),
                                 bounds={"Omega": (0.2, 2.0), "b": (0.55, 0.72)})
 
 
 @pytest.fixture(scope="module")
 def gr_curve(b06):
     """The grazing curve of y1 = -b through GR3 (it also carries the GR2 grazing)."""
-    return geardyn.continuation(b06.problem.model, ("Omega", "b"), _sp(b06, "GR3"),
+    return geardyn.continuation.curve(b06.problem.model, ("Omega", "b"), _sp(b06, "GR3"),
                                 bounds={"Omega": (0.45, 0.65), "b": (0.55, 0.72)})
 
 
 @pytest.fixture(scope="module")
 def pd_curve(b06):
-    return geardyn.continuation(b06.problem.model, ("Omega", "b"), _sp(b06, "PD1"),
+    return geardyn.continuation.curve(b06.problem.model, ("Omega", "b"), _sp(b06, "PD1"),
                                 bounds={"Omega": (0.2, 2.0), "b": (0.05, 0.65)})
 
 
@@ -185,7 +185,7 @@ def test_chi0_permanent_contact_grazing_curve_matches_closed_form():
     m = br.problem.model
     gr = _sp(br, "GR1")
     assert gr.boundary == pytest.approx(m.b)
-    curve = geardyn.continuation(m, ("Omega", "b"), gr,
+    curve = geardyn.continuation.curve(m, ("Omega", "b"), gr,
                                  bounds={"Omega": (0.2, 2.0), "b": (0.3, 0.9)})
     cb, z = m.cos_beta, m.zeta
 
@@ -234,39 +234,46 @@ def test_save_load_restart_roundtrip(sn_curve, tmp_path):
 # -- bad input -----------------------------------------------------------------------------------
 def test_identical_parameters_are_refused(b06):
     with pytest.raises(ValueError, match="must differ"):
-        geardyn.continuation(b06.problem.model, ("Omega", "Omega"), _sp(b06, "SN1"),
+        geardyn.continuation.curve(b06.problem.model, ("Omega", "Omega"), _sp(b06, "SN1"),
                              bounds=BOX)
 
 
 def test_start_must_be_a_located_special_point_of_the_kind(b06):
     m = b06.problem.model
     with pytest.raises(TypeError, match="SpecialPoint"):
-        geardyn.continuation(m, ("Omega", "b"), b06.point(3), bounds=BOX)
+        geardyn.continuation.curve(m, ("Omega", "b"), b06.point(3), bounds=BOX)
     with pytest.raises(ValueError, match="not a special point of the requested kind 'PD'"):
-        geardyn.continuation(m, ("Omega", "b"), _sp(b06, "SN1"), bounds=BOX, kind="PD")
+        geardyn.continuation.curve(m, ("Omega", "b"), _sp(b06, "SN1"), bounds=BOX, kind="PD")
     sp = _sp(b06, "SN1")
     import dataclasses
 
     unlocated = dataclasses.replace(sp, located=False, note="location stopped")
     with pytest.raises(ValueError, match="not located"):
-        geardyn.continuation(m, ("Omega", "b"), unlocated, bounds=BOX)
+        geardyn.continuation.curve(m, ("Omega", "b"), unlocated, bounds=BOX)
     with pytest.raises(ValueError, match="bounds must name exactly"):
-        geardyn.continuation(m, ("Omega", "b"), sp, bounds={"Omega": (0.2, 2.0)})
+        geardyn.continuation.curve(m, ("Omega", "b"), sp, bounds={"Omega": (0.2, 2.0)})
     with pytest.raises(ValueError, match="outside bounds"):
-        geardyn.continuation(m, ("Omega", "b"), sp, bounds={"Omega": (0.2, 2.0),
+        geardyn.continuation.curve(m, ("Omega", "b"), sp, bounds={"Omega": (0.2, 2.0),
                                                             "b": (0.7, 1.0)})
     with pytest.raises(TypeError, match="CurveOptions"):
-        geardyn.continuation(m, ("Omega", "b"), sp, bounds=BOX, options={"step": 0.1})
+        geardyn.continuation.curve(m, ("Omega", "b"), sp, bounds=BOX, options={"step": 0.1})
     with pytest.raises(ValueError, match="CurveOptions.step"):
         CurveOptions(step=1.0)
 
 
-def test_cusp_on_the_closed_sn_curve():
+@pytest.fixture(scope="module")
+def cusp_curve():
+    """The closed SN curve of the seed's SN3 at b = 0.2 (two cusps)."""
+    br = _branch(0.2, 1.0)
+    return geardyn.continuation.curve(br.problem.model, ("Omega", "b"), _sp(br, "SN3"),
+                                      bounds=BOX)
+
+
+def test_cusp_on_the_closed_sn_curve(cusp_curve):
     """The SN3/SN4 pair of the seed (0.915 / 0.876 at b = 0.2) merges at a cusp: just above
     its b two folds lie next to it, separated by the cusp's semicubic law (gap ~ db^1.5),
     just below none is left near it."""
-    br = _branch(0.2, 1.0)
-    c = geardyn.continuation(br.problem.model, ("Omega", "b"), _sp(br, "SN3"), bounds=BOX)
+    c = cusp_curve
     assert c.end_reasons[0].startswith("closed") or c.end_reasons[1].startswith("closed")
     cps = c.special("CP")
     assert len(cps) == 2
@@ -290,8 +297,8 @@ def test_generic_model_problem_gives_the_same_curve(b06):
     m = b06.problem.model
     sp = _sp(b06, "SN1")
     box = {"Omega": (0.2, 2.0), "b": (0.5, 0.7)}
-    fast = geardyn.continuation(m, ("Omega", "b"), sp, bounds=box)
-    generic = geardyn.continuation(ModelProblem(m, "Omega"), ("Omega", "b"), sp, bounds=box)
+    fast = geardyn.continuation.curve(m, ("Omega", "b"), sp, bounds=box)
+    generic = geardyn.continuation.curve(ModelProblem(m, "Omega"), ("Omega", "b"), sp, bounds=box)
     assert type(generic.problem).__name__ == "ModelProblem"
     for b in (0.52, 0.68):
         a = fast.solve_at("b", b)[0]["values"]["Omega"]
@@ -300,12 +307,18 @@ def test_generic_model_problem_gives_the_same_curve(b06):
 
 
 def test_plot_curves_draws_curves_and_codim2_markers(sn_curve, gr_curve, tmp_path):
+    from geardyn.continuation.curves import merge_codim2
     from geardyn.plots import save_figure
-    from geardyn.plots.curves import plot_curves
+    from geardyn.plots.curves import CODIM2_MARKERS, plot_curves
 
     fig = plot_curves([sn_curve, gr_curve])
     ax = fig.axes[0]
     assert len(ax.lines) >= 3          # two curves and at least the GR-SN marker
+    # a codimension-2 point on both curves is drawn (and named) once, not once per curve
+    merged = [q for q in merge_codim2([sn_curve, gr_curve]) if q.kind in CODIM2_MARKERS]
+    assert any(len(q.curves) == 2 for q in merged)
+    assert len([ln for ln in ax.lines if ln.get_marker() != "None"]) == len(merged)
+    assert len(ax.texts) == len(merged)
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert "SN curve, period 1" in labels and "GR curve, period 1" in labels
     assert "grazing-saddle-node" in labels
@@ -321,7 +334,11 @@ class _CuspFlip:
     ``y2 -> -(0.7 + b) y2`` (multiplier -1 at b = 0.3): SN-PD at b = 0.3, a = +-2 0.1^1.5."""
 
     @staticmethod
-    def make(a=0.0, b=0.6, param="a"):
+    def make(a=0.0, b=0.6, param="a", field="cusp"):
+        """``field`` "gpd": ``y1 -> -(1 + a) y1 + y1^2 + b y1^3 + y1 y2``, ``y2 -> y2 / 2 +
+        y1^2``: the fixed point 0 flips on a = 0; its centre manifold ``y2 = 2 y1^2 + ...``
+        gives ``y1 -> -y1 + y1^2 + (b + 2) y1^3``, cubic coefficient ``c = (b + 2) + 1^2``,
+        so the generalised flip lies at (a, b) = (0, -3) exactly."""
         from geardyn.continuation import FixedPoint, MapEvaluation, MapProblem
 
         class Toy(MapProblem):
@@ -343,9 +360,15 @@ class _CuspFlip:
             def evaluate(self, y, mu, *, jacobian=True, details=True):
                 a, b = self._ab(mu)
                 y = np.asarray(y, dtype=float)
+                if field == "gpd":
+                    u, v = y
+                    ye = np.array([-(1 + a) * u + u**2 + b * u**3 + u * v, 0.5 * v + u**2])
+                    jac = np.array([[-(1 + a) + 2 * u + 3 * b * u**2 + v, u], [2 * u, 0.5]])
+                    return MapEvaluation(ye, jac, True, "", (0, 0), np.array([[u, u]]),
+                                         y[None, :].copy())
                 ye = np.array([y[0] + a + b * y[0] - y[0] ** 3, -(0.7 + b) * y[1]])
                 jac = np.diag([1 + b - 3 * y[0] ** 2, -(0.7 + b)])
-                return MapEvaluation(ye, jac, True, "", 0, 0, float(y[0]), float(y[0]),
+                return MapEvaluation(ye, jac, True, "", (0, 0), np.array([[y[0], y[0]]]),
                                      y[None, :].copy())
 
             def label(self, ev, stable):
@@ -388,14 +411,17 @@ def test_cusp_and_sn_pd_points_of_a_smooth_map_are_exact():
     assert len(folds) == 2
     assert sorted(s.value for s in folds) == pytest.approx([-2 * 0.2**1.5, 2 * 0.2**1.5],
                                                            abs=1e-9)
-    c = geardyn.continuation(toy, ("a", "b"), folds[0],
+    c = geardyn.continuation.curve(toy, ("a", "b"), folds[0],
                              bounds={"a": (-1.0, 1.0), "b": (-0.2, 0.8)})
     y = c.y0[:, 0]
     np.testing.assert_allclose(c.values["b"], 3 * y**2, atol=1e-9)
     np.testing.assert_allclose(c.values["a"], -2 * y**3, atol=1e-9)
     cp = c.special("CP")
     assert len(cp) == 1
-    assert abs(cp[0].values["a"]) < 1e-9 and abs(cp[0].values["b"]) < 1e-8
+    # refined by Newton on [fixed point, det(M - I), the fold's quadratic coefficient]: exact
+    # to rounding (bisected along the curve before: b only to 1e-8)
+    assert abs(cp[0].values["a"]) < 1e-12 and abs(cp[0].values["b"]) < 1e-12, cp[0]
+    assert "not refined" not in cp[0].note and abs(cp[0].tests["normal_form"]) < 1e-12
     snpd = c.special("SN-PD")
     assert len(snpd) == 2
     for s in snpd:
@@ -403,6 +429,24 @@ def test_cusp_and_sn_pd_points_of_a_smooth_map_are_exact():
         assert abs(s.values["a"]) == pytest.approx(2 * 0.1**1.5, abs=1e-9)
         assert np.min(np.abs(s.multipliers - 1.0)) < 1e-9
         assert np.min(np.abs(s.multipliers + 1.0)) < 1e-9
+    assert [s.kind for s in c.special_points].count("EP") == 2
+
+
+def test_generalised_flip_of_a_smooth_map_is_exact():
+    """A PD curve (a = 0) through the generalised flip (0, -3) of ``_CuspFlip`` "gpd": found
+    by the sign change of the flip's cubic coefficient, refined to rounding."""
+    toy = _CuspFlip.make(a=-0.5, b=-2.0, field="gpd")
+    br = geardyn.continuation(toy, "a", [0.0, 0.0], 0.5)
+    pd = br.special("PD")
+    assert len(pd) == 1 and pd[0].value == pytest.approx(0.0, abs=1e-12)
+    c = geardyn.continuation.curve(toy, ("a", "b"), pd[0],
+                                   bounds={"a": (-1.0, 1.0), "b": (-5.0, -1.0)})
+    np.testing.assert_allclose(c.values["a"], 0.0, atol=1e-11)
+    gpd = c.special("GPD")
+    assert len(gpd) == 1, c.summary()
+    assert abs(gpd[0].values["a"]) < 1e-12 and abs(gpd[0].values["b"] + 3.0) < 1e-10, gpd[0]
+    assert "not refined" not in gpd[0].note
+    assert np.min(np.abs(gpd[0].multipliers + 1.0)) < 1e-12
     assert [s.kind for s in c.special_points].count("EP") == 2
 
 
@@ -446,7 +490,7 @@ def test_period2_curves_hold_their_condition_and_pass_through_their_event(p2_bra
     assert p2_branch.problem.period == 2
     sp = next(s for s in p2_branch.special_points if s.kind == kind and s.located and
               "non-smooth" not in s.note)
-    c = geardyn.continuation(p2_branch.problem.model, ("Omega", "b"), sp, bounds=P2_BOX)
+    c = geardyn.continuation.curve(p2_branch.problem.model, ("Omega", "b"), sp, bounds=P2_BOX)
     assert c.kind == kind and c.n == 2 and len(c) > 5, c.summary()
     assert np.ptp(c.values["b"]) > 0.05
     for i in range(len(c)):
@@ -471,7 +515,7 @@ def test_period2_pd_curve_is_the_birth_of_period_4(p2_branch):
     """Across the period-2 PD curve the period-4 branch is born: switching at the PD point of
     the period-2 branch gives a branch of period 4 that starts on the curve."""
     sp = next(s for s in p2_branch.special_points if s.kind == "PD" and s.located)
-    c = geardyn.continuation(p2_branch.problem.model, ("Omega", "b"), sp, bounds=P2_BOX)
+    c = geardyn.continuation.curve(p2_branch.problem.model, ("Omega", "b"), sp, bounds=P2_BOX)
     b4 = geardyn.continuation(p2_branch.problem, "Omega", sp, sp.value + 0.02,
                               bounds=(sp.value - 0.02, sp.value + 0.02), max_points=8)
     assert b4.problem.period == 4
@@ -663,14 +707,20 @@ def _independent_codim2(model, n, u0, second, surface):
         g = min((y1 - surface * u[3] for _, y1 in tps), key=abs)
         return np.array([y[0] - u[0], y[1] - u[1], g, np.linalg.det(M + sign * np.eye(2))])
 
+    u = _newton_fd(F, u, 1e-13)
+    return u, float(np.max(np.abs(F(u))))
+
+
+def _newton_fd(F, u, tol):
+    """Newton with a forward-difference Jacobian (step 1e-7) until ``|du| < tol``."""
     for _ in range(8):
         r = F(u)
-        jac = np.column_stack([(F(u + 1e-7 * e) - r) / 1e-7 for e in np.eye(4)])
+        jac = np.column_stack([(F(u + 1e-7 * e) - r) / 1e-7 for e in np.eye(len(u))])
         du = np.linalg.solve(jac, -r)
         u = u + du
-        if np.max(np.abs(du)) < 1e-13:
+        if np.max(np.abs(du)) < tol:
             break
-    return u, float(np.max(np.abs(F(u))))
+    return u
 
 
 def _assert_independent(model, n, sp, second):
@@ -693,10 +743,51 @@ def test_codim2_points_match_an_independent_solution(sn_curve, gr_curve, pd_curv
         assert "not refined" not in pts[0].note
 
 
+def _independent_cusp(model, u0, h=1e-3):
+    """Newton (forward differences) on ``[P(y) - y, det(M - I), a]`` in ``(y1, y2, Omega, b)``
+    with the solve_ivp orbit: ``a = p . B(q, q) / (2 p . q)``, ``q`` / ``p`` the right / left
+    null vectors of ``M - I`` (SVD), ``B(q, q) = d/ds M(y + s q) q`` by the four-point central
+    difference of the solve_ivp monodromy (``q`` oriented along the first one)."""
+    u = np.array(u0, dtype=float)
+    ref = []
+
+    def F(u):
+        m = model.replace(Omega=u[2], b=u[3])
+        y, M, _ = _ivp_orbit(m, u[:2], 1)
+        w, _, vt = np.linalg.svd(M - np.eye(2))
+        q, p = vt[-1], w[:, -1]
+        if not ref:
+            ref.append(q)
+        q = q if q @ ref[0] > 0 else -q
+        Ms = [_ivp_orbit(m, u[:2] + k * h * q, 1)[1] for k in (2, 1, -1, -2)]
+        B = (8 * (Ms[1] - Ms[2]) - (Ms[0] - Ms[3])) / (12 * h) @ q
+        return np.array([y[0] - u[0], y[1] - u[1], np.linalg.det(M - np.eye(2)),
+                         0.5 * (p @ B) / (p @ q)])
+
+    u = _newton_fd(F, u, 1e-12)
+    return u, float(np.max(np.abs(F(u)[:3])))
+
+
+@pytest.mark.slow
+def test_cusps_match_an_independent_solution(cusp_curve):
+    """Both cusps of the closed SN curve, refined by Newton on the fold's quadratic normal-form
+    coefficient, within 1e-9 in both parameters of an independent solve_ivp solution of the
+    same defining system (bisected along the curve before)."""
+    cps = cusp_curve.special("CP")
+    assert len(cps) == 2
+    m = cusp_curve.problem.model
+    for cp in cps:
+        assert "not refined" not in cp.note, cp.note
+        u, res = _independent_cusp(m, [*cp.y0, cp.values["Omega"], cp.values["b"]])
+        assert res < 1e-11
+        assert abs(u[2] - cp.values["Omega"]) <= 1e-9 and abs(u[3] - cp.values["b"]) <= 1e-9, \
+            (cp.name, cp.values, u[2:])
+
+
 def test_period2_pd_grazing_point_matches_an_independent_solution(p2_branch):
     """The period-2 PD-GR (1.1649030, 0.5057958) of the issue, on the PD curve of PD3."""
     sp = [s for s in p2_branch.special_points if s.kind == "PD" and s.located][-1]
-    c = geardyn.continuation(p2_branch.problem.model, ("Omega", "b"), sp, bounds=P2_BOX)
+    c = geardyn.continuation.curve(p2_branch.problem.model, ("Omega", "b"), sp, bounds=P2_BOX)
     pg = c.special("PD-GR")
     assert len(pg) == 1, c.summary()
     assert pg[0].values["Omega"] == pytest.approx(1.1649030, abs=1e-7)

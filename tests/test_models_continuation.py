@@ -53,7 +53,7 @@ def test_model_branch_saves_loads_and_restarts(soft_stop_branch, tmp_path):
     again = geardyn.continuation.load_branch(path)
     assert isinstance(again.problem, ModelProblem) and again.problem.model == model
     np.testing.assert_array_equal(again.param, br.param)
-    part = again.restart(10, float(br.param[10]) + 0.05)
+    part = geardyn.continuation.restart(again, 10, float(br.param[10]) + 0.05)
     assert abs(part.param[0] - br.param[10]) <= 1e-12 and len(part.param) > 2
 
 

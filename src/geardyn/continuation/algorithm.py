@@ -16,10 +16,11 @@ import time
 import numpy as np
 
 from .branch import Branch, BranchPoint, SpecialPoint
-from .events import Located, detect_and_locate, grazing_crossings
+from .events import Located, Locator, detect_and_locate, grazing_crossings
 from .options import ContinuationOptions
 from .points import ContPoint, Corrector, CorrectorFailure
 from .problem import MapProblem
+from .steps import after_accept, after_reject, predictor, step_cap
 
 
 def _proper_divisors(n: int) -> list[int]:
@@ -106,6 +107,21 @@ def continue_problem(problem: MapProblem, start, stop, *, direction=None, bounds
     return run(problem, corr, p0, t0, (lo, hi), stop, opts, parent=parent)
 
 
+def restart(branch: Branch, index: int, stop: float, **kwargs) -> Branch:
+    """Continue ``branch`` again from its point ``index``, in its direction there (the stored
+    tangent), within its bounds widened to ``stop`` (other keywords as for ``continuation``;
+    ``direction=+1/-1`` forces a direction; the branch's own options unless ``options``)."""
+    if "bounds" not in kwargs:
+        s = float(stop)
+        kwargs["bounds"] = (min(branch.bounds[0], s), max(branch.bounds[1], s))
+    kwargs.setdefault("options", None)
+    if kwargs["options"] is None and branch.options:
+        opts = dict(branch.options)
+        opts["detect"] = tuple(opts.get("detect", ()))
+        kwargs["options"] = ContinuationOptions(**opts)
+    return continue_problem(branch.problem, branch.point(index), stop, **kwargs)
+
+
 def run(problem: MapProblem, corr: Corrector, start: ContPoint, tangent: np.ndarray,
         bounds: tuple[float, float], stop: float | None, opts: ContinuationOptions, *,
         parent: str = "", head: list[ContPoint] | None = None) -> Branch:
@@ -125,12 +141,8 @@ def run(problem: MapProblem, corr: Corrector, start: ContPoint, tangent: np.ndar
             end = f"max_points ({opts.max_points}) reached"
             break
         cur = pts[-1]
-        cap = opts.max_step
-        dmin = cur.min_grazing
-        if dmin < opts.grazing_zone:
-            cap = min(cap, max(opts.grazing_step, opts.grazing_ratio * dmin))
-        h = min(h, cap)
-        u_pred = cur.u + h * t
+        h = min(h, step_cap(opts, cur.min_grazing))
+        u_pred = predictor(cur.u, t, h)
         reason = None
         new = None
         try:
@@ -152,10 +164,10 @@ def run(problem: MapProblem, corr: Corrector, start: ContPoint, tangent: np.ndar
                 reason = "branch reversed"
         if reason is not None:
             n_rejected += 1
-            if h <= opts.min_step * (1.0 + 1e-12):
+            h = after_reject(opts, h)
+            if h is None:
                 end = f"step below min_step {opts.min_step:g}: {reason}"
                 break
-            h = max(0.5 * h, opts.min_step)
             continue
         # -- the bounds: stop exactly on them
         final = None
@@ -188,10 +200,7 @@ def run(problem: MapProblem, corr: Corrector, start: ContPoint, tangent: np.ndar
             _label_events(corr, cur, new, found, events, len(pts) - 1)
         pts.append(new)
         t = new.tangent
-        if new.iterations <= opts.easy_iterations:
-            h = min(h * opts.grow, opts.max_step)
-        elif new.iterations >= opts.max_corrector_iter - 2:
-            h = max(h * opts.shrink, opts.min_step)
+        h = after_accept(opts, h, new.iterations)
         if final is not None:
             end = final
             break
@@ -240,8 +249,6 @@ def _branch_point(corr, problem, divisors, a: ContPoint, b: ContPoint, found):
     """
     if not divisors:
         return None
-    from .events import Locator
-
     for dv in divisors:
         sub = problem.with_period(dv)
         ra = sub.evaluate(a.y, a.mu, jacobian=False, details=False)
@@ -284,8 +291,6 @@ def _label_events(corr, a: ContPoint, b: ContPoint, found: list[Located], events
         return
     labels = [a.label]
     if len(found) > 1:
-        from .events import Locator
-
         loc = Locator(corr, a, b, corr.opt)
         for f0, f1 in zip(found[:-1], found[1:], strict=True):
             try:

@@ -3,8 +3,8 @@
 ``Branch`` holds arrays over its points (parameter, y0, multipliers, stability, label, period,
 signed grazing distances, max/min/Poincaré y1, test functions, tangents) and the list of
 ``SpecialPoint`` s found on it.  It saves to and loads from zarr (``*.zarr``) or netCDF
-(``*.nc``, h5netcdf engine) through ``xarray``, plots (``geardyn.plots.branch``) and restarts
-continuation from any of its points (``Branch.restart``).
+(``*.nc``, h5netcdf engine) through ``xarray`` and plots (``geardyn.plots.branch``);
+``geardyn.continuation.restart`` continues again from any of its points.
 """
 
 from __future__ import annotations
@@ -15,8 +15,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..storage import load_dataset, save_dataset
-from .problem import MapProblem, problem_from_attrs
+from ..storage import save_dataset
+from .options import ContinuationOptions
+from .points import Corrector, CorrectorFailure
+from .problem import MapProblem
+from .stored import open_result, problem_attrs, read_result
+from .table import format_table, special_point_rows
 
 KINDS = ("SN", "PD", "NS", "GR", "GR-SN")
 
@@ -195,9 +199,6 @@ class Branch:
     def solutions_at(self, value: float, *, tol: float = 1e-11) -> list:
         """Every orbit of the branch at parameter ``value`` (each crossing of the branch with
         ``param = value``, corrected by Newton at exactly that value)."""
-        from .options import ContinuationOptions
-        from .points import Corrector, CorrectorFailure
-
         value = float(value)
         opt = ContinuationOptions(tol=tol)
         corr = Corrector(self.problem, 1.0, opt)
@@ -218,33 +219,11 @@ class Branch:
             out.append(self.problem.orbit(self.y0[-1], value))
         return out
 
-    def restart(self, index: int, stop: float, **kwargs) -> Branch:
-        """Continue again from point ``index``, in the branch's direction there (its stored
-        tangent), within the branch's bounds widened to ``stop`` (other keywords as for
-        ``continuation``; ``direction=+1/-1`` forces a direction)."""
-        from .algorithm import continue_problem
-
-        if "bounds" not in kwargs:
-            s = float(stop)
-            kwargs["bounds"] = (min(self.bounds[0], s), max(self.bounds[1], s))
-        kwargs.setdefault("options", None)
-        if kwargs["options"] is None and self.options:
-            from .options import ContinuationOptions
-
-            opts = dict(self.options)
-            opts["detect"] = tuple(opts.get("detect", ()))
-            kwargs["options"] = ContinuationOptions(**opts)
-        return continue_problem(self.problem, self.point(index), stop, **kwargs)
-
     # -- tables and plots ----------------------------------------------------------------------
     def table(self) -> list[dict]:
-        from .table import special_point_rows
-
         return special_point_rows([self])
 
     def print_table(self, fmt: str = "text") -> str:
-        from .table import format_table
-
         s = format_table(self.table(), fmt)
         print(s)
         return s
@@ -320,7 +299,7 @@ class Branch:
             "sp_located": ("special", col(lambda s: s.located, bool)),
             "sp_note": ("special", col(lambda s: s.note, object)),
         }
-        attrs = {f"problem_{k}": v for k, v in self.problem.attrs().items()}
+        attrs = problem_attrs(self.problem)
         attrs.update({"end_reason": self.end_reason, "options": json.dumps(self.options),
                       "bounds_lo": self.bounds[0], "bounds_hi": self.bounds[1],
                       "direction": self.direction, "stats": json.dumps(self.stats),
@@ -334,17 +313,11 @@ class Branch:
     @classmethod
     def load(cls, path) -> Branch:
         """Read a branch written by ``Branch.save``."""
-        ds = load_dataset(path, "branch")
-        return cls.from_dataset(ds)
+        return cls.from_dataset(open_result(path, "branch", "geardyn.Branch/1")[0])
 
     @classmethod
     def from_dataset(cls, ds) -> Branch:
-        attrs = dict(ds.attrs)
-        if attrs.get("format") != "geardyn.Branch/1":
-            raise ValueError(f"not a geardyn branch dataset (format {attrs.get('format')!r})")
-        problem = problem_from_attrs({k[len("problem_"):]: v for k, v in attrs.items()
-                                      if k.startswith("problem_")})
-        v = {k: ds[k].values for k in ds.data_vars}
+        attrs, problem, v = read_result(ds, "geardyn.Branch/1")
         arrays = {k: v[k] for k in cls._ARRAYS if k in v}
         arrays["multipliers"] = v["multipliers_re"] + 1j * v["multipliers_im"]
         arrays["label"] = np.array([str(s) for s in v["label"]], dtype=object)

@@ -30,7 +30,7 @@ from ..flow import STATUS_TEXT, orbit_flow, require_pwl_model
 from ..kernels import layout as L
 from ..kernels.pwl import flow as K
 from ..model import PARAMETERS, GearModel
-from ..shooting import PeriodicOrbit, characterise, characterise_model, orbit_label
+from ..shooting import PeriodicOrbit, characterise, characterise_model, counts_label
 from ..stroboscopic import DEFAULT_BOUND, map_orbit
 
 _EMPTY_TP = np.empty((0, 2))
@@ -41,32 +41,64 @@ class MapEvaluation:
     """``P^n`` at one state and parameter, and what the orbit from there looks like.
 
     y_end : ``P^n(y)``; jac : ``D P^n(y)``; ok / message : the map's status.
-    p, q : impact counts; y1_min / y1_max : extrema; poincare : the n section states
-    (``y`` first); turning : (k, 2) array of (phase in [0, 1), y1) of the velocity turning points
-    over the n periods (empty for problems without switching surfaces).
+    counts : the orbit's event counts per kind its model labels (per switching surface: the
+    entries into each surface's contact), the impact signature compared between steps.
+    extrema : (surfaces, 2) array of the min / max over the n periods of each surface's
+    coordinate ``n_i . x`` (empty for a smooth problem).  poincare : the n section states (``y``
+    first).  turning : (k, 2) array of (phase in [0, 1), ``n_0 . x``) of the turning points of
+    the surface functions over the n periods.  graze : (k, surfaces) signed distances ``s_j``
+    of the turning points to the surfaces, where the problem sets them.  crossings : (k, 2)
+    (phase, event kind ``layout.EV_*``) of the surface crossings, where the problem sets them.
+
+    ``p``, ``q``, ``y1_min`` and ``y1_max`` are the gear pair's names, views of the first two
+    counts and of the first surface's extrema (``y1 = +b``: contact, ``y1 = -b``: back side).
     """
 
     y_end: np.ndarray
     jac: np.ndarray
     ok: bool = True
     message: str = ""
-    p: int = 0
-    q: int = 0
-    y1_min: float = math.nan
-    y1_max: float = math.nan
+    counts: tuple = ()
+    extrema: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
     poincare: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
     turning: np.ndarray = field(default_factory=lambda: _EMPTY_TP)
-    counts: tuple = ()
-    graze: np.ndarray | None = None  # (k, surfaces) grazing distances, where a problem sets them
-    #: (k, 2) array of (phase in [0, 1), event kind ``layout.EV_*``) of the crossings of the
-    #: switching surfaces over the n periods (set by ``GearProblem``; empty otherwise)
+    graze: np.ndarray | None = None
     crossings: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
 
     @property
     def signature(self) -> tuple:
-        """The impact signature compared between continuation steps: the model's label counts
-        (``counts``), or ``(p, q)`` for the gear pair."""
-        return self.counts if self.counts else (self.p, self.q)
+        """The impact signature compared between continuation steps: the label counts."""
+        return self.counts
+
+    @property
+    def p(self) -> int:
+        """The first count (the gear pair's entries into contact)."""
+        return int(self.counts[0]) if self.counts else 0
+
+    @property
+    def q(self) -> int:
+        """The second count (the gear pair's entries into back contact)."""
+        return int(self.counts[1]) if len(self.counts) > 1 else 0
+
+    @property
+    def y1_min(self) -> float:
+        """The first surface coordinate's minimum (the gear pair's y1)."""
+        return float(self.extrema[0, 0]) if self.extrema.size else math.nan
+
+    @property
+    def y1_max(self) -> float:
+        """The first surface coordinate's maximum (the gear pair's y1)."""
+        return float(self.extrema[0, 1]) if self.extrema.size else math.nan
+
+
+def with_full_log(run, cap: int, holds_all):
+    """``run(cap)`` with an event log of capacity ``cap`` (0: no log), the capacity grown 8x
+    until ``holds_all(out, cap)`` says the log kept every event (at most ``2^16``)."""
+    while True:
+        out = run(cap)
+        if not cap or holds_all(out, cap) or cap >= 1 << 16:
+            return out
+        cap *= 8
 
 
 @dataclass(frozen=True)
@@ -89,8 +121,9 @@ class MapProblem(ABC):
 
     Subclasses set ``param`` (the name of the continued parameter), ``period`` (n) and ``dim``,
     and implement ``value``, ``evaluate``, ``check_value``, ``with_period``, ``orbit`` and
-    ``attrs``.  ``boundaries`` lists the switching surfaces ``y1 = c`` whose grazing is
-    detected (empty for smooth problems).
+    ``attrs``.  ``boundaries`` lists the offsets ``c_i`` of the switching surfaces whose grazing
+    is detected (empty for smooth problems); a problem with surfaces sets the evaluation's
+    ``graze`` (or overrides ``grazing_distances``).
     """
 
     param: str
@@ -134,7 +167,8 @@ class MapProblem(ABC):
         return tuple(self.boundaries)
 
     def label(self, ev: MapEvaluation, stable: bool) -> str:
-        return orbit_label(self.period, ev.p, ev.q, stable)
+        """``"n-c1-c2-..."`` from the period and the evaluation's counts (``U``: unstable)."""
+        return counts_label(self.period, ev.counts, stable)
 
     def floquet_matrix(self, ev: MapEvaluation) -> np.ndarray:
         """The matrix whose eigenvalues are the orbit's Floquet multipliers (stability and the
@@ -160,11 +194,12 @@ class MapProblem(ABC):
         raise ValueError(f"{self.param} = {mu!r}: no admissible neighbour for a difference")
 
     def grazing_distances(self, ev: MapEvaluation, mu: float | None = None) -> np.ndarray:
-        """(k, len(boundaries)) signed distances ``y1 - c`` of every turning point to every
-        switching surface (at parameter ``mu`` when the surfaces move with it)."""
-        if not self.boundaries or ev.turning.shape[0] == 0:
+        """(k, len(boundaries)) signed distances ``s_j`` of every turning point to every
+        switching surface (at parameter ``mu`` when the surfaces move with it): the
+        evaluation's ``graze``, none where the problem sets none."""
+        if ev.graze is None:
             return np.empty((ev.turning.shape[0], len(self.boundaries)))
-        return ev.turning[:, 1:2] - np.asarray(self.boundaries)[None, :]
+        return ev.graze
 
 
 # ------------------------------------------------------------------------------------------------
@@ -226,15 +261,11 @@ class GearProblem(ModelParameterProblem):
 
     def evaluate(self, y, mu, *, jacobian=True, details=True) -> MapEvaluation:
         model = self.model_at(mu)
-        cap = 256 if details else 0
         y = np.ascontiguousarray(y, dtype=float)
-        while True:
-            y_end, jac, st, log, poin = map_orbit(model, y, self.period, monodromy=jacobian,
-                                                  bound=self.bound, log_capacity=cap,
-                                                  n_steps=self.n_steps)
-            if not details or st[L.ST_NLOG] <= cap or cap >= 1 << 16:
-                break
-            cap *= 8
+        y_end, jac, st, log, poin = with_full_log(
+            lambda cap: map_orbit(model, y, self.period, monodromy=jacobian, bound=self.bound,
+                                  log_capacity=cap, n_steps=self.n_steps),
+            256 if details else 0, lambda out, cap: out[2][L.ST_NLOG] <= cap)
         status = int(st[L.ST_STATUS])
         ok = status == L.STATUS_OK
         if not ok:
@@ -242,15 +273,16 @@ class GearProblem(ModelParameterProblem):
                    else "chattering: too many crossings in one step")
             return MapEvaluation(y_end, jac, False, msg)
         if not details:
-            return MapEvaluation(y_end, jac)
+            return MapEvaluation(y_end, jac, counts=(0, 0))
         span = self.period * model.period
         tp = log[log[:, 3] == L.EV_TURNING]
         turning = np.column_stack(((tp[:, 0] / span) % 1.0, tp[:, 1]))
         cr = log[:int(st[L.ST_NLOG])]
         cr = cr[cr[:, 3] != L.EV_TURNING]
         poincare = np.vstack((y[None, :], poin[:-1])) if self.period > 1 else y[None, :].copy()
-        return MapEvaluation(y_end, jac, True, "", int(st[L.ST_P]), int(st[L.ST_Q]),
-                             float(st[L.ST_YMIN]), float(st[L.ST_YMAX]), poincare, turning,
+        ext = [float(st[L.ST_YMIN]), float(st[L.ST_YMAX])]
+        return MapEvaluation(y_end, jac, True, "", (int(st[L.ST_P]), int(st[L.ST_Q])),
+                             np.array([ext, ext]), poincare, turning,
                              crossings=np.column_stack(((cr[:, 0] / span) % 1.0, cr[:, 3])))
 
     def boundaries_at(self, mu: float) -> tuple:
@@ -407,15 +439,11 @@ class ModelProblem(ModelParameterProblem):
     def evaluate(self, y, mu, *, jacobian=True, details=True) -> MapEvaluation:
         model = self.model_at(mu)
         desc = model.description
-        cap = 512 if details else 0
         y = np.ascontiguousarray(y, dtype=float)
-        while True:
-            y_end, jac, stats, log, poin = orbit_flow(model, y, self.period, monodromy=jacobian,
-                                                      bound=self.bound, log_capacity=cap,
-                                                      n_steps=self.n_steps)
-            if not details or log.shape[0] < cap or cap >= 1 << 16:
-                break
-            cap *= 8
+        y_end, jac, stats, log, poin = with_full_log(
+            lambda cap: orbit_flow(model, y, self.period, monodromy=jacobian, bound=self.bound,
+                                   log_capacity=cap, n_steps=self.n_steps),
+            512 if details else 0, lambda out, cap: out[3].shape[0] < cap)
         if int(stats.status) != 0:
             return MapEvaluation(y_end, jac, False, STATUS_TEXT.get(int(stats.status), "failed"))
         counts = tuple(int(c) for c in stats.label_counts(desc.label_events))
@@ -439,16 +467,10 @@ class ModelProblem(ModelParameterProblem):
         keep = [int(np.flatnonzero(tp[:, 0] == t)[0]) for t in times]
         turning = np.column_stack((rows, first[keep])) if times else _EMPTY_TP
         poincare = np.vstack((y[None, :], poin[:-1])) if self.period > 1 else y[None, :].copy()
-        ev = MapEvaluation(y_end, jac, True, "", counts[0], counts[1] if len(counts) > 1 else 0,
-                           float(stats.s_min[0] + desc.offsets[0]),
-                           float(stats.s_max[0] + desc.offsets[0]), poincare, turning, counts)
-        ev.graze = np.array(graze) if graze else np.empty((0, desc.n_surfaces))
-        return ev
-
-    def grazing_distances(self, ev: MapEvaluation, mu: float | None = None) -> np.ndarray:
-        if ev.graze is None:
-            return np.empty((ev.turning.shape[0], len(self.boundaries)))
-        return ev.graze
+        extrema = np.column_stack((np.asarray(stats.s_min, dtype=float) + desc.offsets,
+                                   np.asarray(stats.s_max, dtype=float) + desc.offsets))
+        return MapEvaluation(y_end, jac, True, "", counts, extrema, poincare, turning,
+                             np.array(graze) if graze else np.empty((0, desc.n_surfaces)))
 
     def label(self, ev: MapEvaluation, stable: bool) -> str:
         return ("" if stable else "U") + "-".join(str(c) for c in (self.period, *ev.counts))
@@ -484,6 +506,11 @@ def problem_for(model, param: str, period: int = 1) -> MapProblem:
     return ModelProblem(model, param, period)
 
 
+#: saved problem kinds whose classes live in packages that build on this one (``module:name``,
+#: imported when a saved result is read, as a ``ModelProblem``'s model class is)
+PROBLEM_CLASSES = {"HBProblem": "geardyn.hb.problem:HBProblem"}
+
+
 def problem_from_attrs(attrs: dict) -> MapProblem:
     """Rebuild a problem from ``MapProblem.attrs()`` (used when loading a saved branch)."""
     kind = attrs.get("problem")
@@ -495,10 +522,9 @@ def problem_from_attrs(attrs: dict) -> MapProblem:
     if kind == "GearProblem":
         model = GearModel(**{n: float(attrs[f"model_{n}"]) for n in PARAMETERS})
         return GearProblem(model, str(attrs["param"]), int(attrs["period"]))
-    if kind == "HBProblem":
-        from ..hb.problem import HBProblem
-
-        return HBProblem.from_attrs(attrs)
+    if kind in PROBLEM_CLASSES:    # problems defined above this package, found by name
+        module, _, name = PROBLEM_CLASSES[kind].partition(":")
+        return getattr(importlib.import_module(module), name).from_attrs(attrs)
     if kind == "LinearForcedProblem":
         return LinearForcedProblem(float(attrs["a"]), float(attrs["omega"]), str(attrs["param"]),
                                    int(attrs["period"]))

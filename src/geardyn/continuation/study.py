@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 from ..model import GearModel
 from .branch import Branch
+from .front import continuation
 from .switching import follow_cascade
 from .table import format_table, save_table, special_point_rows
 
@@ -45,7 +46,6 @@ def run_continuation_study(model: GearModel | None = None, out_dir=".", *,
                            options=None, verbose: bool = True, **overrides) -> StudyResult:
     """Run the continuation study and write branches, tables and figures to ``out_dir``."""
     from ..plots.branch import plot_branches
-    from . import continuation
 
     model = GearModel.seed_study() if model is None else model
     os.makedirs(out_dir, exist_ok=True)

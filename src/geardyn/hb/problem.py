@@ -126,8 +126,7 @@ class HBProblem(ModelProblem):
         else:
             out.poincare = basis.evaluate(y, H, d, 2.0 * math.pi * np.arange(self.period)
                                           / self.period)
-        out.counts, out.p, out.q = counts, counts[0], counts[1] if len(counts) > 1 else 0
-        out.y1_min, out.y1_max = lo, hi
+        out.counts, out.extrema = counts, np.array([[lo, hi]])
         if self.max_error is not None:
             est = evaluate(system, y, jacobian=False, estimate=True).estimate
             grid = np.linspace(0.0, 2.0 * np.pi, 4 * H + 4, endpoint=False)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..continuation.curves import merge_codim2
 from .diagram import _LABELS, _style
 
 CURVE_STYLE = {"SN": {"color": "#1f4e9c", "ls": "-"}, "PD": {"color": "#c0392b", "ls": "-."},
@@ -64,7 +65,9 @@ def plot_curves(curves, ax=None, *, plane=None, annotate: bool = True,
                 figsize=(6.0, 4.2), transform=None, labels=None, title=None):
     """Draw two-parameter curves; returns the figure.
 
-    curves : ``Curve`` objects in the same parameter pair (any periods); plane : optional
+    curves : ``Curve`` objects in the same parameter pair (any periods; a codimension-2 point
+    on several curves is drawn once, ``merge_codim2``, or a ``BifurcationSet``'s ``codim2``);
+    plane : optional
     ``geardyn.parameter_plane`` dataset drawn underneath (period 1 / 2 / 3+ / chaotic /
     other); annotate : write the codimension-2 points' names; transform : optional pair of
     monotone increasing linear unit maps ``(fx, fy)`` applied to both parameters (and the
@@ -73,7 +76,7 @@ def plot_curves(curves, ax=None, *, plane=None, annotate: bool = True,
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
 
-    curves = list(curves)
+    curves_in, curves = curves, list(curves)
     if not curves:
         raise ValueError("plot_curves needs at least one curve")
     pairs = {c.params for c in curves}
@@ -104,18 +107,19 @@ def plot_curves(curves, ax=None, *, plane=None, annotate: bool = True,
             ax.plot(tx(c.values[p1]), ty(c.values[p2]), color=_lighter(st["color"], fade),
                     ls=st["ls"], lw=lw, zorder=2 if c.n == 1 else 1.5)
             seen_kinds.add((c.kind, c.n))
-            for sp in c.special_points:
-                if sp.kind not in CODIM2_MARKERS:
-                    continue
-                mk = CODIM2_MARKERS[sp.kind][0]
-                ms = (9 if mk == "*" else 6) * (1.0 if c.n == 1 else 0.7)
-                ax.plot(tx(sp.values[p1]), ty(sp.values[p2]), mk, ms=ms,
-                        mfc="white" if mk != "*" else "#f1c40f", mec="black", zorder=4)
-                seen_marks.add(sp.kind)
-                if annotate:
-                    ax.annotate(sp.kind if c.n == 1 else f"{sp.kind} (P{c.n})",
-                                (float(tx(sp.values[p1])), float(ty(sp.values[p2]))),
-                                fontsize=6, xytext=(4, 4), textcoords="offset points")
+        merged = getattr(curves_in, "codim2", None)
+        for sp in merge_codim2(curves) if merged is None else merged:
+            if sp.kind not in CODIM2_MARKERS:
+                continue
+            mk = CODIM2_MARKERS[sp.kind][0]
+            ms = (9 if mk == "*" else 6) * (1.0 if sp.period == 1 else 0.7)
+            ax.plot(tx(sp.values[p1]), ty(sp.values[p2]), mk, ms=ms,
+                    mfc="white" if mk != "*" else "#f1c40f", mec="black", zorder=4)
+            seen_marks.add(sp.kind)
+            if annotate:
+                ax.annotate(sp.kind if sp.period == 1 else f"{sp.kind} (P{sp.period})",
+                            (float(tx(sp.values[p1])), float(ty(sp.values[p2]))),
+                            fontsize=6, xytext=(4, 4), textcoords="offset points")
         handles = []
         for n in periods:
             for k in ("SN", "PD", "GR"):
