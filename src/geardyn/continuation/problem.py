@@ -369,7 +369,7 @@ class LinearForcedProblem(MapProblem):
         e, c = self.affine_map(mu)
         y = np.asarray(y, dtype=float)
         y_end = e @ y + c
-        return MapEvaluation(y_end, e.copy(), True, "", 0, 0, float(y[0]), float(y[0]),
+        return MapEvaluation(y_end, e.copy(), True, "", (), np.array([[y[0], y[0]]]),
                              y[None, :].copy(), _EMPTY_TP)
 
     def label(self, ev, stable):
