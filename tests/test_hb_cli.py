@@ -18,7 +18,7 @@ def test_frf_json_reports_folds_and_shooting_checks(capsys):
     data = json.loads(capsys.readouterr().out)
     assert code == 0, data
     assert data["end_reason"].startswith("reached stop")
-    folds = sorted(sp["value"] for sp in data["special_points"] if sp["kind"] == "SN")
+    folds = sorted(sp["value"] for sp in data["special_points"] if sp["kind"] in ("SN", "GR-SN"))
     assert len(folds) == 2 and abs(folds[0] - 1.0464) < 1e-3 and abs(folds[1] - 1.3399) < 2e-3
     assert len(data["checks"]) == 3 and all(c["converged"] for c in data["checks"])
     assert max(c["state_error"] for c in data["checks"]) < 0.05

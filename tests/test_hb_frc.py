@@ -52,8 +52,26 @@ def test_contact_onset_of_the_branch_brackets_the_touching_points(nlvib_frc):
     first = next(i for i in range(len(lab) - 1) if lab[i] == "1-0" and lab[i + 1] != "1-0")
     assert br.param[first] < 0.950871 < br.param[first + 1]
     # the unstable branch comes back to the free response at a fold on the grazing
-    folds = sorted(sp.value for sp in br.special_points if sp.kind == "SN")
+    folds = sorted(sp.value for sp in br.special_points if sp.kind in ("SN", "GR-SN"))
     assert abs(folds[0] - 1.046396) < 1e-5
+
+
+def test_grazing_points_of_the_branch_are_the_touching_points(nlvib_frc):
+    """The grazing events of the H = 20 branch: the linear response touches the stop where the
+    closed form says (the grazing orbit is linear, so HB is exact there at any H): GR1 on the
+    way up, and the grazing of the GR-SN (the non-smooth fold, at its separation from the
+    located fold) on the way down; the test function (the distance of the extremum of
+    ``x - 1``) vanishes there."""
+    closed = np.sort(np.sqrt(np.roots([1.0, 0.03 ** 2 - 2.0, 1.0 - 0.1 ** 2]).real))
+    sps = {sp.kind: sp for sp in nlvib_frc.special_points}
+    assert set(sps) == {"GR", "SN", "GR-SN"}, nlvib_frc.special_points
+    gr, grsn = sps["GR"], sps["GR-SN"]
+    assert gr.located and abs(gr.test_value) <= 1e-8
+    assert abs(gr.value - closed[0]) <= 1e-8, (gr.value, closed[0])
+    assert gr.label_before == "1-0" and gr.label_after == "1-1"
+    touch = grsn.value + np.array([-1.0, 1.0]) * grsn.separation
+    assert np.min(np.abs(touch - closed[1])) <= 1e-8, (grsn.value, grsn.separation, closed[1])
+    assert abs(grsn.value - closed[1]) <= 1e-5
 
 
 def test_frc_at_H20_agrees_with_shooting_everywhere(nlvib_frc):
@@ -81,8 +99,9 @@ def test_frc_at_H20_agrees_with_shooting_everywhere(nlvib_frc):
 
 def test_fold_positions_match_exact_continuation(nlvib_frc):
     br = nlvib_frc
-    for sp in br.special_points:
-        assert sp.kind == "SN"
+    folds = [sp for sp in br.special_points if sp.kind in ("SN", "GR-SN")]
+    assert len(folds) == 2
+    for sp in folds:
         # exact continuation from the HB state 0.01 before the fold along the branch
         i = sp.index
         j = max(k for k in range(i + 1) if abs(br.param[k] - sp.value) >= 0.01)
@@ -138,7 +157,7 @@ def test_seed_interval_a_folds_match_exact(start, orbit_guess, window):
         sol = hb.solve(g, H, fitted_guess(g, exact.y0, H))
     assert exact.converged and sol.converged
     br = frc(g, window[1], H=H, start=sol, bounds=window)
-    folds = [sp for sp in br.special_points if sp.kind == "SN"]
+    folds = [sp for sp in br.special_points if sp.kind in ("SN", "GR-SN")]
     assert len(folds) == 1, br.special_points
     ex = exact_fold(g, exact.y0, window[0], window[1], start)
     assert abs(folds[0].value - ex) <= 1e-3, (folds[0].value, ex)
@@ -152,7 +171,7 @@ def test_seed_interval_a_branch_matches_exact_branch():
     ex = geardyn.continuation(g, "Omega", list(g.static_equilibrium), 0.8)
     br = frc(g, 0.8, H=20)
     ef = sorted(sp.value for sp in ex.special_points if sp.kind in ("SN", "GR-SN"))
-    hf = sorted(sp.value for sp in br.special_points if sp.kind == "SN")
+    hf = sorted(sp.value for sp in br.special_points if sp.kind in ("SN", "GR-SN"))
     assert len(ef) == len(hf) == 4
     assert np.max(np.abs(np.array(ef) - hf)) <= 1e-3
 

@@ -12,7 +12,9 @@ from .frc import frc, frc_dataset, sweep
 from .hill import HillResult, hill
 from .problem import HBProblem
 from .solution import HBSolution, observable, solve
+from .switching import switch_at_pd
 from .system import HBSystem, build_system
 
 __all__ = ["HBCheck", "HBProblem", "HBSolution", "HBSystem", "HillResult", "build_system",
-           "check", "frc", "frc_dataset", "hill", "observable", "solve", "sweep"]
+           "check", "frc", "frc_dataset", "hill", "observable", "solve", "sweep",
+           "switch_at_pd"]

@@ -74,11 +74,16 @@ def frc(model, stop: float, *, param: str = "Omega", H: int = 20, start=None, pe
     fields = {k: v for k, v in overrides.items() if k not in ("direction", "bounds", "parent")}
     opts = options.replace(**fields) if fields else options
     problem.details_tol = max(10.0 * opts.tol, 1e-12)
-    br = continue_problem(problem, z0, stop, options=options, **overrides)
-    if HB_INVALID in br.end_reason:
-        br.end_reason = ("left harmonic-balance validity: "
-                         + br.end_reason.split(HB_INVALID + ": ", 1)[-1])
-    return br
+    return report_validity(continue_problem(problem, z0, stop, options=options, **overrides))
+
+
+def report_validity(branch):
+    """``branch`` with an end at a point refused for its truncation estimate stated as
+    ``"left harmonic-balance validity: ..."``."""
+    if HB_INVALID in branch.end_reason:
+        branch.end_reason = ("left harmonic-balance validity: "
+                             + branch.end_reason.split(HB_INVALID + ": ", 1)[-1])
+    return branch
 
 
 def frc_dataset(branch, observables=(0,), measures=("max", "min", "rms"), harmonics=(1,),

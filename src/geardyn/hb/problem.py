@@ -26,6 +26,7 @@ import numpy as np
 from .. import _checks
 from ..continuation.problem import MapEvaluation, ModelProblem
 from . import basis
+from .grazing import surface_extrema
 from .hill import hill
 from .residual import evaluate
 from .solution import HBSolution, extrema, finish
@@ -40,6 +41,15 @@ HB_INVALID = "HB_INVALID"
 DETAILS_RESIDUAL = 1e-9
 
 
+def period_mask(H: int, d: int, step: int) -> np.ndarray | None:
+    """The 0/1 mask of the coefficients of the harmonics ``k`` with ``k % step == 0`` (those of
+    a period-n orbit in a series of ``Omega / (step n)``); None for ``step = 1`` (all)."""
+    if step == 1:
+        return None
+    k = np.concatenate(([0], np.repeat(np.arange(1, H + 1), 2)))
+    return np.repeat((k % step == 0).astype(float), d)
+
+
 def _omega_free(model) -> bool:
     """Whether ``model``'s field harmonics and surfaces are the same at another Omega."""
     other = model.replace(Omega=float(model.Omega) * 1.375 + 0.125)
@@ -52,31 +62,38 @@ class HBProblem(ModelProblem):
     """Harmonic-balance solutions of ``model`` with ``H`` harmonics of ``Omega / period`` in the
     parameter ``param`` (module docstring).  ``max_error``: the validity tolerance (None: no
     validity check).  Labels are ``ModelProblem``'s (the model's label counts, here from the
-    switching phases); no grazing is detected (``boundaries`` is empty)."""
-
-    @property
-    def boundaries(self) -> tuple:  # type: ignore[override]
-        return ()
-
-    def boundaries_at(self, mu: float) -> tuple:
-        return ()
+    switching phases); grazing is detected on every switching surface (``boundaries``: the
+    model's offsets) from the extrema of the surface functions of the series
+    (``geardyn.hb.grazing``)."""
 
     def __init__(self, model, param: str, H: int, period: int = 1, *,
-                 max_error: float | None = None):
+                 max_error: float | None = None, layout: int | None = None):
         super().__init__(model, param, period)   # the model and parameter checks of shooting
         require_no_resets(model)
         self.H = check_harmonics(H)
+        self.layout = self.period if layout is None else _checks.as_count(layout, "layout", 1)
+        if self.layout % self.period:
+            raise ValueError(f"layout = {self.layout} violates the rule: a multiple of the "
+                             f"period {self.period} (harmonics of Omega / layout)")
+        self._keep = period_mask(self.H, model.dimension, self.layout // self.period)
         self.max_error = None if max_error is None else _checks.as_positive(max_error,
                                                                              "max_error")
         self.dim = basis.n_coefficients(self.H, model.dimension)
         self.details_tol = DETAILS_RESIDUAL
         self._sys = (None, None)
-        base = build_system(model, self.H, self.period)  # validates H against the memory limit
+        base = build_system(model, self.H, self.layout)  # validates H against the memory limit
         self._omega_free = base if param == "Omega" and _omega_free(model) else None
 
     def __repr__(self):
         return (f"HBProblem({self.model!r}, param={self.param!r}, H={self.H}, "
-                f"period={self.period})")
+                f"period={self.period}, layout={self.layout})")
+
+    def boundaries_at(self, mu: float) -> tuple:
+        """The offsets of the switching surfaces at ``param = mu`` (not rebuilt for Omega on a
+        model whose surfaces do not depend on it)."""
+        if self._omega_free is not None:
+            return self.boundaries
+        return super().boundaries_at(mu)
 
     def system_at(self, mu: float):
         """The ``HBSystem`` at ``param = mu``.  For ``param = "Omega"`` on a model whose
@@ -85,9 +102,9 @@ class HBProblem(ModelProblem):
         constructed one: use :meth:`orbit` for a solution)."""
         if self._sys[0] != mu:
             if self._omega_free is not None:
-                sys_mu = dataclasses.replace(self._omega_free, w=float(mu) / self.period)
+                sys_mu = dataclasses.replace(self._omega_free, w=float(mu) / self.layout)
             else:
-                sys_mu = build_system(self.model_at(mu), self.H, self.period)
+                sys_mu = build_system(self.model_at(mu), self.H, self.layout)
             self._sys = (mu, sys_mu)
         return self._sys[1]
 
@@ -108,8 +125,12 @@ class HBProblem(ModelProblem):
         if not ev.ok:
             return MapEvaluation(y.copy(), None, False, ev.message)
         jac = np.eye(self.dim) - ev.jac if jacobian else None
-        out = MapEvaluation(y - ev.residual, jac)
-        out.hb = (system.w, ev.crossings)
+        y_end = y - ev.residual
+        if self._keep is not None:        # a period-n view of a series of Omega / layout
+            y_end *= self._keep
+            jac = self._keep[:, None] * jac if jacobian else None
+        out = MapEvaluation(y_end, jac)
+        out.hb = (system.w, ev.crossings, ev.jac)   # ev.jac: dR/dz (None without jacobian)
         scale = 1.0 + float(np.max(np.abs(y)))
         if not details or np.max(np.abs(ev.residual)) > self.details_tol * scale:
             return out
@@ -121,12 +142,13 @@ class HBProblem(ModelProblem):
         Z = y.reshape(2 * H + 1, d)
         obs = Z @ desc.normals[0] if desc.n_surfaces else Z[:, 0]
         lo, hi = extrema(obs, H)
-        if self.period == 1:
+        if self.layout == 1:
             out.poincare = (Z[0] + Z[1::2].sum(axis=0))[None, :]
         else:
             out.poincare = basis.evaluate(y, H, d, 2.0 * math.pi * np.arange(self.period)
-                                          / self.period)
+                                          / self.layout)
         out.counts, out.p, out.q = counts, counts[0], counts[1] if len(counts) > 1 else 0
+        out.turning, out.graze = surface_extrema(system, y)
         out.y1_min, out.y1_max = lo, hi
         if self.max_error is not None:
             est = evaluate(system, y, jacobian=False, estimate=True).estimate
@@ -143,28 +165,34 @@ class HBProblem(ModelProblem):
         """``dG/dmu = -dR/dmu``: for Omega on a model whose fields do not depend on it only
         ``w = Omega / n`` moves, ``dR/dOmega = D z / n`` exactly; else central differences."""
         if self._omega_free is not None:
-            return -(operators(self.H, self.model.dimension)[1] @ np.asarray(y, float)) \
-                / self.period
+            out = -(operators(self.H, self.model.dimension)[1] @ np.asarray(y, float)) \
+                / self.layout
+            return out if self._keep is None else out * self._keep
         return super().dG_dmu(y, mu, rel)
 
     def floquet_matrix(self, ev: MapEvaluation) -> np.ndarray:
         """The Hill monodromy of the point (``geardyn.hb.hill``), cached on the evaluation."""
         cached = getattr(ev, "hill", None)
         if cached is None:
-            w = ev.hb[0]
-            cached = hill(np.eye(self.dim) - ev.jac, self.H, self.model.dimension, w)
+            w, _, jac = ev.hb
+            cached = hill(jac, self.H, self.model.dimension, w)
             ev.hill = cached
         return cached.monodromy
 
     def with_period(self, period: int) -> HBProblem:
-        return HBProblem(self.model, self.param, self.H, period, max_error=self.max_error)
+        """The period-``period`` problem on the same unknowns where ``period`` divides the
+        layout (a view: the harmonics of other periods are projected out), else a new
+        layout of ``H`` harmonics of ``Omega / period``."""
+        layout = self.layout if self.layout % period == 0 else None
+        return HBProblem(self.model, self.param, self.H, period, max_error=self.max_error,
+                         layout=layout)
 
     def at(self, mu: float) -> HBProblem:
         return HBProblem(self.model_at(mu), self.param, self.H, self.period,
-                         max_error=self.max_error)
+                         max_error=self.max_error, layout=self.layout)
 
     def orbit(self, y, mu) -> HBSolution:
-        system = build_system(self.model_at(mu), self.H, self.period)
+        system = build_system(self.model_at(mu), self.H, self.layout)
         ev = evaluate(system, np.asarray(y, dtype=float))
         res = float(np.max(np.abs(ev.residual))) if ev.ok else math.inf
         return finish(system, y, ev, 0, ev.ok and res <= 1e-8 * (1 + np.max(np.abs(y))),
@@ -174,7 +202,8 @@ class HBProblem(ModelProblem):
         cls = type(self.model)
         fields = {f.name: getattr(self.model, f.name) for f in dataclasses.fields(self.model)}
         return {"problem": "HBProblem", "param": self.param, "period": self.period,
-                "H": self.H, "max_error": math.nan if self.max_error is None else self.max_error,
+                "layout": self.layout, "H": self.H,
+                "max_error": math.nan if self.max_error is None else self.max_error,
                 "model_class": f"{cls.__module__}:{cls.__qualname__}",
                 "model_fields": json.dumps(fields)}
 
@@ -185,4 +214,5 @@ class HBProblem(ModelProblem):
         model = model_cls(**json.loads(str(attrs["model_fields"])))
         err = float(attrs.get("max_error", math.nan))
         return cls(model, str(attrs["param"]), int(attrs["H"]), int(attrs["period"]),
-                   max_error=None if math.isnan(err) else err)
+                   max_error=None if math.isnan(err) else err,
+                   layout=int(attrs.get("layout", attrs["period"])))

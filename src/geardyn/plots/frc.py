@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 from ..hb.solution import observable  # noqa: E402
 from .branch import _runs  # noqa: E402
 
-_MARK = {"SN": "o", "PD": "s", "NS": "D"}
+_MARK = {"SN": "o", "PD": "s", "NS": "D", "GR": "v", "GR-SN": "o"}
 
 
 def frc_amplitude(branch, index: int = 0, measure: str = "max", harmonic: int = 1):
