@@ -8,6 +8,7 @@ the exact periodic orbit from shooting.  See docs/harmonic-balance.md.
 """
 
 from .check import HBCheck, check
+from .checked import checked_frc
 from .frc import frc, frc_dataset, sweep
 from .hill import HillResult, hill
 from .problem import HBProblem
@@ -16,5 +17,5 @@ from .switching import switch_at_pd
 from .system import HBSystem, build_system
 
 __all__ = ["HBCheck", "HBProblem", "HBSolution", "HBSystem", "HillResult", "build_system",
-           "check", "frc", "frc_dataset", "hill", "observable", "solve", "sweep",
+           "check", "checked_frc", "frc", "frc_dataset", "hill", "observable", "solve", "sweep",
            "switch_at_pd"]

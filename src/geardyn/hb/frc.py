@@ -44,7 +44,8 @@ def frc(model, stop: float, *, param: str = "Omega", H: int = 20, start=None, pe
     Returns
     -------
     geardyn.continuation.Branch whose ``y0`` rows are Fourier coefficient vectors, with Hill
-    multipliers, stability, folds (SN), period doublings (PD) and Neimark-Sacker points (NS).
+    multipliers, stability, folds (SN), period doublings (PD), Neimark-Sacker points (NS) and
+    grazings (GR; GR-SN where a fold coincides with one).
 
     Raises
     ------
@@ -58,7 +59,7 @@ def frc(model, stop: float, *, param: str = "Omega", H: int = 20, start=None, pe
     ...                  amplitude=0.1, Omega=0.8)
     >>> br = frc(m, 1.6, H=10)
     >>> [sp.kind for sp in br.special_points]
-    ['SN', 'SN']
+    ['GR', 'SN', 'GR-SN']
     """
     problem = HBProblem(model, param, H, period, max_error=max_error)
     if isinstance(start, HBSolution) or start is None:
@@ -73,7 +74,7 @@ def frc(model, stop: float, *, param: str = "Omega", H: int = 20, start=None, pe
         options = ContinuationOptions(**DEFAULT_OPTIONS)
     fields = {k: v for k, v in overrides.items() if k not in ("direction", "bounds", "parent")}
     opts = options.replace(**fields) if fields else options
-    problem.details_tol = max(10.0 * opts.tol, 1e-12)
+    problem.details_tol = max(opts.tol, 1e-12)
     return report_validity(continue_problem(problem, z0, stop, options=options, **overrides))
 
 

@@ -35,9 +35,10 @@ from .system import build_system, check_harmonics, operators, require_no_resets
 #: the first word of the message of a point refused for its truncation estimate
 HB_INVALID = "HB_INVALID"
 #: the orbit details (label counts, extrema, section states, validity) are computed only for
-#: an iterate with ``max |R| <= details_tol (1 + max |z|)`` (default ``DETAILS_RESIDUAL``, and
-#: ``frc`` sets 10 x the corrector's ``tol``): the corrector keeps only the evaluation at
-#: convergence, so the earlier Newton iterates need none
+#: an iterate with ``max |R| <= details_tol (1 + max |z|)`` (default ``DETAILS_RESIDUAL``;
+#: ``frc`` sets the corrector's ``tol``, whose acceptance test has the same scale, so every
+#: accepted point has them): the corrector keeps only the evaluation at convergence, so the
+#: earlier Newton iterates need none
 DETAILS_RESIDUAL = 1e-9
 
 
@@ -140,15 +141,18 @@ class HBProblem(ModelProblem):
         counts = tuple(int(np.sum((cr[:, 1] == i) & (cr[:, 2] == s)))
                        for i, s in desc.label_events) or (0,)
         Z = y.reshape(2 * H + 1, d)
-        obs = Z @ desc.normals[0] if desc.n_surfaces else Z[:, 0]
-        lo, hi = extrema(obs, H)
+        out.turning, out.graze = surface_extrema(system, y)
+        first = out.graze[:, 0][np.isfinite(out.graze[:, 0])] if desc.n_surfaces else ()
+        if len(first):   # the extrema of n_0 . x are those of s_0, found rigorously
+            lo, hi = float(first.min() + desc.offsets[0]), float(first.max() + desc.offsets[0])
+        else:
+            lo, hi = extrema(Z @ desc.normals[0] if desc.n_surfaces else Z[:, 0], H)
         if self.layout == 1:
             out.poincare = (Z[0] + Z[1::2].sum(axis=0))[None, :]
         else:
             out.poincare = basis.evaluate(y, H, d, 2.0 * math.pi * np.arange(self.period)
                                           / self.layout)
         out.counts, out.p, out.q = counts, counts[0], counts[1] if len(counts) > 1 else 0
-        out.turning, out.graze = surface_extrema(system, y)
         out.y1_min, out.y1_max = lo, hi
         if self.max_error is not None:
             est = evaluate(system, y, jacobian=False, estimate=True).estimate
