@@ -84,6 +84,20 @@ def test_switching_at_an_hb_period_doubling_follows_the_exact_period_two_branch(
         assert c.stable_agrees
 
 
+def test_a_period_two_hb_branch_saves_and_loads(seed_pd, tmp_path):
+    """The layout (harmonics of Omega / 2) travels with a saved period-2 branch."""
+    g, br, ex = seed_pd
+    br2 = hb.switch_at_pd(br, br.special("PD")[0], 1.15)
+    back = geardyn.continuation.load_branch(br2.save(tmp_path / "p2.zarr"))
+    assert back.problem.period == back.problem.layout == 2 and back.problem.H == 20
+    assert np.array_equal(back.y0, br2.y0)
+    view = back.problem.with_period(1)       # the period-1 view of the same unknowns
+    assert view.layout == 2 and view.dim == back.problem.dim
+    z1 = basis.embed(br.y0[-1], 10, 20, 2, 2)  # a period-1 orbit in the Omega / 2 layout
+    ev = view.evaluate(z1, float(br.param[-1]), jacobian=False, details=False)
+    assert np.max(np.abs(ev.y_end - z1)) <= 1e-9 * (1 + np.max(np.abs(z1)))
+
+
 def test_switching_needs_a_pd_point_of_an_hb_branch(seed_pd):
     g, br, ex = seed_pd
     with pytest.raises(TypeError, match="harmonic-balance branch"):

@@ -166,7 +166,8 @@ def test_seed_interval_a_folds_match_exact(start, orbit_guess, window):
 @pytest.mark.slow
 def test_seed_interval_a_branch_matches_exact_branch():
     """The whole branch through interval A (0.5 to 0.8, the seed's multi-stability): the four
-    folds of HB at H = 20 against those of exact continuation, to 1e-3 in Omega."""
+    folds of HB at H = 20 against those of exact continuation, to 1e-3 in Omega, and the two
+    grazings (measured 3.8e-7 for GR3)."""
     g = geardyn.GearModel.seed_study(Omega=0.5)
     ex = geardyn.continuation(g, "Omega", list(g.static_equilibrium), 0.8)
     br = frc(g, 0.8, H=20)
@@ -174,6 +175,12 @@ def test_seed_interval_a_branch_matches_exact_branch():
     hf = sorted(sp.value for sp in br.special_points if sp.kind in ("SN", "GR-SN"))
     assert len(ef) == len(hf) == 4
     assert np.max(np.abs(np.array(ef) - hf)) <= 1e-3
+    # the grazings GR1 (contact-free side: HB exact) and GR3 (loss of contact) at H = 20
+    eg = sorted(sp.value for sp in ex.special_points if sp.kind == "GR")
+    hg = sorted(sp.value for sp in br.special_points if sp.kind == "GR")
+    assert len(eg) == len(hg) == 2
+    assert abs(eg[1] - hg[1]) <= 1e-8 and abs(eg[0] - hg[0]) <= 1e-5, (eg, hg)
+    assert [sp.kind for sp in br.special_points] == [sp.kind for sp in ex.special_points]
 
 
 @pytest.mark.slow
