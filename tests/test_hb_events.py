@@ -105,3 +105,12 @@ def test_switching_needs_a_pd_point_of_an_hb_branch(seed_pd):
     fold_like = br.special_points[0].__class__(**{**vars(br.special("PD")[0]), "kind": "SN"})
     with pytest.raises(ValueError, match="needs a PD special point"):
         hb.switch_at_pd(br, fold_like)
+
+
+def test_layout_must_be_a_multiple_of_the_period():
+    from geardyn.hb.problem import HBProblem
+
+    g = geardyn.GearModel.seed_study(Omega=1.0)
+    with pytest.raises(ValueError, match="layout = 3 violates the rule"):
+        HBProblem(g, "Omega", 5, 2, layout=3)
+    assert HBProblem(g, "Omega", 5, 2).layout == 2

@@ -65,7 +65,12 @@ class HBProblem(ModelProblem):
     validity check).  Labels are ``ModelProblem``'s (the model's label counts, here from the
     switching phases); grazing is detected on every switching surface (``boundaries``: the
     model's offsets) from the extrema of the surface functions of the series
-    (``geardyn.hb.grazing``)."""
+    (``geardyn.hb.grazing``).  ``layout``: the unknowns are ``H`` harmonics of
+    ``Omega / layout`` (default: the period); a layout that is a multiple ``m n`` of the period
+    ``n`` makes the problem the period-n view of that series, ``y_end = Pi (z - R(z))`` with
+    ``Pi`` keeping the harmonics ``k % m == 0`` (``period_mask``), so that the period-2n
+    problem's ``with_period(n)`` tests period-n-ness of its own unknowns
+    (``geardyn.hb.switching``)."""
 
     def __init__(self, model, param: str, H: int, period: int = 1, *,
                  max_error: float | None = None, layout: int | None = None):
