@@ -17,7 +17,18 @@ from .common import (
     out_option,
 )
 from .progress import CommandProgress, progress_option
-from .sweeps import SWEEPS, axes_options, check_axes, max_period_of, round_sig, run_options
+from .sweeps import (
+    SWEEPS,
+    axes_options,
+    check_axes,
+    check_plane_budget,
+    max_period_of,
+    round_sig,
+    run_options,
+)
+
+#: the gear pair's grid of initial conditions per point (``--grid``'s default)
+GRID = (3, 3)
 
 
 @click.command("plane", epilog="\b\nExamples:\n"
@@ -78,16 +89,23 @@ def plane(model, x_param, x_lo, x_hi, nx, y_param, y_lo, y_hi, ny, grid, sweeps,
         from ..scaleout import check_scheduler
 
         check_scheduler(scheduler)
+    import numpy as np  # (not the numerics: the plane is refused before those load)
+
+    xv, yv = np.linspace(x_lo, x_hi, nx), np.linspace(y_lo, y_hi, ny)
+    grid = (GRID if grid is None else grid) if gear else None
+    n_runs = (grid[0] * grid[1] if gear else 0) + len(sw)
+    try:
+        check_plane_budget(model, x_param, xv, y_param, yv, n_runs, transient, record,
+                           max(record, lle_periods), in_memory=out is None)
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from None
     out = ensure_out(out)
 
     import warnings
 
-    import numpy as np
-
     from ..diagram.plane import parameter_plane
 
-    xv, yv = np.linspace(x_lo, x_hi, nx), np.linspace(y_lo, y_hi, ny)
-    kw = {"grid": (3, 3) if grid is None else grid, "chunk": chunk} if gear else \
+    kw = {"grid": grid, "chunk": chunk} if gear else \
         {"observable": observable}  # sweeps start at the static equilibrium, else the origin
     with warnings.catch_warnings(), CommandProgress("plane", progress, as_json) as pg, \
             pg.stage(f"{y_param} x {x_param} plane, {ny} x {nx} points (rows done)",

@@ -10,6 +10,13 @@ import click
 
 SWEEPS = {"both": ("up", "down"), "up": ("up",), "down": ("down",), "none": ()}
 
+#: the engine's sizes the whole-plane check reads, here without importing the engine (the
+#: numerics): bytes per recorded Poincare point and per run (``geardyn.diagram.sweep``), the
+#: default grid's largest step and fewest steps per period (``geardyn.flow``);
+#: tests/test_cli_plane_budget.py pins them to those modules and this check to theirs
+RECORD_BYTES, RUN_BYTES = 32, 256
+MAX_STEP, MIN_STEPS = 0.25, 16
+
 
 def check_param(model, flag: str, name: str) -> str:
     """``name`` if it is a scalar parameter of ``model``, else a usage error naming ``flag``."""
@@ -128,3 +135,35 @@ def check_axes(model, x_param, y_param, x_lo, x_hi, y_lo, y_hi) -> str:
     check_span(model, x_param, x_lo, x_hi, "--x-from", "--x-to")
     check_span(model, y_param, y_lo, y_hi, "--y-from", "--y-to")
     return y_param
+
+
+def steps_per_row(model, param: str, values) -> float:
+    """Grid steps of one period at every value of ``param``: ``max(MIN_STEPS, ceil(T /
+    MAX_STEP))`` per value, with ``T = 2 pi / Omega`` (only Omega changes the grid;
+    ``geardyn.limits.total_steps`` without the numerics)."""
+    if param != "Omega":
+        return float(max(MIN_STEPS, math.ceil(model.period / MAX_STEP))) * len(values)
+    return float(sum(max(MIN_STEPS, math.ceil(2.0 * math.pi / float(v) / MAX_STEP))
+                     for v in values))
+
+
+def check_plane_budget(model, x_param: str, x_values, y_param: str, y_values, n_runs: int,
+                       transient: int, record: int, window: int, in_memory: bool) -> None:
+    """Refuse a plane above ``geardyn.limits`` from the arguments alone, before the numerics
+    are imported (``geardyn.diagram.plane.check_plane``'s estimates): memory
+    ``points x n_runs x (RECORD_BYTES x record + RUN_BYTES)`` when the results are held in
+    memory (``in_memory``), work ``steps x n_runs x (transient + window)`` with ``steps`` the
+    grid steps of one period summed over the plane (``steps_per_row``)."""
+    from .. import limits
+
+    n_x, n_y = len(x_values), len(y_values)
+    points = n_x * n_y
+    what = f"the parameter plane ({n_y} x {n_x} = {points} points x {n_runs} runs"
+    if in_memory:
+        limits.check_memory(points * n_runs * (RECORD_BYTES * float(record) + RUN_BYTES),
+                            f"{what} x record = {record}, held in memory; --out DIR keeps the "
+                            f"results on disk)")
+    steps = (steps_per_row(model, "Omega", y_values) * n_x if y_param == "Omega" else
+             steps_per_row(model, x_param, x_values) * n_y)
+    limits.check_work(steps * n_runs * (transient + window),
+                      f"{what} x {transient + window} periods)")
