@@ -42,3 +42,21 @@ def test_basin_figure_labels_every_attractor_and_saddle():
             assert a.label in texts
     for s in r.saddles:
         assert s.label in texts
+
+
+def test_basin_figure_labels_do_not_overlap_and_the_markers_have_a_legend():
+    """Interval A at Omega = 0.61: the saddle U1-1-1 lies beside the attractor 1-1-0, whose
+    labels once overlapped; the legend names the markers after the basins."""
+    m = GearModel.seed_study(b=0.6, Omega=0.61)
+    r = gb.basins(m, gb.DEFAULT_WINDOW, (40, 40), manifolds=False)
+    fig, _ = basin_figure(r)
+    ax = fig.axes[0]
+    fig.canvas.draw()
+    rend = fig.canvas.get_renderer()
+    boxes = [(t.get_text(), t.get_window_extent(rend)) for t in ax.texts if t.get_text()]
+    assert len(boxes) >= len(r.saddles) + 1
+    for (na, a), (nb, b) in itertools.combinations(boxes, 2):
+        assert not (a.x0 < b.x1 and b.x0 < a.x1 and a.y0 < b.y1 and b.y0 < a.y1), (na, nb)
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "saddle orbit" in legend and "periodic attractor (section points)" in legend
+    assert "stable manifold" not in legend  # none drawn

@@ -130,8 +130,8 @@ def _crowded_branches():
     return [_fake_branch(1, x, y, p1, lab1), _fake_branch(2, x, y + 0.01, p2, lab2)]
 
 
-def _label_boxes(fig):
-    ax = fig.axes[0]
+def _label_boxes(fig, ax=None):
+    ax = fig.axes[0] if ax is None else ax
     fig.canvas.draw()
     r = fig.canvas.get_renderer()
     return [(t.get_text(), t.get_window_extent(r)) for t in ax.texts if t.get_visible()
@@ -152,14 +152,46 @@ def test_figure2_special_point_labels_do_not_overlap():
     brs = _crowded_branches()
     fig = plot_branches(brs, title="crowded")
     boxes = _label_boxes(fig)
-    names = [t for t, _ in boxes]
-    # every special point is named, on the plot or in the side table
+    insets = fig.axes[0].child_axes
+    inner = [b for inset in insets for b in _label_boxes(fig, inset)]
+    names = [t for t, _ in boxes + inner]
+    # every special point is named, on the plot, in its magnified inset or in the side table
     side = "\n".join(t.get_text() for t in fig.texts)
     for k, br in enumerate(brs):
         for sp in br.special_points:
             name = sp.name if k == 0 else f"P{br.n}:{sp.name}"
             assert any(name in t for t in names) or name in side, name
     assert _overlaps(boxes) == []
+    assert _overlaps(inner) == []
+    r = fig.canvas.get_renderer()
+    for inset in insets:  # no label of the main axes under an inset
+        assert _overlaps(boxes + [("inset", inset.get_tightbbox(r))]) == []
+
+
+def test_figure2_magnifies_a_crowded_cluster():
+    """Twelve special points within 0.02 x 0.05 (the PD cascade near Omega 1.85 of Figure 2):
+    an inset draws them again over their own box, and names them there."""
+    brs = _crowded_branches()
+    fig = plot_branches(brs)
+    (inset,) = fig.axes[0].child_axes
+    (x0, x1), (y0, y1) = inset.get_xlim(), inset.get_ylim()
+    main = fig.axes[0]
+    assert (x1 - x0) < 0.5 * np.ptp(main.get_xlim())  # magnified
+    named = {t.get_text() for t in inset.texts}
+    for k, br in enumerate(brs):
+        for sp in br.special_points:
+            name = sp.name if k == 0 else f"P{br.n}:{sp.name}"
+            if name in named:
+                assert x0 <= sp.value <= x1 and y0 <= sp.orbit.y1_max <= y1, name
+    assert len(named) >= 5
+    assert not named & {t.get_text() for t in main.texts}  # each name once
+
+
+def test_figure2_without_a_crowd_has_no_inset():
+    x = np.linspace(0.5, 2.0, 61)
+    br = _fake_branch(1, x, 1.0 + 0.2 * x, [(0.8, 1.16, "SN", "SN1"), (1.6, 1.32, "PD", "PD1")],
+                      np.full(len(x), "1-1-0"))
+    assert plot_branches([br]).axes[0].child_axes == []
 
 
 def test_figure2_labels_of_a_real_branch_do_not_overlap(tmp_path_factory):

@@ -6,7 +6,9 @@ orbits of interval B in distinct hues: 2-1-0 orange, 2-2-0 purple, 2-1-1 brown, 
 4-3-0 magenta, 4-4-0 navy;
 chaos red) and a stable hash into a qualitative palette for any other label, so a label has
 the same colour in every panel and every figure.  Sink / diverged / unresolved cells are
-white / black / grey.  Every attractor and saddle is labelled on the plot.
+white / black / grey.  Every attractor and saddle is labelled on the plot, the labels placed
+so that none covers another or a marker (``plots.branch.place_labels``), and the legend keys
+the markers (``MARKER_KEY``) after the basins.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from matplotlib.colors import to_rgb  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from . import save_figure as _save_figure  # noqa: E402
+from .branch import place_labels  # noqa: E402
 
 FIXED_COLOURS = {
     "1-0-0": "#1f5fd6",
@@ -40,6 +43,17 @@ FIXED_COLOURS = {
 PALETTE = ["#393b79", "#637939", "#8c6d31", "#7b4173", "#ad494a", "#3182bd", "#e6550d",
            "#31a354", "#756bb1", "#636363", "#d6616b", "#ce6dbd", "#9c9ede", "#e7ba52"]
 OUTCOME_COLOURS = {-1: "#ffffff", -2: "#000000", -3: "#b0b0b0"}
+SADDLE_COLOUR = "#e8112d"
+#: the marker key of a basin figure: what is drawn -> (legend text, line style)
+MARKER_KEY = {
+    "periodic": ("periodic attractor (section points)",
+                 {"ls": "none", "marker": "o", "ms": 5, "mfc": "w", "mec": "k", "mew": 0.8}),
+    "chaotic": ("chaotic attractor (section points)",
+                {"ls": "none", "marker": ".", "ms": 4, "color": "k"}),
+    "saddle": ("saddle orbit", {"ls": "none", "marker": "x", "ms": 7, "mew": 2,
+                                "color": SADDLE_COLOUR}),
+    "manifold": ("stable manifold", {"ls": "-", "lw": 0.6, "color": "k"}),
+}
 
 
 def label_colour(label: str):
@@ -73,7 +87,7 @@ def plot_basins(result, ax=None, *, manifolds: bool = True, saddles: bool = True
     (a1, b1), (a2, b2) = result.window
     ax.imshow(np.transpose(_rgb_image(result), (1, 0, 2)), origin="lower",
               extent=(a1, b1, a2, b2), aspect="auto", interpolation="nearest")
-    handles = []
+    handles, labels = [], []
     for a in result.attractors:
         if a.n_cells == 0 and a.fraction == 0:
             continue
@@ -85,18 +99,18 @@ def plot_basins(result, ax=None, *, manifolds: bool = True, saddles: bool = True
             ax.plot(pts[:, 0], pts[:, 1], "o" if a.kind == "periodic" else ".", ms=5 if
                     a.kind == "periodic" else 1.5, mfc=col, mec="k", mew=0.8, ls="none")
             at = a.point if a.kind == "periodic" else np.median(a.points, axis=0)
-            ax.annotate(a.label, at, xytext=(5, -9), textcoords="offset points", fontsize=7,
-                        color="k", bbox=dict(boxstyle="round,pad=0.15", fc=col, ec="k",
-                                             lw=0.4, alpha=0.85))
+            labels.append(marker_label(a.label, at, "k", col))
+    drawn = {a.kind for a in result.attractors if attractors and (a.n_cells or a.fraction)}
     if saddles:
         for s in result.saddles:
             if manifolds:
                 for pl in s.manifold:
                     ax.plot(pl[:, 0], pl[:, 1], "-", color="k", lw=0.6, alpha=0.85)
-            ax.plot(s.points[:, 0], s.points[:, 1], "x", color="#e8112d", ms=7, mew=2)
-            ax.annotate(s.label, s.points[0], xytext=(4, 4), textcoords="offset points",
-                        fontsize=7, color="#e8112d",
-                        bbox=dict(boxstyle="round,pad=0.15", fc="w", ec="none", alpha=0.7))
+            ax.plot(s.points[:, 0], s.points[:, 1], "x", color=SADDLE_COLOUR, ms=7, mew=2)
+            labels.append(marker_label(s.label, s.points[0], SADDLE_COLOUR, "w"))
+        drawn |= {"saddle"} if result.saddles else set()
+        drawn |= {"manifold"} if manifolds and any(len(s.manifold) for s in result.saddles) \
+            else set()
     ax.set_xlim(a1, b1)
     ax.set_ylim(a2, b2)
     names = getattr(result.model, "state_names", ("y1", "y2"))
@@ -108,8 +122,26 @@ def plot_basins(result, ax=None, *, manifolds: bool = True, saddles: bool = True
                  + f" ({result.method})")
     ax.set_title(title, fontsize=9)
     if legend and handles:
-        ax.legend(handles=handles, fontsize=7, loc="upper right", framealpha=0.85)
+        ax.legend(handles=handles + marker_handles(drawn), fontsize=7, loc="upper right",
+                  framealpha=0.85)
+    place_labels(ax, labels)  # after the limits: no label over another or over a marker
     return ax
+
+
+def marker_label(text, xy, colour, fill) -> dict:
+    """A label of ``place_labels`` for a marker at ``xy`` (its name in a box of ``fill``)."""
+    return {"text": text, "xy": (float(xy[0]), float(xy[1])), "color": colour,
+            "kind": "point", "show": True,
+            "bbox": dict(boxstyle="round,pad=0.15", fc=fill, ec="k" if fill != "w" else "none",
+                         lw=0.4, alpha=0.85)}
+
+
+def marker_handles(drawn) -> list:
+    """Legend entries of the markers drawn (``drawn``: a set of ``MARKER_KEY`` names)."""
+    from matplotlib.lines import Line2D
+
+    return [Line2D([], [], label=text, **style) for kind, (text, style) in MARKER_KEY.items()
+            if kind in drawn]
 
 
 def save_figure(fig, path, formats=("png", "svg")) -> list[Path]:

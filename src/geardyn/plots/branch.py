@@ -97,18 +97,20 @@ def _angles(ring: int):
     return base + [292.5, 337.5, 22.5, 67.5, 112.5, 157.5, 202.5, 247.5]
 
 
-def place_labels(ax, labels, *, fontsize: float = 7.0) -> list[dict]:
+def place_labels(ax, labels, *, fontsize: float = 7.0, avoid=()) -> list[dict]:
     """Place text labels near their anchors so that no two overlap (greedy, in order).
 
     ``labels``: dicts with ``text``, ``xy`` (data coordinates), ``color``, ``kind``
-    (``"point"`` for a special point, ``"segment"`` for an n-p-q segment label) and ``show``.
+    (``"point"`` for a special point, ``"segment"`` for an n-p-q segment label), ``show`` and
+    optionally ``bbox`` (the text's box style, as matplotlib's ``bbox=``).
     Each label is tried at growing distances (``_RADII``) and several directions from its
     anchor (below first, as the seed labels its points) and put at the first position whose
     box overlaps no placed label, no special-point marker and stays inside the axes; labels
     put beyond the second ring get a thin leader line.  The axis limits are frozen first (the
     positions are computed in display coordinates).  Returns the labels that found no place:
     special points among them are listed beside the axes (``fig.text``), segment labels are
-    left out (they are in the bifurcation table)."""
+    left out (they are in the bifurcation table).  ``avoid``: artists (e.g. an inset axes)
+    whose tight boxes, tick labels included, no label may overlap."""
     from matplotlib.transforms import Bbox
 
     fig = ax.figure
@@ -122,7 +124,7 @@ def place_labels(ax, labels, *, fontsize: float = 7.0) -> list[dict]:
     renderer = fig.canvas.get_renderer()
     px = fig.dpi / 72.0
     frame = ax.get_window_extent(renderer)
-    placed: list = []
+    placed: list = [a.get_tightbbox(renderer) for a in avoid]
     marker_r = 4.0 * px
     for lab in labels:
         if lab["kind"] == "point":
@@ -134,7 +136,7 @@ def place_labels(ax, labels, *, fontsize: float = 7.0) -> list[dict]:
         if not lab["show"]:
             continue
         t = ax.text(0, 0, lab["text"], fontsize=fontsize, color=lab["color"],
-                    ha="center", va="center")
+                    ha="center", va="center", bbox=lab.get("bbox"))
         ext = t.get_window_extent(renderer)
         t.remove()
         w, h = ext.width + 2.0, ext.height + 1.0
@@ -163,7 +165,7 @@ def place_labels(ax, labels, *, fontsize: float = 7.0) -> list[dict]:
         placed.append(box)
         ax.annotate(lab["text"], lab["xy"], xytext=(dx / px, dy / px),
                     textcoords="offset points", ha="center", va="center",
-                    fontsize=fontsize, color=lab["color"])
+                    fontsize=fontsize, color=lab["color"], bbox=lab.get("bbox"))
         if ring >= 2:  # a leader from the anchor to the label's nearest edge
             ex = min(max(ax_, box.x0), box.x1)
             ey = min(max(ay, box.y0), box.y1)
@@ -232,6 +234,76 @@ def marker_handles():
             for kind, (mk, _sym, what) in MARKER_KEY.items()]
 
 
+#: a special point with at least this many others within ``CROWD_RADIUS`` points (1/72 in)
+#: of it on the figure starts a crowded cluster, drawn again in a magnified inset
+CROWD_MIN, CROWD_RADIUS = 4, 28.0
+#: candidate places of the inset (axes fractions x0, y0; its size is ``INSET_SIZE``)
+INSET_SPOTS = ((0.62, 0.04), (0.36, 0.04), (0.04, 0.04), (0.62, 0.62), (0.36, 0.62),
+               (0.04, 0.62))
+INSET_SIZE = (0.3, 0.34)
+
+
+def crowded_points(ax, labels) -> list[int]:
+    """Indices (into ``labels``) of the special points of the most crowded cluster: the point
+    with the most others within ``CROWD_RADIUS`` points on the figure, with those others;
+    empty when no point has ``CROWD_MIN`` neighbours."""
+    pts = [k for k, lab in enumerate(labels) if lab["kind"] == "point" and lab["show"]]
+    if len(pts) <= CROWD_MIN:
+        return []
+    xy = ax.transData.transform([labels[k]["xy"] for k in pts]) * 72.0 / ax.figure.dpi
+    near = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) <= CROWD_RADIUS
+    best = int(np.argmax(near.sum(axis=1)))
+    if near[best].sum() - 1 < CROWD_MIN:
+        return []
+    return [pts[k] for k in np.flatnonzero(near[best])]
+
+
+def _zoom_cluster(ax, branches, measure, labels, cluster) -> tuple[list[dict], object]:
+    """Draw the branches again in an inset magnifying the crowded ``cluster`` (its special
+    points named there, ``place_labels``), link it to its box on the main axes, and return
+    ``(labels, inset)``: the main axes' labels without the cluster's names and without the
+    segment labels inside the box (they are in the bifurcation table), and the inset."""
+    x = np.array([labels[k]["xy"][0] for k in cluster])
+    y = np.array([labels[k]["xy"][1] for k in cluster])
+    (xl, xh), (yl, yh) = ax.get_xlim(), ax.get_ylim()
+    px, py = max(np.ptp(x), 0.02 * (xh - xl)), max(np.ptp(y), 0.02 * (yh - yl))
+    box = (x.min() - 0.35 * px, x.max() + 0.35 * px, y.min() - 0.35 * py, y.max() + 0.35 * py)
+    curves = np.vstack([np.column_stack((br.param, br.amplitude(measure))) for br in branches])
+    frac = np.column_stack(((curves[:, 0] - xl) / (xh - xl), (curves[:, 1] - yl) / (yh - yl)))
+    cx, cy = (0.5 * (box[0] + box[1]) - xl) / (xh - xl), (0.5 * (box[2] + box[3]) - yl) / (
+        yh - yl)
+    w, h = INSET_SIZE
+
+    def cost(spot):  # curve points under the inset; the cluster itself must stay visible
+        inside = ((frac[:, 0] > spot[0]) & (frac[:, 0] < spot[0] + w) & (frac[:, 1] > spot[1])
+                  & (frac[:, 1] < spot[1] + h))
+        covers = spot[0] - 0.05 < cx < spot[0] + w + 0.05 and spot[1] - 0.05 < cy < \
+            spot[1] + h + 0.05
+        return (covers, int(inside.sum()))
+
+    spot = min(INSET_SPOTS, key=cost)
+    inset = ax.inset_axes([spot[0], spot[1], w, h])
+    zoomed = []
+    for k, br in enumerate(branches):
+        zoomed += _draw_branch(br, inset, measure, None, False, True, 0.0,
+                               "" if k == 0 else f"P{br.n}:")
+    inset.set_xlim(box[0], box[1])
+    inset.set_ylim(box[2], box[3])
+    inset.tick_params(labelsize=6)
+    inset.set_facecolor("white")
+    inset.set_zorder(5)
+    ax.indicate_inset_zoom(inset, edgecolor="0.4", lw=0.6)
+    names = {labels[k]["text"] for k in cluster}
+    place_labels(inset, [lab for lab in zoomed if lab["text"] in names], fontsize=6.0)
+    kept = []
+    for k, lab in enumerate(labels):
+        in_box = box[0] <= lab["xy"][0] <= box[1] and box[2] <= lab["xy"][1] <= box[3]
+        if k in cluster or (lab["kind"] == "segment" and in_box):
+            continue
+        kept.append(lab)
+    return kept, inset
+
+
 def plot_branches(branches, path=None, *, measure: str = "y1_max", title: str | None = None,
                   ax=None):
     """Several branches in one diagram (the period-1 branch and those born at its PD points);
@@ -264,7 +336,13 @@ def plot_branches(branches, path=None, *, measure: str = "y1_max", title: str | 
     fig.tight_layout()
     labels = ax._geardyn_labels
     del ax._geardyn_labels
-    place_labels(ax, sorted(labels, key=lambda lab: lab["kind"] != "point"))
+    ax.autoscale_view()
+    cluster = crowded_points(ax, labels)
+    avoid = []
+    if cluster:
+        labels, inset = _zoom_cluster(ax, branches, measure, labels, cluster)
+        avoid.append(inset)
+    place_labels(ax, sorted(labels, key=lambda lab: lab["kind"] != "point"), avoid=avoid)
     if path is not None:  # one file, its format from the suffix, written atomically
         from . import save_figure
 
