@@ -9,19 +9,8 @@ import math
 
 import click
 
-from .common import (
-    Cells,
-    FiniteRange,
-    Numbers,
-    any_model_options,
-    default_state,
-    emit,
-    ensure_out,
-    json_option,
-    model_dict,
-    model_line,
-    out_option,
-)
+from . import common
+from .options import slice_options
 from .progress import CommandProgress, progress_option
 
 GEAR_WINDOW = (-1.5, 2.5, -2.0, 2.0)
@@ -35,12 +24,12 @@ SLICE_OPTIONS = ("slice", "fix", "transient", "max_periods", "max_period", "tol"
                "--omega 0.6 --window=-1.5,1.5,-1.5,1.5\n"
                "  geardyn basins --model two_clearance --slice y1,y2 --fix v1=0,v2=0 "
                "--window=-1,1,-1,1")
-@any_model_options
-@click.option("--window", type=Numbers(4, "xmin,xmax,ymin,ymax"), default=None,
+@common.any_model_options
+@click.option("--window", type=common.Numbers(4, "xmin,xmax,ymin,ymax"), default=None,
               help="window over the two slice coordinates (use --window=... when it starts "
                    "with '-') [default for the gear pair -1.5,2.5,-2,2; required for other "
                    "models]")
-@click.option("--resolution", type=Cells(4, 4000), default=None,
+@click.option("--resolution", type=common.Cells(4, 4000), default=None,
               help="cells N or NxM [default 200 for scm / recurrence, 100 for slice]")
 @click.option("--method", type=click.Choice(("scm", "recurrence", "slice")), default=None,
               help="simple cell mapping or recurrence (exact point) mapping on the section "
@@ -52,12 +41,10 @@ SLICE_OPTIONS = ("slice", "fix", "transient", "max_periods", "max_period", "tol"
 @click.option("--manifolds/--no-manifolds", default=None,
               help="grow the saddles' stable manifolds and test them against the boundaries "
                    "(scm / recurrence) [default on]")
-@click.option("--slice", "slice_", default=None, metavar="X,Y",
-              help="the two state coordinates of the slice, by name (--method slice) [default: "
-                   "the first two]")
-@click.option("--fix", multiple=True, metavar="NAME=VALUE,...",
-              help="values of the other coordinates (--method slice) [default: the model's "
-                   "static equilibrium; the origin for a model without one]")
+@slice_options("the two state coordinates of the slice, by name (--method slice) [default: "
+               "the first two]",
+               "values of the other coordinates (--method slice) [default: the model's "
+               "static equilibrium; the origin for a model without one]")
 @click.option("--transient", type=click.IntRange(0, 10_000_000), default=None,
               help="periods mapped before the periods are detected (--method slice) "
                    "[default 200]")
@@ -66,13 +53,13 @@ SLICE_OPTIONS = ("slice", "fix", "transient", "max_periods", "max_period", "tol"
                    "(--method slice) [default 5000]")
 @click.option("--max-period", type=click.IntRange(1, 1024), default=None,
               help="longest period of an attractor (--method slice) [default 16]")
-@click.option("--tol", type=FiniteRange(0.0, 1e-3, min_open=True), default=None,
+@click.option("--tol", type=common.FiniteRange(0.0, 1e-3, min_open=True), default=None,
               help="a cell counts as converged to a periodic attractor once its state is within "
                    "tol (max norm, relative to 1 + |y|) of one of the orbit's points; orbits "
                    "within 1000 tol are one (--method slice; 0 < tol <= 1e-3) [default 1e-7]")
-@out_option(help_text="write basins.nc (xarray/netCDF) and the figure (png, svg) here")
+@common.out_option(help_text="write basins.nc (xarray/netCDF) and the figure (png, svg) here")
 @progress_option
-@json_option
+@common.json_option
 def basins_cmd(model, window, resolution, method, saddles, manifolds, slice_, fix, transient,
                max_periods, max_period, tol, out, progress, as_json):
     """Basins of attraction of the stroboscopic map on a cell grid: attractors with labels,
@@ -121,7 +108,7 @@ def basins_cmd(model, window, resolution, method, saddles, manifolds, slice_, fi
     if not (a < b and c < d):
         raise click.UsageError(f"--window needs {x}min < {x}max and {y}min < {y}max, got "
                                f"{a:g},{b:g},{c:g},{d:g}")
-    out = ensure_out(out)
+    out = common.ensure_out(out)
     if method == "slice":
         options = {k: v for k, v in (("transient", transient), ("max_periods", max_periods),
                                      ("max_period", max_period), ("tol", tol))
@@ -153,7 +140,7 @@ def _planar(model, window, resolution, method, saddles, manifolds, out, progress
     sad = [{"label": s.label, "point": s.points[0].tolist(), "mu_u": s.mu_u,
             "multipliers": [complex(z) for z in s.multipliers],
             "boundary_fraction": s.boundary_fraction} for s in r.saddles]
-    data = {"model": model_dict(model), "window": [[a, b], [c, d]],
+    data = {"model": common.model_dict(model), "window": [[a, b], [c, d]],
             "resolution": list(resolution), "method": method, "census": census,
             "saddles": sad, "basin_entropy": r.entropy[0],
             "boundary_basin_entropy": r.entropy[1]}
@@ -172,7 +159,8 @@ def _planar(model, window, resolution, method, saddles, manifolds, out, progress
         fig, paths = basin_figure(r, out / "basins", ("png", "svg"))
         plt.close(fig)
         data["files"] = files + [str(p) for p in paths]
-    lines = [f"basins on {resolution[0]}x{resolution[1]} cells ({method}) at {model_line(model)}"]
+    lines = [f"basins on {resolution[0]}x{resolution[1]} cells ({method}) at "
+             f"{common.model_line(model)}"]
     for row in census:
         lines.append(f"  {row['label']:>10s}  {100 * row['fraction']:6.2f}% "
                      f"(+- {100 * row['se']:.2f})")
@@ -184,7 +172,7 @@ def _planar(model, window, resolution, method, saddles, manifolds, out, progress
         lines.append(f"  warning: {w}")
     if out is not None:
         lines.append(f"  files in {out}")
-    emit(as_json, data, "\n".join(lines))
+    common.emit(as_json, data, "\n".join(lines))
     return 0
 
 
@@ -239,7 +227,7 @@ def _fixed_state(model, axes, items) -> list[float]:
                 raise click.UsageError(f"--fix {key} = {raw!r}: a fixed value must be a finite "
                                        f"number")
             changes[k] = v
-    base = list(default_state(model)) if len(changes) < model.dimension - 2 else \
+    base = list(common.default_state(model)) if len(changes) < model.dimension - 2 else \
         [0.0] * model.dimension
     for k, v in changes.items():
         base[k] = v
@@ -283,7 +271,7 @@ def _slice(model, window, resolution, axes, base, options, out, progress, as_jso
                      f"the model does not declare")
     fixed = {names[k]: float(base[k]) for k in range(model.dimension) if k not in axes}
     (a, b), (c, d) = window
-    data = {"model": model_dict(model), "window": [[a, b], [c, d]],
+    data = {"model": common.model_dict(model), "window": [[a, b], [c, d]],
             "resolution": list(resolution), "method": "slice", "slice": [sx, sy],
             "fixed": fixed, "base_state": [float(v) for v in base], "census": census,
             "outcomes": outcomes, "saddles": [], "basin_entropy": sb,
@@ -294,7 +282,7 @@ def _slice(model, window, resolution, axes, base, options, out, progress, as_jso
         data["files"] = _write_slice(r, labels, pts, fr, out)
     where = ", ".join(f"{k} = {v:g}" for k, v in fixed.items())
     lines = [f"basins on {n1}x{n2} cells (slice {sx}, {sy}" + (f"; {where}" if where else "")
-             + f") of {model_line(model)}"]
+             + f") of {common.model_line(model)}"]
     for row in census:
         lines.append(f"  {row['label']:>10s}  {100 * row['fraction']:6.2f}% "
                      f"(+- {100 * row['se']:.2f})  at ("
@@ -307,7 +295,7 @@ def _slice(model, window, resolution, axes, base, options, out, progress, as_jso
         lines.append(f"  warning: {w}")
     if out is not None:
         lines.append(f"  files in {out}")
-    emit(as_json, data, "\n".join(lines))
+    common.emit(as_json, data, "\n".join(lines))
     return 0
 
 
@@ -324,7 +312,8 @@ def _write_slice(r, labels, points, fr, out) -> list[str]:
     from matplotlib.patches import Patch
 
     from ..basins.attractors import DIVERGED, UNRESOLVED
-    from ..plots.basins import OUTCOME_COLOURS, label_colour, save_figure
+    from ..plots.basins import OUTCOME_COLOURS, label_colour, marker_label, save_figure
+    from ..plots.branch import place_labels
 
     names = r.model.state_names
     i, j = r.axes
@@ -332,7 +321,7 @@ def _write_slice(r, labels, points, fr, out) -> list[str]:
     img = np.ones(r.labels.shape + (3,))
     for code in (UNRESOLVED, DIVERGED):
         img[r.labels == code] = to_rgb(OUTCOME_COLOURS[code])
-    handles = []
+    handles, names_at = [], []
     fig, ax = plt.subplots(figsize=(6.0, 5.0), constrained_layout=True)
     for k, (lab, pts) in enumerate(zip(labels, points, strict=True)):
         col = label_colour(lab)
@@ -344,9 +333,7 @@ def _write_slice(r, labels, points, fr, out) -> list[str]:
             ax.plot(cloud[:, i], cloud[:, j], ".", ms=1.0, color="k", ls="none")
         else:
             ax.plot(pts[:, i], pts[:, j], "o", ms=5, mfc=col, mec="k", mew=0.8, ls="none")
-        ax.annotate(lab, (pts[0, i], pts[0, j]), xytext=(5, -9), textcoords="offset points",
-                    fontsize=7, bbox=dict(boxstyle="round,pad=0.15", fc=col, ec="k", lw=0.4,
-                                          alpha=0.85))
+        names_at.append(marker_label(lab, (pts[0, i], pts[0, j]), "k", col))
     for code, what in ((UNRESOLVED, "unresolved"), (DIVERGED, "diverged")):
         if fr[code][2]:
             handles.append(Patch(facecolor=OUTCOME_COLOURS[code], edgecolor="k", lw=0.4,
@@ -370,6 +357,7 @@ def _write_slice(r, labels, points, fr, out) -> list[str]:
                  + (f" ({others})" if others else ""), fontsize=9)
     if handles:
         ax.legend(handles=handles, fontsize=7, loc="upper right", framealpha=0.85)
+    place_labels(ax, names_at)
     files += [str(p) for p in save_figure(fig, out / "basins", ("png", "svg"))]
     plt.close(fig)
     return files

@@ -13,21 +13,27 @@ import click
 
 from ..study.spec import parse_number
 
-#: flag -> GearModel field, help
+#: flag -> GearModel field, help: the gear pair's own flags (``--omega`` sets every model's
+#: Omega; another model's parameters are set by name with ``--set NAME=VALUE``)
 MODEL_FLAGS = (
-    ("zeta", "zeta", "damping ratio (>= 0) [default 0.04]"),
-    ("wm", "Wm", "dimensionless mean load Wm [default 0.15]"),
-    ("we", "We", "dimensionless transmission-error amplitude We [default 0.15]"),
-    ("chi", "chi", "mesh-stiffness fluctuation, 0 <= chi < 1 [default 0.1]"),
-    ("beta", "beta_deg", "helix angle in degrees, 0 <= beta < 90 [default 21]"),
-    ("b", "b", "half backlash (>= 0) [default 0.6]"),
-    ("omega", "Omega", "excitation frequency ratio Omega (> 0) [default 1.2]"),
-    ("phi", "phi", "phase of the error forcing: a number or pi, pi/2, -pi/4, 3pi/2 ... "
-                   "[default pi, the seed-study preset; 0 is the model as written]"),
+    ("zeta", "zeta", "gear pair only: damping ratio (>= 0) [default 0.04]"),
+    ("wm", "Wm", "gear pair only: dimensionless mean load Wm [default 0.15]"),
+    ("we", "We", "gear pair only: dimensionless transmission-error amplitude We "
+                 "[default 0.15]"),
+    ("chi", "chi", "gear pair only: mesh-stiffness fluctuation, 0 <= chi < 1 [default 0.1]"),
+    ("beta", "beta_deg", "gear pair only: helix angle in degrees, 0 <= beta < 90 [default 21]"),
+    ("b", "b", "gear pair only: half backlash (>= 0) [default 0.6]"),
+    ("omega", "Omega", "excitation frequency ratio Omega (> 0), of any model [default 1.2 for "
+                       "the gear pair, the model's own otherwise]"),
+    ("phi", "phi", "gear pair only: phase of the error forcing: a number or pi, pi/2, -pi/4, "
+                   "3pi/2 ... [default pi, the seed-study preset; 0 is the model as written]"),
 )
 
 MODEL_HELP = ("Model flags default to the seed study's Table 1 with the phi = pi preset "
               "(GearModel.seed_study()); numbers accept pi expressions (pi, pi/2, 3pi/4).")
+
+#: the command line's start values of the gear pair (the seed study's interval-A backlash)
+GEAR_DEFAULTS = {"b": 0.6, "Omega": 1.2}
 
 
 class Number(click.ParamType):
@@ -170,7 +176,7 @@ def model_options(f):
             if v is not None:
                 changes[fld] = v
         try:
-            kwargs["model"] = GearModel.seed_study(**{"b": 0.6, "Omega": 1.2, **changes})
+            kwargs["model"] = preset_model(GearModel, **{**GEAR_DEFAULTS, **changes})
         except (ValueError, TypeError) as exc:
             raise click.UsageError(f"invalid model: {exc}") from None
         return f(*args, **kwargs)
@@ -247,15 +253,22 @@ def default_state(model) -> tuple:
 
 
 def model_dict(model) -> dict:
-    """The model's parameters (and, for a model other than the gear pair, its class name)."""
-    from ..model import GearModel
+    """The model's class name (``model``) and every field by name, the gear pair's included."""
+    import dataclasses
 
-    if not isinstance(model, GearModel):
-        import dataclasses
+    return {"model": type(model).__name__, **dataclasses.asdict(model)}
 
-        return {"model": type(model).__name__, **dataclasses.asdict(model)}
-    return {k: getattr(model, k) for k in ("zeta", "Wm", "We", "chi", "beta_deg", "b", "Omega",
-                                           "phi")}
+
+def preset_model(cls, **changes):
+    """The model the command line builds when it names ``cls``: the class's default named
+    preset with ``changes`` over it (``cls.preset()``, the presets the models offer; the gear
+    pair's is ``"seed_study"``, phi = pi), or, for a class without presets, its defaults.
+    (Until every model class has ``preset``, a class's ``seed_study`` is its named preset.)"""
+    preset = getattr(cls, "preset", None)
+    if preset is not None:
+        return preset(None, **changes)
+    named = getattr(cls, "seed_study", None)
+    return cls(**changes) if named is None else named(**changes)
 
 
 #: the one status vocabulary of every command's JSON (``status``, with the kernel's integer
@@ -274,16 +287,33 @@ def status_fields(code, converged: bool = True) -> dict:
 
 
 def model_line(model) -> str:
-    """One line naming the model's parameter values."""
-    from ..model import GearModel
+    """One line naming the model and its parameter values."""
+    return f"{type(model).__name__}(" + ", ".join(
+        f"{k} = {getattr(model, k):g}" for k in model.parameters) + ")"
 
-    if not isinstance(model, GearModel):
-        return f"{type(model).__name__}(" + ", ".join(
-            f"{k} = {getattr(model, k):g}" for k in model.parameters) + ")"
-    ph = model.phi / math.pi
-    return (f"b = {model.b:g}, Omega = {model.Omega:g}, phi = {ph:.4g} pi (zeta = "
-            f"{model.zeta:g}, Wm = {model.Wm:g}, We = {model.We:g}, chi = {model.chi:g}, "
-            f"beta = {model.beta_deg:g} deg)")
+
+def coordinate_levels(model) -> dict:
+    """``{k: [c, ...]}``: the switching surfaces of ``model`` that lie on one state coordinate,
+    ``x[k] = c`` (drawn as lines in its figures)."""
+    levels: dict = {}
+    for sf in model.surfaces():
+        n = [float(v) for v in sf.normal]
+        nz = [k for k, v in enumerate(n) if v != 0.0]
+        if len(nz) == 1:
+            levels.setdefault(nz[0], []).append(float(sf.offset) / n[nz[0]])
+    return levels
+
+
+def contact_phases_line(data: dict) -> str:
+    """The line of a trajectory's or orbit's contact phases (``data``: its JSON, keys
+    ``sticking``, ``sliding``, ``chatter_cut``), empty when it has none.  ``chatter_cut`` keeps
+    its old key name but counts the chatter sequences accumulated: each impact sequence on a
+    stop resolved up to its accumulation point (``FlowStats.chatter_cut``), then sticking."""
+    parts = [f"{data[k]} {what}" for k, what in (
+        ("sticking", "sticking phases"), ("sliding", "sliding phases"),
+        ("chatter_cut", "chatter sequences accumulated (resolved to their accumulation point)"))
+        if data.get(k)]
+    return "  " + ", ".join(parts) if parts else ""
 
 
 def _jsonable(x):
@@ -382,25 +412,23 @@ def build_any_model(name, gear_flags: dict, settings: dict):
     from ..models import model_class
 
     try:
-        cls = GearModel if name in (None, "gear_pair") else model_class(name)
+        cls = model_class(name or "gear_pair")
     except (ValueError, TypeError) as exc:
         raise click.UsageError(str(exc)) from None
     if dataclasses.is_dataclass(cls):
         known = [f.name for f in dataclasses.fields(cls)]
-        for key in settings:
+        for key, value in settings.items():
             if key not in known:
-                raise click.UsageError(f"--set {key}: {key!r} is not a parameter of "
+                raise click.UsageError(f"--set {key}={value}: {key!r} is not a parameter of "
                                        f"{cls.__name__}; parameters are {', '.join(known)}")
-    if cls is GearModel:
-        changes = {"b": 0.6, "Omega": 1.2, **gear_flags, **settings}
-    else:
-        other = [flag for flag, fld, _ in MODEL_FLAGS if fld in gear_flags and fld != "Omega"]
-        if other:
-            raise click.UsageError(f"--{other[0]} is a gear-pair flag; set the parameters of "
-                                   f"--model {name} with --set NAME=VALUE")
-        changes = {**gear_flags, **settings}
+    own = [flag for flag, fld, _ in MODEL_FLAGS if fld in gear_flags and fld != "Omega"]
+    if own and cls is not GearModel:
+        raise click.UsageError(f"--{own[0]} is a gear-pair flag; set the parameters of "
+                               f"--model {name} with --set NAME=VALUE (geardyn models {name} "
+                               f"lists them)")
+    start = GEAR_DEFAULTS if cls is GearModel else {}
     try:
-        return cls.seed_study(**changes) if cls is GearModel else cls(**changes)
+        return preset_model(cls, **{**start, **gear_flags, **settings})
     except (ValueError, TypeError) as exc:
         raise click.UsageError(f"invalid model: {exc}") from None
 
@@ -421,8 +449,10 @@ def any_model_options(f):
 
     wrapper = gear_flag_options(wrapper)
     wrapper = click.option("--set", "settings", multiple=True, metavar="NAME=VALUE,...",
-                           help="parameters of the model (repeatable), e.g. "
-                                "gap=0.63,stop_stiffness=20")(wrapper)
+                           help="parameters of the model by name, any model's (repeatable; "
+                                "'geardyn models NAME' lists them), e.g. "
+                                "gap=0.63,stop_stiffness=20 or, for the gear pair, "
+                                "b=0.6,zeta=0.05")(wrapper)
     wrapper = click.option("--model", "model_name", default=None, metavar="NAME",
                            help="gear_pair (default), multi_harmonic_gear, one_sided_stop, "
                                 "impact_pair, two_clearance, lateral_torsional, "

@@ -7,17 +7,7 @@ from __future__ import annotations
 
 import click
 
-from .common import (
-    NUMBER,
-    any_model_options,
-    emit,
-    ensure_out,
-    json_option,
-    model_dict,
-    model_line,
-    out_option,
-    start_state,
-)
+from . import common
 from .export import check_csv_path, csv_option, curve_rows, write_csv
 from .progress import CommandProgress, progress_option
 from .sweeps import axes_options, check_axes, round_sig
@@ -30,7 +20,7 @@ def _numbers(text: str, flag: str) -> list[float]:
     if not parts:
         raise click.UsageError(f"Invalid value for '{flag}': give one or more numbers")
     try:
-        return [NUMBER.convert(p, None, None) for p in parts]
+        return [common.NUMBER.convert(p, None, None) for p in parts]
     except click.BadParameter as exc:
         raise click.UsageError(f"Invalid value for '{flag}': {exc.message}") from None
 
@@ -62,7 +52,7 @@ def _kinds(text: str) -> tuple[str, ...]:
                "--seeds 0.2,0.6,0.95 --periods 1,2 --out runs/curves\n"
                "  geardyn curves --model one_sided_stop --x-from 0.5 --x-to 1.5 --y gap "
                "--y-from 0.5 --y-to 0.8 --kinds SN,GR --json")
-@any_model_options
+@common.any_model_options
 @axes_options(x_help="the parameter of the one-parameter branches (first of the pair)",
               counts=False, x_lo="lower bound of x", x_hi="upper bound of x (> --x-from)",
               y_lo="lower bound of y", y_hi="upper bound of y (> --y-from)")
@@ -78,11 +68,11 @@ def _kinds(text: str) -> tuple[str, ...]:
                    "model's static equilibrium there; the origin for a model without one]")
 @click.option("--max-points", type=click.IntRange(10, 1_000_000), default=2000,
               show_default=True, help="points per curve at most")
-@out_option(help_text="write every curve (curve_NN_KIND_Pn.zarr), the codimension-2 points "
+@common.out_option(help_text="write every curve (curve_NN_KIND_Pn.zarr), the codimension-2 points "
                       "(codim2.csv) and the figure (curves.png, curves.svg) here")
 @csv_option("every curve point (curve, kind, period, both parameters, state, stable, label)")
 @progress_option
-@json_option
+@common.json_option
 def curves_cmd(model, x_param, x_lo, x_hi, y_param, y_lo, y_hi, seeds, periods, kinds, guess,
                max_points, out, csv_path, progress, as_json):
     """Two-parameter continuation: the saddle-node (SN), period-doubling (PD) and grazing (GR)
@@ -97,9 +87,9 @@ def curves_cmd(model, x_param, x_lo, x_hi, y_param, y_lo, y_hi, seeds, periods, 
                                f"[--y-from, --y-to] = [{y_lo:g}, {y_hi:g}]")
     ps, ks = _periods(periods), _kinds(kinds)
     if guess is not None:
-        start_state(model, guess)  # the dimension and the numbers, before anything runs
+        common.start_state(model, guess)  # the dimension and the numbers, before anything runs
     check_csv_path(csv_path)
-    out = ensure_out(out)
+    out = common.ensure_out(out)
 
     import warnings
 
@@ -113,9 +103,9 @@ def curves_cmd(model, x_param, x_lo, x_hi, y_param, y_lo, y_hi, seeds, periods, 
                      f"{', '.join(f'{v:g}' for v in seed_values)}"):
         warnings.simplefilter("ignore")
         curves = bifurcation_set(base, (x_param, y_param), bounds, seed_values,
-                                 lambda m: list(start_state(m, guess)), periods=ps, kinds=ks,
+                                 lambda m: list(common.start_state(m, guess)), periods=ps, kinds=ks,
                                  options=CurveOptions(max_points=max_points))
-    data = {"model": model_dict(model), "x_param": x_param, "y_param": y_param,
+    data = {"model": common.model_dict(model), "x_param": x_param, "y_param": y_param,
             "bounds": {k: list(v) for k, v in bounds.items()}, "seeds": seed_values,
             "periods": list(ps), "kinds": list(ks), **curves_summary(curves)}
     if out is not None:
@@ -123,7 +113,7 @@ def curves_cmd(model, x_param, x_lo, x_hi, y_param, y_lo, y_hi, seeds, periods, 
     if csv_path is not None:
         data.setdefault("files", []).append(
             write_csv(csv_path, *curve_rows(curves, model.state_names)))
-    emit(as_json, data, _text(data, model, out))
+    common.emit(as_json, data, _text(data, model, out))
     return 0
 
 
@@ -181,7 +171,7 @@ def _text(data, model, out) -> str:
     p1, p2 = data["x_param"], data["y_param"]
     (a, b), (c, d) = data["bounds"][p1], data["bounds"][p2]
     lines = [f"bifurcation set in ({p1}, {p2}) over [{a:g}, {b:g}] x [{c:g}, {d:g}], periods "
-             f"{', '.join(map(str, data['periods']))}, at {model_line(model)}"]
+             f"{', '.join(map(str, data['periods']))}, at {common.model_line(model)}"]
     if not data["curves"]:
         lines.append("  no curves: the branches at the seeds hold no located "
                      f"{'/'.join(data['kinds'])} point")

@@ -7,20 +7,9 @@ from __future__ import annotations
 import click
 
 from ..model import PARAMETERS
-from .common import (
-    NUMBER,
-    Cells,
-    Numbers,
-    any_model_options,
-    emit,
-    ensure_out,
-    json_option,
-    model_dict,
-    model_line,
-    out_option,
-    start_state,
-)
+from . import common
 from .export import check_csv_path, csv_option, diagram_rows, write_csv
+from .options import slice_options
 from .progress import CommandProgress, progress_option
 from .sweeps import SWEEPS, interval_text, max_period_of, round_sig, run_options
 
@@ -34,26 +23,25 @@ PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the
                "--workers 2 --out runs/b06\n"
                "  geardyn diagram --model one_sided_stop --set gap=0.63 --from 0.4 --to 1.6 "
                "--observable v")
-@any_model_options
+@common.any_model_options
 @click.option("--param", default="Omega", show_default=True,
               help=f"the swept model parameter ({', '.join(PARAMS)} for the gear pair)")
-@click.option("--from", "lo", type=NUMBER, required=True, help="first parameter value")
-@click.option("--to", "hi", type=NUMBER, required=True, help="last parameter value (> --from)")
+@click.option("--from", "lo", type=common.NUMBER, required=True, help="first parameter value")
+@click.option("--to", "hi", type=common.NUMBER, required=True,
+              help="last parameter value (> --from)")
 @click.option("--n", "n", type=click.IntRange(2, 100_000), default=181, show_default=True,
               help="number of parameter values")
-@click.option("--grid", type=Cells(1, 50), default=None,
+@click.option("--grid", type=common.Cells(1, 50), default=None,
               help="grid of initial conditions per value (N or NxM): cell centres of --window "
                    "[default: 5x5 in the gear pair's box; none for other models, which then run "
                    "the sweeps only]")
-@click.option("--window", type=Numbers(4, "xmin,xmax,ymin,ymax"), default=None,
+@click.option("--window", type=common.Numbers(4, "xmin,xmax,ymin,ymax"), default=None,
               help="the box of the --grid over the two slice coordinates (write --window=...) "
                    "[default: the gear pair's box; -1,1,-1,1 for other models, as study files]")
-@click.option("--slice", "slice_", default=None, metavar="X,Y",
-              help="the two state coordinates the --grid spans (a model other than the gear "
-                   "pair) [default: the first two]")
-@click.option("--fix", multiple=True, metavar="NAME=VALUE,...",
-              help="the coordinates off the --slice of every grid point [default: the static "
-                   "equilibrium's; the origin for a model without one]")
+@slice_options("the two state coordinates the --grid spans (a model other than the gear "
+               "pair) [default: the first two]",
+               "the coordinates off the --slice of every grid point [default: the static "
+               "equilibrium's; the origin for a model without one]")
 @click.option("--sweeps", type=click.Choice(("both", "up", "down", "none")), default="both",
               show_default=True, help="continuation sweeps (each value starts from the last)")
 @click.option("--guess", default=None, metavar="X1,X2,...",
@@ -64,12 +52,12 @@ PARAMS = ("Omega", *(p for p in PARAMETERS if p != "Omega"))  # Omega first: the
                    "first]")
 @run_options(transient=500, record=128, lle_periods=1000, each="value",
              chunk_of="parameter values", big="diagrams")
-@out_option(help_text="write the dataset (zarr), figure (png, svg), census and chaos tables; "
-                      "the run is resumable there")
+@common.out_option(help_text="write the dataset (zarr), figure (png, svg), census and chaos "
+                             "tables; the run is resumable there")
 @csv_option("every recorded Poincare point (value, run, kind, point, state, label, period, "
             "motion, lle)")
 @progress_option
-@json_option
+@common.json_option
 def diagram(model, param, lo, hi, n, grid, window, slice_, fix, sweeps, guess, observable,
             transient, record, lle_periods, max_period, chunk, scheduler, workers, out, csv_path,
             progress, as_json):
@@ -119,7 +107,7 @@ def diagram(model, param, lo, hi, n, grid, window, slice_, fix, sweeps, guess, o
         raise click.UsageError(f"--from {lo:g} / --to {hi:g} leave the admissible {param}: "
                                f"{exc}") from None
     check_csv_path(csv_path)
-    out = ensure_out(out)
+    out = common.ensure_out(out)
 
     import warnings
 
@@ -133,10 +121,10 @@ def diagram(model, param, lo, hi, n, grid, window, slice_, fix, sweeps, guess, o
     if gear:
         kw = {"grid": grid, "chunk": chunk, "store": None if out is None else
               out / "store.zarr", "scheduler": scheduler, "workers": workers,
-              "sweep_start": None if guess is None else list(start_state(model, guess)),
+              "sweep_start": None if guess is None else list(common.start_state(model, guess)),
               "box": None if window is None else (tuple(window[:2]), tuple(window[2:]))}
     else:
-        kw = {"sweep_start": list(start_state(model, guess)), "observable": observable,
+        kw = {"sweep_start": list(common.start_state(model, guess)), "observable": observable,
               "scheduler": scheduler, "ics": ics}
     with warnings.catch_warnings(), CommandProgress("diagram", progress, as_json) as pg, \
             pg.stage(f"{param} {lo:g} .. {hi:g}, {n} values (chunks done)") as st:
@@ -147,7 +135,7 @@ def diagram(model, param, lo, hi, n, grid, window, slice_, fix, sweeps, guess, o
     chaos = chaos_intervals(ds, "any", merge_gap=0.005)
     hyst = hysteresis_intervals(ds) if len(sw) == 2 else None
     tab = census_table(ds) if gear else model_census_table(ds)
-    data = {"model": model_dict(model), "param": param,
+    data = {"model": common.model_dict(model), "param": param,
             "values": {"param": param, "from": lo, "to": hi, "n": n},
             "chaos_intervals": _rounded(chaos.to_dict("records")),
             "hysteresis_intervals": [] if hyst is None else _rounded(hyst.to_dict("records")),
@@ -185,7 +173,7 @@ def diagram(model, param, lo, hi, n, grid, window, slice_, fix, sweeps, guess, o
         f"observable {data['observable']}"
     where = "" if str(data["scheduler"]).startswith("none") else f", on {data['scheduler']}"
     lines = [f"bifurcation diagram over {param} in [{lo:g}, {hi:g}] ({n} values, "
-             f"{runs}, sweeps {sweeps}{where}) at {model_line(model)}"]
+             f"{runs}, sweeps {sweeps}{where}) at {common.model_line(model)}"]
     lines.append("  chaotic intervals: " + (", ".join(
         f"{interval_text(r['lo'], r['hi'])} (max lle {r['max_lle']:.3g})" for r in
         data["chaos_intervals"]) or "none"))
@@ -197,7 +185,7 @@ def diagram(model, param, lo, hi, n, grid, window, slice_, fix, sweeps, guess, o
                  + ", ".join(f"{k} {v}" for k, v in top))
     if out is not None:
         lines.append(f"  files in {out}")
-    emit(as_json, data, "\n".join(lines))
+    common.emit(as_json, data, "\n".join(lines))
     return 0
 
 

@@ -4,17 +4,7 @@ from __future__ import annotations
 
 import click
 
-from .common import (
-    NUMBER,
-    any_model_options,
-    emit,
-    ensure_out,
-    json_option,
-    model_dict,
-    model_line,
-    out_option,
-    save_fig,
-)
+from . import common
 
 
 @click.command("frf", epilog="\b\nExamples:\n"
@@ -22,9 +12,9 @@ from .common import (
                "gap=1,amplitude=0.1 --from 0.8 --to 1.6 --harmonics 20\n"
                "  geardyn frf --b 0.6 --from 0.5 --to 0.8 --harmonics 20 --exact --out runs/frf\n"
                "  geardyn frf --model lateral_torsional --from 1.0 --to 1.6 --harmonics 10 --json")
-@any_model_options
-@click.option("--from", "start", type=NUMBER, required=True, help="first Omega")
-@click.option("--to", "stop", type=NUMBER, required=True, help="last Omega")
+@common.any_model_options
+@click.option("--from", "start", type=common.NUMBER, required=True, help="first Omega")
+@click.option("--to", "stop", type=common.NUMBER, required=True, help="last Omega")
 @click.option("--harmonics", "H", type=click.IntRange(1, 10_000), default=20,
               show_default=True, help="harmonics H of Omega / period in the Fourier series")
 @click.option("--period", type=click.IntRange(1, 64), default=1, show_default=True,
@@ -41,8 +31,9 @@ from .common import (
               show_default=True, help="brute-force up/down sweep points overlaid (0: none)")
 @click.option("--max-step", type=click.FloatRange(1e-8, 10.0), default=0.2, show_default=True,
               help="largest arclength step of the continuation")
-@out_option(help_text="write the branch (zarr), the FRC table (csv) and figure (png, svg) here")
-@json_option
+@common.out_option(help_text="write the branch (zarr), the FRC table (csv) and figure (png, "
+                             "svg) here")
+@common.json_option
 def frf(model, start, stop, H, period, max_error, n_check, exact, n_sweep, max_step, out,
         as_json):
     """Frequency-response curve of any model without impacts by harmonic balance (event-driven
@@ -56,7 +47,7 @@ def frf(model, start, stop, H, period, max_error, n_check, exact, n_sweep, max_s
 
     if stop == start:
         raise click.UsageError(f"--to {stop:g} equals --from {start:g}")
-    out = ensure_out(out)
+    out = common.ensure_out(out)
     m = model.replace(Omega=float(start))
     br = frc(m, float(stop), H=H, period=period, max_error=max_error, max_step=max_step)
     rows = special_point_rows([br])
@@ -68,13 +59,13 @@ def frf(model, start, stop, H, period, max_error, n_check, exact, n_sweep, max_s
                            "converged": c.converged, "state_error": c.state_error,
                            "mu_error": c.multiplier_error,
                            "stable_agrees": c.stable_agrees})
-    data = {"model": model_dict(m), "harmonics": H, "period": period, "points": len(br),
+    data = {"model": common.model_dict(m), "harmonics": H, "period": period, "points": len(br),
             "range": [float(br.param.min()), float(br.param.max())],
             "end_reason": br.end_reason,
             "special_points": [dict(r, multipliers=[complex(z) for z in sp.multipliers])
                                for r, sp in zip(rows, br.special_points, strict=True)],
             "checks": checks}
-    lines = [f"harmonic balance, H = {H}, Omega {start:g} -> {stop:g} at {model_line(m)}",
+    lines = [f"harmonic balance, H = {H}, Omega {start:g} -> {stop:g} at {common.model_line(m)}",
              f"  {len(br)} points, Omega in [{data['range'][0]:.6f}, {data['range'][1]:.6f}]; "
              f"{br.end_reason}",
              format_table(rows, "text") if rows else "  no special points"]
@@ -98,7 +89,7 @@ def frf(model, start, stop, H, period, max_error, n_check, exact, n_sweep, max_s
         files += _figure(br, ex, sw, out, H)
         data["files"] = [str(f) for f in files]
         lines.append(f"files in {out}")
-    emit(as_json, data, "\n".join(lines))
+    common.emit(as_json, data, "\n".join(lines))
     return 0
 
 
@@ -109,6 +100,6 @@ def _figure(br, exact, sw, out, H) -> list[str]:
 
     fig, ax = plt.subplots(figsize=(9, 5.5))
     plot_frc(br, ax, exact=exact, sweep=sw, title=f"frequency response, harmonic balance H = {H}")
-    files = save_fig(fig, out / "frf")
+    files = common.save_fig(fig, out / "frf")
     plt.close(fig)
     return files

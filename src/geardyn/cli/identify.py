@@ -13,24 +13,14 @@ from pathlib import Path
 
 import click
 
-from .common import (
-    NUMBER,
-    Numbers,
-    emit,
-    ensure_out,
-    json_option,
-    model_dict,
-    model_line,
-    model_options,
-    out_option,
-)
+from . import common
 from .progress import CommandProgress, progress_option
 
 
 def _speeds(text, flag) -> list[float]:
     parts = [p for p in str(text).replace(",", " ").split() if p]
     try:
-        return [NUMBER.convert(p, None, None) for p in parts]
+        return [common.NUMBER.convert(p, None, None) for p in parts]
     except click.BadParameter as exc:
         raise click.UsageError(f"Invalid value for '{flag}': {exc.message}") from None
 
@@ -56,7 +46,7 @@ def read_jumps_csv(path: Path) -> list[tuple[str, float]]:
             raise click.UsageError(f"--csv {path}, line {line}: direction {row['direction']!r} "
                                    f"must be 'up' or 'down'")
         try:
-            out.append((d, NUMBER.convert((row["speed"] or "").strip(), None, None)))
+            out.append((d, common.NUMBER.convert((row["speed"] or "").strip(), None, None)))
         except click.BadParameter as exc:
             raise click.UsageError(f"--csv {path}, line {line}: speed: {exc.message}") from None
     if not out:
@@ -86,7 +76,7 @@ def _plain(v):
                "  geardyn identify --b 0.57 --chi 0.115 --up 0.5523,0.6899 --down 0.7144 "
                "--rel-sigma 0.01 --omega-range 0.45,0.8\n"
                "  geardyn identify --csv jumps.csv --params b,chi,zeta --json")
-@model_options
+@common.model_options
 @click.option("--up", default=None, metavar="W1,W2,...",
               help="jump speeds (Omega) of up sweeps (run-ups)")
 @click.option("--down", default=None, metavar="W1,W2,...",
@@ -95,19 +85,20 @@ def _plain(v):
               default=None, help="a CSV file of jumps: columns direction (up/down), speed")
 @click.option("--params", default="b,chi", show_default=True, metavar="P1,P2,...",
               help="the parameters estimated (their model flags give the initial guess)")
-@click.option("--sigma", type=NUMBER, default=None,
+@click.option("--sigma", type=common.NUMBER, default=None,
               help="measurement standard deviation in Omega [default: from the residuals]")
-@click.option("--rel-sigma", type=NUMBER, default=None,
+@click.option("--rel-sigma", type=common.NUMBER, default=None,
               help="measurement standard deviation relative to each speed")
-@click.option("--omega-range", type=Numbers(2, "lo,hi"), default="0.2,2.0", show_default=True,
+@click.option("--omega-range", type=common.Numbers(2, "lo,hi"), default="0.2,2.0",
+              show_default=True,
               help="admissible Omega interval (the reference branch spans it)")
 @click.option("--intervals", type=click.Choice(("profile", "linear")), default="profile",
               show_default=True, help="profile-likelihood or linearised 95 % intervals")
 @click.option("--no-rematch", is_flag=True,
               help="keep the nearest matching of jumps to folds only")
-@out_option(help_text="write the result (identification.json) here")
+@common.out_option(help_text="write the result (identification.json) here")
 @progress_option
-@json_option
+@common.json_option
 def identify_cmd(model, up, down, csv_path, params, sigma, rel_sigma, omega_range, intervals,
                  no_rematch, out, progress, as_json):
     """Estimate gear-pair parameters (default b and chi) from the speeds where the response
@@ -141,7 +132,7 @@ def identify_cmd(model, up, down, csv_path, params, sigma, rel_sigma, omega_rang
         d, v = outside[0]
         raise click.UsageError(f"the {d} jump at Omega = {v:g} lies outside --omega-range "
                                f"[{lo:g}, {hi:g}]")
-    out = ensure_out(out)
+    out = common.ensure_out(out)
 
     import warnings
 
@@ -152,10 +143,11 @@ def identify_cmd(model, up, down, csv_path, params, sigma, rel_sigma, omega_rang
         warnings.simplefilter("ignore")
         res = identify(model, jumps, params=names, sigma=sigma, rel_sigma=rel_sigma,
                        omega_range=(lo, hi), intervals=intervals, rematch=not no_rematch)
-    data = {"model": model_dict(model), "jumps": [{"direction": d, "speed": v} for d, v in jumps],
+    data = {"model": common.model_dict(model),
+            "jumps": [{"direction": d, "speed": v} for d, v in jumps],
             "result": result_dict(res)}
     text = [f"identification of {', '.join(names)} from {len(jumps)} jumps, initial guess "
-            f"{model_line(model)}",
+            f"{common.model_line(model)}",
             res.summary() if callable(getattr(res, "summary", None)) else str(res)]
     if out is not None:
         import json
@@ -167,5 +159,5 @@ def identify_cmd(model, up, down, csv_path, params, sigma, rel_sigma, omega_rang
                                  json.dumps(_jsonable(data), indent=1, sort_keys=True) + "\n")
         data["files"] = [str(path)]
         text.append(f"files in {out}")
-    emit(as_json, data, "\n".join(text))
+    common.emit(as_json, data, "\n".join(text))
     return 0

@@ -17,6 +17,7 @@ import math
 import click
 
 from .common import emit, ensure_out, json_option, out_option, save_fig
+from .options import declare
 from .progress import CommandProgress, progress_option
 
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
@@ -105,16 +106,12 @@ def nvh():
 
 @nvh.command("waterfall", context_settings=CONTEXT)
 @pair_options
-@click.option("--from", "rpm_from", type=float, default=7800.0, show_default=True,
-              help="run-up start speed [rpm]")
-@click.option("--to", "rpm_to", type=float, default=10000.0, show_default=True,
-              help="end speed [rpm] (below --from: a run-down)")
-@click.option("--rate", type=float, default=20000.0, show_default=True,
-              help="speed change [rpm/s] (> 0; its sign follows --from/--to)")
-@click.option("--window", type=float, default=0.01, show_default=True,
-              help="window of the short-time spectra [s] (frequency resolution 1 / window)")
-@click.option("--overlap", type=float, default=0.5, show_default=True,
-              help="overlap of consecutive windows, 0 <= overlap < 1")
+@declare(("--from", "rpm_from", float, 7800.0, "run-up start speed [rpm]"),
+         ("--to", "rpm_to", float, 10000.0, "end speed [rpm] (below --from: a run-down)"),
+         ("--rate", float, 20000.0, "speed change [rpm/s] (> 0; its sign follows --from/--to)"),
+         ("--window", float, 0.01,
+          "window of the short-time spectra [s] (frequency resolution 1 / window)"),
+         ("--overlap", float, 0.5, "overlap of consecutive windows, 0 <= overlap < 1"))
 @click.option("--orders", "max_order", type=click.IntRange(1, 100), default=5,
               show_default=True, help="mesh orders 1..N drawn and cut")
 @click.option("--samples", type=click.IntRange(8, 1024), default=32, show_default=True,
@@ -267,14 +264,10 @@ def spectrum_cmd(pair, op, scaling, model, observable, rpm, periods, transient, 
 
 @nvh.command("contact-loss", context_settings=CONTEXT)
 @pair_options
-@click.option("--from", "rpm_from", type=float, default=4000.0, show_default=True,
-              help="first speed [rpm]")
-@click.option("--to", "rpm_to", type=float, default=19000.0, show_default=True,
-              help="last speed [rpm]")
-@click.option("--points", type=click.IntRange(1, 100_000), default=31, show_default=True,
-              help="speeds from --from to --to")
-@click.option("--periods", type=click.IntRange(1, 100_000), default=32, show_default=True,
-              help="mesh periods recorded per speed")
+@declare(("--from", "rpm_from", float, 4000.0, "first speed [rpm]"),
+         ("--to", "rpm_to", float, 19000.0, "last speed [rpm]"),
+         ("--points", click.IntRange(1, 100_000), 31, "speeds from --from to --to"),
+         ("--periods", click.IntRange(1, 100_000), 32, "mesh periods recorded per speed"))
 @click.option("--transient", type=click.IntRange(0, 10_000_000), default=300,
               show_default=True, help="mesh periods discarded per speed")
 @click.option("--sweep/--no-sweep", default=True, show_default=True,

@@ -6,16 +6,7 @@ from __future__ import annotations
 
 import click
 
-from .common import (
-    Cells,
-    any_model_options,
-    emit,
-    ensure_out,
-    json_option,
-    model_dict,
-    model_line,
-    out_option,
-)
+from . import common
 from .progress import CommandProgress, progress_option
 from .sweeps import (
     SWEEPS,
@@ -38,11 +29,11 @@ GRID = (3, 3)
                "--ny 61 --scheduler local --workers 2 --out runs/plane\n"
                "  geardyn plane --model one_sided_stop --x-from 0.6 --x-to 1.6 --nx 21 "
                "--y gap --y-from 0.3 --y-to 0.9 --ny 7 --json")
-@any_model_options
+@common.any_model_options
 @axes_options(x_help="the parameter along the rows (the sweeps run along it)", counts=True,
               x_lo="first x value", x_hi="last x value (> --x-from)", y_lo="first y value",
               y_hi="last y value (> --y-from)")
-@click.option("--grid", type=Cells(1, 50), default=None,
+@click.option("--grid", type=common.Cells(1, 50), default=None,
               help="grid of initial conditions per point (N or NxM) in the gear pair's "
                    "default box [default 3x3]; other models run the sweeps only")
 @click.option("--sweeps", type=click.Choice(tuple(SWEEPS)), default="both", show_default=True,
@@ -52,10 +43,10 @@ GRID = (3, 3)
                    "pair [default: its first]")
 @run_options(transient=300, record=64, lle_periods=500, each="point", chunk_of="x values",
              big="planes")
-@out_option(help_text="write the plane (plane.zarr), its figure (plane.png, plane.svg); the "
+@common.out_option(help_text="write the plane (plane.zarr), its figure (plane.png, plane.svg); the "
                       "rows are resumable there (store.zarr)")
 @progress_option
-@json_option
+@common.json_option
 def plane(model, x_param, x_lo, x_hi, nx, y_param, y_lo, y_hi, ny, grid, sweeps, observable,
           transient, record, lle_periods, max_period, chunk, scheduler, workers, out, progress,
           as_json):
@@ -99,7 +90,7 @@ def plane(model, x_param, x_lo, x_hi, nx, y_param, y_lo, y_hi, ny, grid, sweeps,
                            max(record, lle_periods), in_memory=out is None)
     except ValueError as exc:
         raise click.UsageError(str(exc)) from None
-    out = ensure_out(out)
+    out = common.ensure_out(out)
 
     import warnings
 
@@ -123,7 +114,7 @@ def plane(model, x_param, x_lo, x_hi, nx, y_param, y_lo, y_hi, ny, grid, sweeps,
                              store=None if out is None else out / "store.zarr",
                              scheduler=scheduler, workers=workers, progress=report, **kw)
     data = plane_summary(ds)
-    data.update({"model": model_dict(model), "x_param": x_param, "y_param": y_param,
+    data.update({"model": common.model_dict(model), "x_param": x_param, "y_param": y_param,
                  "scheduler": ds.attrs.get("scheduler", "none (this process)"),
                  "workers": int(ds.attrs.get("workers", 1))})
     if out is not None:
@@ -133,7 +124,7 @@ def plane(model, x_param, x_lo, x_hi, nx, y_param, y_lo, y_hi, ny, grid, sweeps,
 
         write_zarr(ds, out / "plane.zarr")
         data["files"] = [str(out / "plane.zarr")] + save_fig(plot_plane(ds), out / "plane")
-    emit(as_json, data, _text(data, model, out))
+    common.emit(as_json, data, _text(data, model, out))
     return 0
 
 
@@ -167,7 +158,7 @@ def _text(data, model, out) -> str:
     where = "" if str(data["scheduler"]).startswith("none") else f", on {data['scheduler']}"
     lines = [f"parameter plane {data['y_param']} x {data['x_param']}: {data['x_param']} in "
              f"[{xs[0]:g}, {xs[-1]:g}] ({len(xs)} values) x {data['y_param']} in "
-             f"[{ys[0]:g}, {ys[-1]:g}] ({len(ys)} values){where} at {model_line(model)}",
+             f"[{ys[0]:g}, {ys[-1]:g}] ({len(ys)} values){where} at {common.model_line(model)}",
              "  dominant attractor: " + ", ".join(
                  f"{k} {v}" for k, v in sorted(data["dominant_motion_counts"].items(),
                                                key=lambda kv: -kv[1])),

@@ -8,19 +8,7 @@ import math
 
 import click
 
-from .common import (
-    NUMBER,
-    any_model_options,
-    emit,
-    ensure_out,
-    json_option,
-    model_dict,
-    model_line,
-    out_option,
-    start_state,
-    status_fields,
-    y0_option,
-)
+from . import common
 from .progress import CommandProgress, progress_option
 
 
@@ -35,19 +23,20 @@ def ramp_periods(lo: float, hi: float, rate: float) -> float:
                "  geardyn runup --from 0.5 --to 0.8 --rate 1e-4\n"
                "  geardyn runup --from 1.6 --to 0.9 --rate=-2e-4 --out runs/rundown\n"
                "  geardyn runup --model one_sided_stop --from 0.6 --to 1.4 --rate 1e-3 --json")
-@any_model_options
-@click.option("--from", "lo", type=NUMBER, required=True, help="Omega at the start of the ramp")
-@click.option("--to", "hi", type=NUMBER, required=True, help="Omega at the end of the ramp")
-@click.option("--rate", type=NUMBER, required=True,
+@common.any_model_options
+@click.option("--from", "lo", type=common.NUMBER, required=True,
+              help="Omega at the start of the ramp")
+@click.option("--to", "hi", type=common.NUMBER, required=True, help="Omega at the end of the ramp")
+@click.option("--rate", type=common.NUMBER, required=True,
               help="dOmega/dtau (> 0 for a run-up, < 0 for a run-down; write --rate=-1e-4)")
 @click.option("--min-periods", type=click.IntRange(1, 1_000_000), default=10,
               show_default=True,
               help="fewest excitation periods the ramp must take: a faster ramp is refused "
                    "(it cannot sample the response period by period)")
-@y0_option
-@out_option(help_text="write the per-period outputs (runup.zarr, runup.csv) here")
+@common.y0_option
+@common.out_option(help_text="write the per-period outputs (runup.zarr, runup.csv) here")
 @progress_option
-@json_option
+@common.json_option
 def runup(model, lo, hi, rate, min_periods, y0, out, progress, as_json):
     """Run-up / run-down transient: the model integrated exactly period by period while Omega
     ramps from --from to --to at --rate; prints the largest response, the impacts and (gear
@@ -73,8 +62,8 @@ def runup(model, lo, hi, rate, min_periods, y0, out, progress, as_json):
         model.replace(Omega=float(lo)), model.replace(Omega=float(hi))
     except (ValueError, TypeError) as exc:
         raise click.UsageError(f"--from {lo:g} / --to {hi:g}: {exc}") from None
-    state = None if y0 is None else start_state(model, y0, "--y0")
-    out = ensure_out(out)
+    state = None if y0 is None else common.start_state(model, y0, "--y0")
+    out = common.ensure_out(out)
 
     from ..runup import SpeedRamp, run_up
 
@@ -84,7 +73,7 @@ def runup(model, lo, hi, rate, min_periods, y0, out, progress, as_json):
                      f"periods)"):
         res = run_up(model, ramp, state)
     data = runup_summary(res)
-    data["model"] = model_dict(model)
+    data["model"] = common.model_dict(model)
     if out is not None:
         from ..storage import atomic_path, write_zarr
 
@@ -93,7 +82,7 @@ def runup(model, lo, hi, rate, min_periods, y0, out, progress, as_json):
         with atomic_path(out / "runup.csv") as tmp:
             ds.drop_vars("state").to_dataframe().to_csv(tmp)
         data["files"] = [str(out / "runup.zarr"), str(out / "runup.csv")]
-    emit(as_json, data, _text(data, model, out))
+    common.emit(as_json, data, _text(data, model, out))
     return 0 if res.status == 0 else 1
 
 
@@ -104,7 +93,7 @@ def runup_summary(res) -> dict:
 
     r = res.ramp
     data = {"ramp": {"from": r.Omega_start, "to": r.Omega_end, "rate": r.rate},
-            **status_fields(res.status), "message": res.message, "periods": len(res),
+            **common.status_fields(res.status), "message": res.message, "periods": len(res),
             "Omega": res.Omega, "x_max": res.x_max, "x_min": res.x_min,
             "impacts": res.impacts, "separations": res.separations,
             "total_impacts": int(np.sum(res.impacts))}
@@ -125,7 +114,7 @@ def _text(data, model, out) -> str:
     kind = "run-up" if r["to"] > r["from"] else "run-down"
     x = model.state_names[0]
     lines = [f"{kind} Omega {r['from']:g} -> {r['to']:g} at {r['rate']:g} per unit tau: "
-             f"{data['periods']} periods, {data['message']}, at {model_line(model)}"]
+             f"{data['periods']} periods, {data['message']}, at {common.model_line(model)}"]
     if "largest" in data:
         lg = data["largest"]
         lines.append(f"  largest {x}: {lg['x_max']:.6g} at Omega = {lg['Omega']:.6g}; "

@@ -5,19 +5,8 @@ from __future__ import annotations
 
 import click
 
-from .common import (
-    any_model_options,
-    emit,
-    ensure_out,
-    json_option,
-    model_dict,
-    model_line,
-    out_option,
-    start_state,
-    status_fields,
-    transient_option,
-    y0_option,
-)
+from . import common
+from .options import declare
 from .progress import CommandProgress, progress_option
 
 #: what the section says when no period is detected (no exponent is computed here)
@@ -30,19 +19,18 @@ UNRESOLVED_TEXT = ("unresolved (no period <= 64 detected in the section points: 
                "  geardyn simulate --b 0.6 --omega 1.5 --transient 500 --out runs/chaos\n"
                "  geardyn simulate --omega 0.61 --y0 0.8,0 --periods 5 --json\n"
                "  geardyn simulate --model impact_pair --set restitution=0.8 --y0 0.5,0.5")
-@any_model_options
-@y0_option
-@transient_option(200)
-@click.option("--periods", type=click.IntRange(1, 10_000), default=10, show_default=True,
-              help="periods of the dense time series and phase portrait")
-@click.option("--samples", type=click.IntRange(8, 8192), default=256, show_default=True,
-              help="exact samples per period")
-@click.option("--section", type=click.IntRange(1, 1_000_000), default=1000, show_default=True,
-              help="Poincare points (tau = 0 mod T) recorded after the time series")
-@out_option(help_text="write timeseries.csv, events.csv, poincare.csv and the figures "
+@common.any_model_options
+@common.y0_option
+@common.transient_option(200)
+@declare(("--periods", click.IntRange(1, 10_000), 10,
+          "periods of the dense time series and phase portrait"),
+         ("--samples", click.IntRange(8, 8192), 256, "exact samples per period"),
+         ("--section", click.IntRange(1, 1_000_000), 1000,
+          "Poincare points (tau = 0 mod T) recorded after the time series"))
+@common.out_option(help_text="write timeseries.csv, events.csv, poincare.csv and the figures "
                       "timeseries / phase / poincare (png, svg) here")
 @progress_option
-@json_option
+@common.json_option
 def simulate(model, y0, transient, periods, samples, section, out, progress, as_json):
     """Integrate one trajectory exactly: a dense time series over --periods periods (every
     crossing of a switching surface, every impact and turning point located), then --section
@@ -55,8 +43,8 @@ def simulate(model, y0, transient, periods, samples, section, out, progress, as_
     from ..trajectory import EVENT_NAMES
     from ..trajectory import simulate as sim
 
-    out = ensure_out(out)
-    y = start_state(model, y0, "--y0")
+    out = common.ensure_out(out)
+    y = common.start_state(model, y0, "--y0")
     with CommandProgress("simulate", progress, as_json) as pg:
         with pg.stage(f"{transient} transient + {periods} dense periods"):
             tr = sim(model, list(y), periods, samples_per_period=samples, transient=transient)
@@ -73,15 +61,15 @@ def simulate(model, y0, transient, periods, samples, section, out, progress, as_
         kinds[EVENT_NAMES.get(k, str(k))] = kinds.get(EVENT_NAMES.get(k, str(k)), 0) + 1
     failed = tr.status != 0 or st.status != 0  # diverged / chattering: not classified
     per = None if failed else _period(pts)
-    data = {"model": model_dict(model), "y0": list(y), "transient": transient,
-            "periods": periods, "samples_per_period": samples, **status_fields(tr.status),
+    data = {"model": common.model_dict(model), "y0": list(y), "transient": transient,
+            "periods": periods, "samples_per_period": samples, **common.status_fields(tr.status),
             "y1_range": [float(tr.y[:, 0].min()), float(tr.y[:, 0].max())],
             "events": kinds, "section_points": int(len(pts)), "section_status": int(st.status),
             "period_detected": per, "last_section_points": pts[-min(8, len(pts)):].tolist()}
     if out is not None:
         data["files"] = _write(model, tr, pts, out)
     text = "\n".join([
-        f"trajectory at {model_line(model)}",
+        f"trajectory at {common.model_line(model)}",
         f"  after {transient} transient periods: {periods} periods x {samples} samples, "
         f"y1 in [{data['y1_range'][0]:.6g}, {data['y1_range'][1]:.6g}]",
         "  events: " + (", ".join(f"{v} {k}" for k, v in kinds.items()) or "none"),
@@ -89,7 +77,7 @@ def simulate(model, y0, transient, periods, samples, section, out, progress, as_
         + (f"the trajectory {_STATUS.get(max(tr.status, int(st.status)), 'failed')}, not "
            f"classified" if failed else f"period {per}" if per else UNRESOLVED_TEXT),
     ] + ([f"  files: {', '.join(data['files'])}"] if out is not None else []))
-    emit(as_json, data, text)
+    common.emit(as_json, data, text)
     return 0 if tr.status == 0 else 1
 
 
@@ -143,10 +131,12 @@ def _simulate_model(model, y, tr, st, transient, periods, samples, out, as_json)
         surfaces.append(row)
     verdict = (f"unclassified: {STATUS_TEXT.get(status, status)}" if failed else
                f"period {per}" if per else UNRESOLVED_TEXT)
-    data = {"model": model_dict(model), "state_names": names, "y0": [float(v) for v in y],
+    data = {"model": common.model_dict(model), "state_names": names, "y0": [float(v) for v in y],
             "transient": transient, "periods": periods, "samples_per_period": samples,
-            **status_fields(tr.status), "ranges": ranges, "events": kinds, "surfaces": surfaces,
+            **common.status_fields(tr.status), "ranges": ranges, "events": kinds,
+            "surfaces": surfaces,
             "sticking": None if fs is None else int(fs.sticking),
+            "sliding": None if fs is None else int(fs.sliding),
             "chatter_cut": None if fs is None else int(fs.chatter_cut),
             "section_points": int(len(pts)),
             "section_status": None if st is None else int(st.status),
@@ -154,7 +144,7 @@ def _simulate_model(model, y, tr, st, transient, periods, samples, out, as_json)
             "last_section_points": pts[-min(8, len(pts)):].tolist()}
     if out is not None:
         data["files"] = _write_model(model, tr, pts, out)
-    lines = [f"trajectory of {model_line(model)}",
+    lines = [f"trajectory of {common.model_line(model)}",
              f"  after {transient} transient periods: {periods} periods x {samples} samples, "
              + ", ".join(f"{n} in [{lo:.6g}, {hi:.6g}]" for n, (lo, hi) in ranges.items())
              if fs is not None else
@@ -168,14 +158,14 @@ def _simulate_model(model, y, tr, st, transient, periods, samples, out, as_json)
         lines.append(f"  {row['name']}: crossings down {row['crossings_down']}, up "
                      f"{row['crossings_up']}, impacts {row['impacts']}; n.x - c in "
                      f"[{row['min']:.6g}, {row['max']:.6g}], grazing distance {g}")
-    if data["sticking"] or data["chatter_cut"]:
-        lines.append(f"  sticking phases {data['sticking']}, chatter sequences cut "
-                     f"{data['chatter_cut']}")
+    line = common.contact_phases_line(data)
+    if line:
+        lines.append(line)
     lines.append("  events: " + (", ".join(f"{v} {k}" for k, v in kinds.items()) or "none"))
     lines.append(f"  Poincare section: {len(pts)} points, {verdict}")
     if out is not None:
         lines.append(f"  files: {', '.join(data['files'])}")
-    emit(as_json, data, "\n".join(lines))
+    common.emit(as_json, data, "\n".join(lines))
     return 0 if tr.status == 0 else 1
 
 
@@ -268,7 +258,7 @@ def _write_model(model, tr, pts, out) -> list[str]:
     import numpy as np
 
     from ..storage import atomic_path
-    from .common import save_fig
+    from .common import coordinate_levels, save_fig
 
     names = list(model.state_names)
     d = model.dimension
@@ -280,12 +270,7 @@ def _write_model(model, tr, pts, out) -> list[str]:
         with atomic_path(out / name) as tmp:
             np.savetxt(tmp, arr, delimiter=",", header=head, comments="", fmt="%.12g")
         files.append(str(out / name))
-    levels = {}  # coordinate -> offsets of the surfaces x[k] = c
-    for sf in model.surfaces():
-        n = np.asarray(sf.normal, dtype=float)
-        nz = np.flatnonzero(n)
-        if len(nz) == 1:
-            levels.setdefault(int(nz[0]), []).append(float(sf.offset) / n[nz[0]])
+    levels = coordinate_levels(model)
     fig, ax = plt.subplots(d, 1, figsize=(7, 1.2 + 1.6 * d), sharex=True,
                            constrained_layout=True, squeeze=False)
     for i in range(d):

@@ -157,13 +157,12 @@ def check_plane_budget(model, x_param: str, x_values, y_param: str, y_values, n_
     from .. import limits
 
     n_x, n_y = len(x_values), len(y_values)
-    points = n_x * n_y
-    what = f"the parameter plane ({n_y} x {n_x} = {points} points x {n_runs} runs"
+    one_period = (steps_per_row(model, "Omega", y_values) * n_x if y_param == "Omega" else
+                  steps_per_row(model, x_param, x_values) * n_y)
+    what = f"the parameter plane ({n_y} x {n_x} = {n_x * n_y} points x {n_runs} runs"
     if in_memory:
-        limits.check_memory(points * n_runs * (RECORD_BYTES * float(record) + RUN_BYTES),
-                            f"{what} x record = {record}, held in memory; --out DIR keeps the "
-                            f"results on disk)")
-    steps = (steps_per_row(model, "Omega", y_values) * n_x if y_param == "Omega" else
-             steps_per_row(model, x_param, x_values) * n_y)
-    limits.check_work(steps * n_runs * (transient + window),
+        held = n_x * n_y * n_runs * (RECORD_BYTES * float(record) + RUN_BYTES)
+        limits.check_memory(held, f"{what} x record = {record}, held in memory; --out DIR "
+                                  f"keeps the results on disk)")
+    limits.check_work(one_period * n_runs * (transient + window),
                       f"{what} x {transient + window} periods)")
