@@ -59,26 +59,97 @@ def simulate(model, y0, transient, periods, samples, section, out, progress, as_
     kinds = {}
     for k in tr.events[:, 3].astype(int):
         kinds[EVENT_NAMES.get(k, str(k))] = kinds.get(EVENT_NAMES.get(k, str(k)), 0) + 1
-    failed = tr.status != 0 or st.status != 0  # diverged / chattering: not classified
-    per = None if failed else _period(pts)
-    data = {"model": common.model_dict(model), "y0": list(y), "transient": transient,
-            "periods": periods, "samples_per_period": samples, **common.status_fields(tr.status),
+    status = max(int(tr.status), int(st.status))
+    per = None if status else _period(pts)
+    data = {"model": common.model_dict(model), "state_names": list(model.state_names),
+            "y0": list(y), "transient": transient, "periods": periods,
+            "samples_per_period": samples, **common.status_fields(tr.status),
             "y1_range": [float(tr.y[:, 0].min()), float(tr.y[:, 0].max())],
-            "events": kinds, "section_points": int(len(pts)), "section_status": int(st.status),
-            "period_detected": per, "last_section_points": pts[-min(8, len(pts)):].tolist()}
+            "events": kinds, **_flank_rows(model, tr), "sticking": 0, "sliding": 0,
+            "chatter_cut": 0, "section_points": int(len(pts)), "section_status": int(st.status),
+            "period_detected": per, "classification": _verdict(status, per),
+            "last_section_points": pts[-min(8, len(pts)):].tolist()}
     if out is not None:
         data["files"] = _write(model, tr, pts, out)
-    text = "\n".join([
-        f"trajectory at {common.model_line(model)}",
-        f"  after {transient} transient periods: {periods} periods x {samples} samples, "
-        f"y1 in [{data['y1_range'][0]:.6g}, {data['y1_range'][1]:.6g}]",
-        "  events: " + (", ".join(f"{v} {k}" for k, v in kinds.items()) or "none"),
-        f"  Poincare section: {len(pts)} points, "
-        + (f"the trajectory {_STATUS.get(max(tr.status, int(st.status)), 'failed')}, not "
-           f"classified" if failed else f"period {per}" if per else UNRESOLVED_TEXT),
-    ] + ([f"  files: {', '.join(data['files'])}"] if out is not None else []))
-    common.emit(as_json, data, text)
+    common.emit(as_json, data, simulate_text(model, data, transient_failed=False))
     return 0 if tr.status == 0 else 1
+
+
+def _verdict(status: int, period) -> str:
+    """The section's classification: unclassified when the trajectory failed, else its period
+    or ``UNRESOLVED_TEXT``."""
+    from ..flow import STATUS_TEXT
+
+    if status:
+        return f"unclassified: {STATUS_TEXT.get(status, status)}"
+    return f"period {period}" if period else UNRESOLVED_TEXT
+
+
+def _flank_rows(model, tr) -> dict:
+    """``ranges`` and ``surfaces`` of the gear pair's trajectory as every model has them: the
+    range of each state over the samples and events, and per flank the crossings from the event
+    log (y1 = b up on entering contact, y1 = -b down on entering the back contact), the range
+    of ``n.x - c`` and its grazing distance, ``n.x - c`` at the turning point (y2 = 0) nearest
+    to the flank."""
+    import numpy as np
+
+    from ..kernels import layout as L
+
+    desc = model.description
+    states = np.vstack((tr.y, tr.events[:, 1:3]))
+    at = states @ desc.normals.T - desc.offsets
+    turning = tr.events[tr.events[:, 3] == L.EV_TURNING][:, 1:3] @ desc.normals.T - desc.offsets
+    kinds = tr.events[:, 3].astype(int)
+    # (flank, direction of y1) of each crossing kind; a surface's "up" is its n.x growing
+    moves = {L.EV_ENTER_CONTACT: (0, 1), L.EV_LEAVE_CONTACT: (0, -1),
+             L.EV_ENTER_BACK: (1, -1), L.EV_LEAVE_BACK: (1, 1)}
+    rows = []
+    for i, sf in enumerate(model.surfaces()):
+        count = {1: 0, -1: 0}
+        for kind, (j, dy) in moves.items():
+            if j == i:
+                count[1 if dy * desc.normals[i, 0] > 0 else -1] += int(np.sum(kinds == kind))
+        near = turning[np.argmin(np.abs(turning[:, i])), i] if len(turning) else None
+        rows.append({"name": sf.name or f"surface {i}", "impacts": 0,
+                     "crossings_down": count[-1], "crossings_up": count[1],
+                     "min": float(at[:, i].min()), "max": float(at[:, i].max()),
+                     "grazing": None if near is None else float(near)})
+    ranges = {n: [float(states[:, k].min()), float(states[:, k].max())]
+              for k, n in enumerate(model.state_names)}
+    return {"ranges": ranges, "surfaces": rows}
+
+
+def simulate_text(model, data: dict, *, transient_failed: bool, last_state=()) -> str:
+    """The printed trajectory, one form for every model, from its JSON: the ranges of the
+    states, per switching surface the crossings, impacts, range of ``n.x - c`` and grazing
+    distance, the contact phases, the events and the section's classification."""
+    names = data["state_names"]
+    if transient_failed:
+        first = (f"  the trajectory failed within the {data['transient']} transient periods "
+                 f"({data['classification']}); last state "
+                 + ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, last_state, strict=True)))
+    else:
+        first = (f"  after {data['transient']} transient periods: {data['periods']} periods x "
+                 f"{data['samples_per_period']} samples, " + ", ".join(
+                     f"{n} in [{lo:.6g}, {hi:.6g}]" for n, (lo, hi) in data["ranges"].items()))
+    lines = [f"trajectory of {common.model_line(model)}", first]
+    for row in data["surfaces"]:
+        if "crossings_down" not in row:
+            continue
+        g = "none" if row["grazing"] is None else f"{row['grazing']:+.3e}"
+        lines.append(f"  {row['name']}: crossings down {row['crossings_down']}, up "
+                     f"{row['crossings_up']}, impacts {row['impacts']}; n.x - c in "
+                     f"[{row['min']:.6g}, {row['max']:.6g}], grazing distance {g}")
+    phases = common.contact_phases_line(data)
+    if phases:
+        lines.append(phases)
+    lines.append("  events: " + (", ".join(f"{v} {k}" for k, v in data["events"].items())
+                                 or "none"))
+    lines.append(f"  Poincare section: {data['section_points']} points, "
+                 f"{data['classification']}")
+    if "files" in data:
+        lines.append(f"  files: {', '.join(data['files'])}")
+    return "\n".join(lines)
 
 
 def _section(model, start, section):
@@ -98,7 +169,7 @@ def _simulate_model(model, y, tr, st, transient, periods, samples, out, as_json)
 
     from ..diagram.classify import PERIOD_TOL
     from ..diagram.model_diagram import run_period
-    from ..flow import EVENT_NAMES, STATUS_TEXT
+    from ..flow import EVENT_NAMES
     from ..kernels.pwl.flow import EV_IMPACT
 
     names = list(model.state_names)
@@ -129,8 +200,7 @@ def _simulate_model(model, y, tr, st, transient, periods, samples, out, as_json)
                        min=float(at[:, i].min()), max=float(at[:, i].max()),
                        grazing=graze if abs(graze) < 1e299 else None)
         surfaces.append(row)
-    verdict = (f"unclassified: {STATUS_TEXT.get(status, status)}" if failed else
-               f"period {per}" if per else UNRESOLVED_TEXT)
+    verdict = _verdict(status, per)
     data = {"model": common.model_dict(model), "state_names": names, "y0": [float(v) for v in y],
             "transient": transient, "periods": periods, "samples_per_period": samples,
             **common.status_fields(tr.status), "ranges": ranges, "events": kinds,
@@ -144,32 +214,9 @@ def _simulate_model(model, y, tr, st, transient, periods, samples, out, as_json)
             "last_section_points": pts[-min(8, len(pts)):].tolist()}
     if out is not None:
         data["files"] = _write_model(model, tr, pts, out)
-    lines = [f"trajectory of {common.model_line(model)}",
-             f"  after {transient} transient periods: {periods} periods x {samples} samples, "
-             + ", ".join(f"{n} in [{lo:.6g}, {hi:.6g}]" for n, (lo, hi) in ranges.items())
-             if fs is not None else
-             f"  the trajectory failed within the {transient} transient periods "
-             f"({STATUS_TEXT.get(int(tr.status), tr.status)}); last state "
-             + ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, tr.y[-1], strict=True))]
-    for row in surfaces:
-        if "crossings_down" not in row:
-            continue
-        g = "none" if row["grazing"] is None else f"{row['grazing']:+.3e}"
-        lines.append(f"  {row['name']}: crossings down {row['crossings_down']}, up "
-                     f"{row['crossings_up']}, impacts {row['impacts']}; n.x - c in "
-                     f"[{row['min']:.6g}, {row['max']:.6g}], grazing distance {g}")
-    line = common.contact_phases_line(data)
-    if line:
-        lines.append(line)
-    lines.append("  events: " + (", ".join(f"{v} {k}" for k, v in kinds.items()) or "none"))
-    lines.append(f"  Poincare section: {len(pts)} points, {verdict}")
-    if out is not None:
-        lines.append(f"  files: {', '.join(data['files'])}")
-    common.emit(as_json, data, "\n".join(lines))
+    common.emit(as_json, data, simulate_text(model, data, transient_failed=fs is None,
+                                             last_state=tr.y[-1]))
     return 0 if tr.status == 0 else 1
-
-
-_STATUS = {1: "diverged", 2: "chattered (too many crossings in one step)"}
 
 
 def _period(pts):
