@@ -5,19 +5,8 @@ from __future__ import annotations
 
 import click
 
-from .common import (
-    any_model_options,
-    emit,
-    ensure_out,
-    json_option,
-    model_dict,
-    model_line,
-    out_option,
-    start_state,
-    status_fields,
-    transient_option,
-    y0_option,
-)
+from . import common
+from .options import declare
 from .progress import CommandProgress, progress_option
 
 #: what the section says when no period is detected (no exponent is computed here)
@@ -30,19 +19,18 @@ UNRESOLVED_TEXT = ("unresolved (no period <= 64 detected in the section points: 
                "  geardyn simulate --b 0.6 --omega 1.5 --transient 500 --out runs/chaos\n"
                "  geardyn simulate --omega 0.61 --y0 0.8,0 --periods 5 --json\n"
                "  geardyn simulate --model impact_pair --set restitution=0.8 --y0 0.5,0.5")
-@any_model_options
-@y0_option
-@transient_option(200)
-@click.option("--periods", type=click.IntRange(1, 10_000), default=10, show_default=True,
-              help="periods of the dense time series and phase portrait")
-@click.option("--samples", type=click.IntRange(8, 8192), default=256, show_default=True,
-              help="exact samples per period")
-@click.option("--section", type=click.IntRange(1, 1_000_000), default=1000, show_default=True,
-              help="Poincare points (tau = 0 mod T) recorded after the time series")
-@out_option(help_text="write timeseries.csv, events.csv, poincare.csv and the figures "
+@common.any_model_options
+@common.y0_option
+@common.transient_option(200)
+@declare(("--periods", click.IntRange(1, 10_000), 10,
+          "periods of the dense time series and phase portrait"),
+         ("--samples", click.IntRange(8, 8192), 256, "exact samples per period"),
+         ("--section", click.IntRange(1, 1_000_000), 1000,
+          "Poincare points (tau = 0 mod T) recorded after the time series"))
+@common.out_option(help_text="write timeseries.csv, events.csv, poincare.csv and the figures "
                       "timeseries / phase / poincare (png, svg) here")
 @progress_option
-@json_option
+@common.json_option
 def simulate(model, y0, transient, periods, samples, section, out, progress, as_json):
     """Integrate one trajectory exactly: a dense time series over --periods periods (every
     crossing of a switching surface, every impact and turning point located), then --section
@@ -55,8 +43,8 @@ def simulate(model, y0, transient, periods, samples, section, out, progress, as_
     from ..trajectory import EVENT_NAMES
     from ..trajectory import simulate as sim
 
-    out = ensure_out(out)
-    y = start_state(model, y0, "--y0")
+    out = common.ensure_out(out)
+    y = common.start_state(model, y0, "--y0")
     with CommandProgress("simulate", progress, as_json) as pg:
         with pg.stage(f"{transient} transient + {periods} dense periods"):
             tr = sim(model, list(y), periods, samples_per_period=samples, transient=transient)
@@ -71,26 +59,97 @@ def simulate(model, y0, transient, periods, samples, section, out, progress, as_
     kinds = {}
     for k in tr.events[:, 3].astype(int):
         kinds[EVENT_NAMES.get(k, str(k))] = kinds.get(EVENT_NAMES.get(k, str(k)), 0) + 1
-    failed = tr.status != 0 or st.status != 0  # diverged / chattering: not classified
-    per = None if failed else _period(pts)
-    data = {"model": model_dict(model), "y0": list(y), "transient": transient,
-            "periods": periods, "samples_per_period": samples, **status_fields(tr.status),
+    status = max(int(tr.status), int(st.status))
+    per = None if status else _period(pts)
+    data = {"model": common.model_dict(model), "state_names": list(model.state_names),
+            "y0": list(y), "transient": transient, "periods": periods,
+            "samples_per_period": samples, **common.status_fields(tr.status),
             "y1_range": [float(tr.y[:, 0].min()), float(tr.y[:, 0].max())],
-            "events": kinds, "section_points": int(len(pts)), "section_status": int(st.status),
-            "period_detected": per, "last_section_points": pts[-min(8, len(pts)):].tolist()}
+            "events": kinds, **_flank_rows(model, tr), "sticking": 0, "sliding": 0,
+            "chatter_cut": 0, "section_points": int(len(pts)), "section_status": int(st.status),
+            "period_detected": per, "classification": _verdict(status, per),
+            "last_section_points": pts[-min(8, len(pts)):].tolist()}
     if out is not None:
         data["files"] = _write(model, tr, pts, out)
-    text = "\n".join([
-        f"trajectory at {model_line(model)}",
-        f"  after {transient} transient periods: {periods} periods x {samples} samples, "
-        f"y1 in [{data['y1_range'][0]:.6g}, {data['y1_range'][1]:.6g}]",
-        "  events: " + (", ".join(f"{v} {k}" for k, v in kinds.items()) or "none"),
-        f"  Poincare section: {len(pts)} points, "
-        + (f"the trajectory {_STATUS.get(max(tr.status, int(st.status)), 'failed')}, not "
-           f"classified" if failed else f"period {per}" if per else UNRESOLVED_TEXT),
-    ] + ([f"  files: {', '.join(data['files'])}"] if out is not None else []))
-    emit(as_json, data, text)
+    common.emit(as_json, data, simulate_text(model, data, transient_failed=False))
     return 0 if tr.status == 0 else 1
+
+
+def _verdict(status: int, period) -> str:
+    """The section's classification: unclassified when the trajectory failed, else its period
+    or ``UNRESOLVED_TEXT``."""
+    from ..flow import STATUS_TEXT
+
+    if status:
+        return f"unclassified: {STATUS_TEXT.get(status, status)}"
+    return f"period {period}" if period else UNRESOLVED_TEXT
+
+
+def _flank_rows(model, tr) -> dict:
+    """``ranges`` and ``surfaces`` of the gear pair's trajectory as every model has them: the
+    range of each state over the samples and events, and per flank the crossings from the event
+    log (y1 = b up on entering contact, y1 = -b down on entering the back contact), the range
+    of ``n.x - c`` and its grazing distance, ``n.x - c`` at the turning point (y2 = 0) nearest
+    to the flank."""
+    import numpy as np
+
+    from ..kernels import layout as L
+
+    desc = model.description
+    states = np.vstack((tr.y, tr.events[:, 1:3]))
+    at = states @ desc.normals.T - desc.offsets
+    turning = tr.events[tr.events[:, 3] == L.EV_TURNING][:, 1:3] @ desc.normals.T - desc.offsets
+    kinds = tr.events[:, 3].astype(int)
+    # (flank, direction of y1) of each crossing kind; a surface's "up" is its n.x growing
+    moves = {L.EV_ENTER_CONTACT: (0, 1), L.EV_LEAVE_CONTACT: (0, -1),
+             L.EV_ENTER_BACK: (1, -1), L.EV_LEAVE_BACK: (1, 1)}
+    rows = []
+    for i, sf in enumerate(model.surfaces()):
+        count = {1: 0, -1: 0}
+        for kind, (j, dy) in moves.items():
+            if j == i:
+                count[1 if dy * desc.normals[i, 0] > 0 else -1] += int(np.sum(kinds == kind))
+        near = turning[np.argmin(np.abs(turning[:, i])), i] if len(turning) else None
+        rows.append({"name": sf.name or f"surface {i}", "impacts": 0,
+                     "crossings_down": count[-1], "crossings_up": count[1],
+                     "min": float(at[:, i].min()), "max": float(at[:, i].max()),
+                     "grazing": None if near is None else float(near)})
+    ranges = {n: [float(states[:, k].min()), float(states[:, k].max())]
+              for k, n in enumerate(model.state_names)}
+    return {"ranges": ranges, "surfaces": rows}
+
+
+def simulate_text(model, data: dict, *, transient_failed: bool, last_state=()) -> str:
+    """The printed trajectory, one form for every model, from its JSON: the ranges of the
+    states, per switching surface the crossings, impacts, range of ``n.x - c`` and grazing
+    distance, the contact phases, the events and the section's classification."""
+    names = data["state_names"]
+    if transient_failed:
+        first = (f"  the trajectory failed within the {data['transient']} transient periods "
+                 f"({data['classification']}); last state "
+                 + ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, last_state, strict=True)))
+    else:
+        first = (f"  after {data['transient']} transient periods: {data['periods']} periods x "
+                 f"{data['samples_per_period']} samples, " + ", ".join(
+                     f"{n} in [{lo:.6g}, {hi:.6g}]" for n, (lo, hi) in data["ranges"].items()))
+    lines = [f"trajectory of {common.model_line(model)}", first]
+    for row in data["surfaces"]:
+        if "crossings_down" not in row:
+            continue
+        g = "none" if row["grazing"] is None else f"{row['grazing']:+.3e}"
+        lines.append(f"  {row['name']}: crossings down {row['crossings_down']}, up "
+                     f"{row['crossings_up']}, impacts {row['impacts']}; n.x - c in "
+                     f"[{row['min']:.6g}, {row['max']:.6g}], grazing distance {g}")
+    phases = common.contact_phases_line(data)
+    if phases:
+        lines.append(phases)
+    lines.append("  events: " + (", ".join(f"{v} {k}" for k, v in data["events"].items())
+                                 or "none"))
+    lines.append(f"  Poincare section: {data['section_points']} points, "
+                 f"{data['classification']}")
+    if "files" in data:
+        lines.append(f"  files: {', '.join(data['files'])}")
+    return "\n".join(lines)
 
 
 def _section(model, start, section):
@@ -110,7 +169,7 @@ def _simulate_model(model, y, tr, st, transient, periods, samples, out, as_json)
 
     from ..diagram.classify import PERIOD_TOL
     from ..diagram.model_diagram import run_period
-    from ..flow import EVENT_NAMES, STATUS_TEXT
+    from ..flow import EVENT_NAMES
     from ..kernels.pwl.flow import EV_IMPACT
 
     names = list(model.state_names)
@@ -141,12 +200,13 @@ def _simulate_model(model, y, tr, st, transient, periods, samples, out, as_json)
                        min=float(at[:, i].min()), max=float(at[:, i].max()),
                        grazing=graze if abs(graze) < 1e299 else None)
         surfaces.append(row)
-    verdict = (f"unclassified: {STATUS_TEXT.get(status, status)}" if failed else
-               f"period {per}" if per else UNRESOLVED_TEXT)
-    data = {"model": model_dict(model), "state_names": names, "y0": [float(v) for v in y],
+    verdict = _verdict(status, per)
+    data = {"model": common.model_dict(model), "state_names": names, "y0": [float(v) for v in y],
             "transient": transient, "periods": periods, "samples_per_period": samples,
-            **status_fields(tr.status), "ranges": ranges, "events": kinds, "surfaces": surfaces,
+            **common.status_fields(tr.status), "ranges": ranges, "events": kinds,
+            "surfaces": surfaces,
             "sticking": None if fs is None else int(fs.sticking),
+            "sliding": None if fs is None else int(fs.sliding),
             "chatter_cut": None if fs is None else int(fs.chatter_cut),
             "section_points": int(len(pts)),
             "section_status": None if st is None else int(st.status),
@@ -154,32 +214,9 @@ def _simulate_model(model, y, tr, st, transient, periods, samples, out, as_json)
             "last_section_points": pts[-min(8, len(pts)):].tolist()}
     if out is not None:
         data["files"] = _write_model(model, tr, pts, out)
-    lines = [f"trajectory of {model_line(model)}",
-             f"  after {transient} transient periods: {periods} periods x {samples} samples, "
-             + ", ".join(f"{n} in [{lo:.6g}, {hi:.6g}]" for n, (lo, hi) in ranges.items())
-             if fs is not None else
-             f"  the trajectory failed within the {transient} transient periods "
-             f"({STATUS_TEXT.get(int(tr.status), tr.status)}); last state "
-             + ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, tr.y[-1], strict=True))]
-    for row in surfaces:
-        if "crossings_down" not in row:
-            continue
-        g = "none" if row["grazing"] is None else f"{row['grazing']:+.3e}"
-        lines.append(f"  {row['name']}: crossings down {row['crossings_down']}, up "
-                     f"{row['crossings_up']}, impacts {row['impacts']}; n.x - c in "
-                     f"[{row['min']:.6g}, {row['max']:.6g}], grazing distance {g}")
-    if data["sticking"] or data["chatter_cut"]:
-        lines.append(f"  sticking phases {data['sticking']}, chatter sequences cut "
-                     f"{data['chatter_cut']}")
-    lines.append("  events: " + (", ".join(f"{v} {k}" for k, v in kinds.items()) or "none"))
-    lines.append(f"  Poincare section: {len(pts)} points, {verdict}")
-    if out is not None:
-        lines.append(f"  files: {', '.join(data['files'])}")
-    emit(as_json, data, "\n".join(lines))
+    common.emit(as_json, data, simulate_text(model, data, transient_failed=fs is None,
+                                             last_state=tr.y[-1]))
     return 0 if tr.status == 0 else 1
-
-
-_STATUS = {1: "diverged", 2: "chattered (too many crossings in one step)"}
 
 
 def _period(pts):
@@ -268,7 +305,7 @@ def _write_model(model, tr, pts, out) -> list[str]:
     import numpy as np
 
     from ..storage import atomic_path
-    from .common import save_fig
+    from .common import coordinate_levels, save_fig
 
     names = list(model.state_names)
     d = model.dimension
@@ -280,12 +317,7 @@ def _write_model(model, tr, pts, out) -> list[str]:
         with atomic_path(out / name) as tmp:
             np.savetxt(tmp, arr, delimiter=",", header=head, comments="", fmt="%.12g")
         files.append(str(out / name))
-    levels = {}  # coordinate -> offsets of the surfaces x[k] = c
-    for sf in model.surfaces():
-        n = np.asarray(sf.normal, dtype=float)
-        nz = np.flatnonzero(n)
-        if len(nz) == 1:
-            levels.setdefault(int(nz[0]), []).append(float(sf.offset) / n[nz[0]])
+    levels = coordinate_levels(model)
     fig, ax = plt.subplots(d, 1, figsize=(7, 1.2 + 1.6 * d), sharex=True,
                            constrained_layout=True, squeeze=False)
     for i in range(d):
