@@ -306,7 +306,7 @@ def _special_points(problem: MapProblem, events, opts) -> list[SpecialPoint]:
                           index=index, param=problem.param, test_value=f.test_value,
                           grazing=pt.nearest_grazing(), located=f.located, note=f.note,
                           tangent=None if pt.tangent is None else pt.tangent.copy())
-        if f.kind == "GR" and f.boundary is not None:
+        if f.boundary is not None:   # GR, and the sliding bifurcations SLC / SLG
             sp.boundary = float(problem.boundaries_at(pt.mu)[f.boundary])
         mono = problem.floquet_matrix(pt.ev)
         if f.kind == "PD" and mono.shape[0] == problem.dim:
@@ -351,7 +351,7 @@ def _merge_grsn(sps: list[SpecialPoint], opts) -> list[SpecialPoint]:
 
 
 def _name(sps: list[SpecialPoint]) -> None:
-    count = {"GR": 0, "SN": 0, "PD": 0, "NS": 0}
+    count = {"GR": 0, "SN": 0, "PD": 0, "NS": 0, "SLC": 0, "SLG": 0}
     for sp in sps:
         if sp.kind == "GR-SN":
             count["GR"] += 1

@@ -14,7 +14,12 @@ Test functions (all evaluated on corrected points, never on smooth fits):
                     surface ``y1 = c`` changes sign.  Turning points are matched between the two
                     points by phase (``tau / (n T)``), so every turning point (interior local
                     extrema included) is tracked separately; the distance is continuous through
-                    grazing.
+                    grazing.  Surfaces with a sliding region (Filippov models) are left to the
+                    sliding tests below, which tell a grazing-sliding from an ordinary grazing.
+* SLC crossing-sliding, SLG grazing-sliding (``continuation.sliding``): on surfaces with a
+                    sliding region, the new side's normal rate at a hit and the signed distance
+                    of the free flow's (real or virtual) turning point change sign; detected
+                    with ``"GR"`` (the discontinuity-induced bifurcations).
 
 Location: Brent's method (bisection safeguarded) on the test function along the segment,
 parametrised by the pseudo-arclength ``sigma = t_A . (u - u_A)`` with a corrector solve at every
@@ -30,6 +35,14 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .points import ContPoint, Corrector, CorrectorFailure
+from .sliding import (
+    SLIDING_JUMP_TOL,
+    grazing_kind,
+    sliding_candidates,
+    sliding_events,
+    sliding_function,
+    sliding_surfaces,
+)
 
 #: a located grazing must have |distance| below this, else the sign change was a jump
 GRAZING_JUMP_TOL = 1e-8
@@ -90,17 +103,19 @@ def match_turning_points(pa: np.ndarray, pb: np.ndarray, max_gap: float = 0.1):
     return pairs
 
 
-def grazing_crossings(a: ContPoint, b: ContPoint, boundaries) -> list[dict]:
+def grazing_crossings(a: ContPoint, b: ContPoint, boundaries, skip=()) -> list[dict]:
     """Sign changes of grazing distances between ``a`` and ``b``: one dict per crossing with the
     boundary index ``j``, the phases of the tracked turning point at both ends (or
     ``mode="nearest"`` when no matched turning point changes sign but the nearest distance
-    does)."""
+    does); the surfaces in ``skip`` are not examined."""
     out = []
     if not len(boundaries):
         return out
     pa, pb = a.ev.turning[:, 0], b.ev.turning[:, 0]
     pairs = match_turning_points(pa, pb)
     for j in range(len(boundaries)):
+        if j in skip:
+            continue
         found = False
         for i, k in pairs:
             if _sign(a.graze[i, j]) * _sign(b.graze[k, j]) < 0:
@@ -170,8 +185,14 @@ class Locator:
             note = f"location stopped: corrector failed ({exc})"
         except (RuntimeError, ValueError) as exc:
             note = f"location stopped: {exc}"
-        # best bracketing end available
-        best = min(self._cache.items(), key=lambda kv: abs(fn(kv[1], kv[0])))
+        # best bracketing end available (where the test function can be evaluated)
+        def size(kv):
+            try:
+                return abs(fn(kv[1], kv[0]))
+            except (RuntimeError, ValueError):
+                return math.inf
+
+        best = min(self._cache.items(), key=size)
         return best[1], best[0], False, note
 
 
@@ -195,8 +216,9 @@ def detect_and_locate(corr: Corrector, prev: ContPoint | None, a: ContPoint, b: 
         add("NS", lambda p, s: p.ns)
         if not found[pt_before].point.complex_pair:
             found.pop()  # a neutral saddle (real pair with product 1): not a bifurcation
+    slides = sliding_surfaces(corr.problem, b.mu) if "GR" in detect else ()
     if "GR" in detect:
-        for cr in grazing_crossings(a, b, boundaries):
+        for cr in grazing_crossings(a, b, boundaries, skip=slides):
             fn = grazing_function(cr, loc.sigma_b)
             pt, s, ok, note = loc.locate(fn)
             val = float(fn(pt, s))
@@ -205,6 +227,8 @@ def detect_and_locate(corr: Corrector, prev: ContPoint | None, a: ContPoint, b: 
                 # pass through zero: no grazing
                 continue
             found.append(Located("GR", s, pt, val, boundary=cr["j"], located=ok, note=note))
+    if slides:
+        found.extend(_sliding_points(corr.problem, slides, loc, a, b))
     # a reversal of the parameter direction between successive secants without any fold
     # sign change: look for the hidden fold(s) on this segment
     if ("SN" in detect and prev is not None and prev.tangent is not None
@@ -213,6 +237,36 @@ def detect_and_locate(corr: Corrector, prev: ContPoint | None, a: ContPoint, b: 
         found.extend(_hidden_fold(Locator(corr, prev, a, options), loc, a, b))
     found.sort(key=lambda f: f.sigma)
     return found
+
+
+def _sliding_points(problem, surfaces, loc: Locator, a: ContPoint, b: ContPoint) -> list[Located]:
+    """The crossing-sliding (SLC) and grazing-sliding (SLG) points on the segment ``a -> b``,
+    located by Brent's method on their test functions (``continuation.sliding``); a zero of a
+    grazing distance whose other side does not point back is an ordinary grazing (GR).  Hits
+    reaching the sliding boundary at one parameter (a symmetric orbit's) are one point."""
+    out: list[Located] = []
+    ea, eb = sliding_events(problem, a, surfaces), sliding_events(problem, b, surfaces)
+    for cand in sliding_candidates(ea, eb, surfaces):
+        fn = sliding_function(problem, surfaces, cand, loc.sigma_b)
+        pt, s, ok, note = loc.locate(fn)
+        try:
+            val = float(fn(pt, s))
+        except ValueError as exc:
+            val, ok = math.nan, False
+            note = (note + "; " if note else "") + str(exc)
+        if ok and not abs(val) <= SLIDING_JUMP_TOL * max(1.0, cand["scale"]):
+            continue   # a jump of the tracked quantity (events matched anew), not a zero
+        kind = cand["kind"] if cand["kind"] == "SLC" else grazing_kind(problem, surfaces, cand,
+                                                                        pt)
+        twin = next((f for f in out if f.kind == kind and f.boundary == cand["j"]
+                     and abs(f.point.mu - pt.mu) <= loc.opt.coincidence_tol), None)
+        if twin is not None:
+            twin.extra["hits"] = twin.extra.get("hits", 1) + 1
+            twin.note = f"{twin.extra['hits']} events of surface {cand['j']} at once"
+            continue
+        out.append(Located(kind, s, pt, val, boundary=cand["j"], located=ok, note=note,
+                           extra={"phase": cand["phase_a"]}))
+    return out
 
 
 def _hidden_fold(before: Locator, loc: Locator, a: ContPoint, b: ContPoint,
