@@ -261,11 +261,17 @@ def _sliding_points(problem, surfaces, loc: Locator, a: ContPoint, b: ContPoint)
         twin = next((f for f in out if f.kind == kind and f.boundary == cand["j"]
                      and abs(f.point.mu - pt.mu) <= loc.opt.coincidence_tol), None)
         if twin is not None:
-            twin.extra["hits"] = twin.extra.get("hits", 1) + 1
-            twin.note = f"{twin.extra['hits']} events of surface {cand['j']} at once"
+            twin.extra["hits"] += 1
+            twin.located = twin.located and ok
+            twin.extra["notes"] += [note] if note else []
             continue
-        out.append(Located(kind, s, pt, val, boundary=cand["j"], located=ok, note=note,
-                           extra={"phase": cand["phase_a"]}))
+        out.append(Located(kind, s, pt, val, boundary=cand["j"], located=ok,
+                           extra={"phase": cand["phase_a"], "hits": 1,
+                                  "notes": [note] if note else []}))
+    for f in out:
+        many = [f"{f.extra['hits']} events of surface {f.boundary} at once"] if (
+            f.extra["hits"] > 1) else []
+        f.note = "; ".join(many + f.extra["notes"])
     return out
 
 

@@ -30,7 +30,13 @@ from ..flow import STATUS_TEXT, orbit_flow, require_pwl_model
 from ..kernels import layout as L
 from ..kernels.pwl import flow as K
 from ..model import PARAMETERS, GearModel
-from ..shooting import PeriodicOrbit, characterise, characterise_model, orbit_label
+from ..shooting import (
+    PeriodicOrbit,
+    characterise,
+    characterise_model,
+    counts_label,
+    orbit_label,
+)
 from ..stroboscopic import DEFAULT_BOUND, map_orbit
 
 _EMPTY_TP = np.empty((0, 2))
@@ -61,6 +67,9 @@ class MapEvaluation:
     #: (k, 2) array of (phase in [0, 1), event kind ``layout.EV_*``) of the crossings of the
     #: switching surfaces over the n periods (set by ``GearProblem``; empty otherwise)
     crossings: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
+    #: ``(name, count)`` of the named event kinds (chatter sequences, sliding phases) that a
+    #: model's label names after its counts (``FlowStats.named_counts``)
+    named: tuple = ()
 
     @property
     def signature(self) -> tuple:
@@ -443,6 +452,7 @@ class ModelProblem(ModelParameterProblem):
                            float(stats.s_min[0] + desc.offsets[0]),
                            float(stats.s_max[0] + desc.offsets[0]), poincare, turning, counts)
         ev.graze = np.array(graze) if graze else np.empty((0, desc.n_surfaces))
+        ev.named = tuple((name, int(c)) for name, c in stats.named_counts())
         return ev
 
     def grazing_distances(self, ev: MapEvaluation, mu: float | None = None) -> np.ndarray:
@@ -451,7 +461,7 @@ class ModelProblem(ModelParameterProblem):
         return ev.graze
 
     def label(self, ev: MapEvaluation, stable: bool) -> str:
-        return ("" if stable else "U") + "-".join(str(c) for c in (self.period, *ev.counts))
+        return counts_label(self.period, ev.counts, stable, ev.named)
 
     def with_period(self, period: int) -> ModelProblem:
         return ModelProblem(self.model, self.param, period, n_steps=self.n_steps,
