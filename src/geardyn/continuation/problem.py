@@ -64,6 +64,9 @@ class MapEvaluation:
     turning: np.ndarray = field(default_factory=lambda: _EMPTY_TP)
     graze: np.ndarray | None = None
     crossings: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
+    #: ``(name, count)`` of the named event kinds (chatter sequences, sliding phases) that a
+    #: model's label names after its counts (``FlowStats.named_counts``)
+    named: tuple = ()
 
     @property
     def signature(self) -> tuple:
@@ -469,11 +472,13 @@ class ModelProblem(ModelParameterProblem):
         poincare = np.vstack((y[None, :], poin[:-1])) if self.period > 1 else y[None, :].copy()
         extrema = np.column_stack((np.asarray(stats.s_min, dtype=float) + desc.offsets,
                                    np.asarray(stats.s_max, dtype=float) + desc.offsets))
-        return MapEvaluation(y_end, jac, True, "", counts, extrema, poincare, turning,
-                             np.array(graze) if graze else np.empty((0, desc.n_surfaces)))
+        ev = MapEvaluation(y_end, jac, True, "", counts, extrema, poincare, turning,
+                           np.array(graze) if graze else np.empty((0, desc.n_surfaces)))
+        ev.named = tuple((name, int(c)) for name, c in stats.named_counts())
+        return ev
 
     def label(self, ev: MapEvaluation, stable: bool) -> str:
-        return ("" if stable else "U") + "-".join(str(c) for c in (self.period, *ev.counts))
+        return counts_label(self.period, ev.counts, stable, ev.named)
 
     def with_period(self, period: int) -> ModelProblem:
         return ModelProblem(self.model, self.param, period, n_steps=self.n_steps,
