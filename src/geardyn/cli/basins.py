@@ -66,9 +66,7 @@ def basins_cmd(model, window, resolution, method, saddles, manifolds, slice_, fi
     basin fractions with binomial standard errors, basin entropies; for 2-state models (scm,
     recurrence) also saddles and their boundary shares, on a slice (--method slice, any model)
     the shares of the cells that did not converge or diverged."""
-    from ..model import GearModel
-
-    gear = isinstance(model, GearModel)
+    gear = common.gear_engine(model)
     planar = model.dimension == 2
     name = type(model).__name__
     if method is None:

@@ -259,6 +259,16 @@ def model_dict(model) -> dict:
     return {"model": type(model).__name__, **dataclasses.asdict(model)}
 
 
+def gear_engine(model) -> bool:
+    """Whether ``model`` runs on the gear pair's own engines (its unrolled map, the grid engine
+    of ``bifurcation_diagram`` / ``parameter_plane``, ``geardyn.lyapunov``, ``strobe``), which
+    the analyses choose by class and whose options (the default box of ``--grid``, ``--chunk``)
+    only it takes: the one place the command line asks."""
+    from ..model import GearModel
+
+    return isinstance(model, GearModel)
+
+
 def preset_model(cls, **changes):
     """The model the command line builds when it names ``cls``: the class's default named
     preset with ``changes`` over it (``cls.preset()``, the presets the models offer; the gear

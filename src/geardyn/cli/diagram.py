@@ -66,9 +66,7 @@ def diagram(model, param, lo, hi, n, grid, window, slice_, fix, sweeps, guess, o
     hysteresis intervals ([lo, hi]).  Any model: --model NAME --set k=v,... (the observable by
     --observable; a --grid of initial conditions over --window on the --slice coordinates, the
     others --fix'ed, as study files have it)."""
-    from ..model import GearModel
-
-    gear = isinstance(model, GearModel)
+    gear = common.gear_engine(model)
     if param not in model.parameters:
         raise click.UsageError(f"Invalid value for '--param': {param!r} is not a parameter of "
                                f"{type(model).__name__}; choose from "

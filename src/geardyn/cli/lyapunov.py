@@ -23,13 +23,11 @@ def lyapunov_cmd(model, y0, periods, transient, out, as_json):
     from the exact tangent dynamics of the stroboscopic map (QR every period), with their sum
     (Liouville: the mean trace of A, plus 2 ln r per impact); the gear pair also prints its
     sum-rule error against -2 zeta cos(beta) and its impact counts."""
-    from ..model import GearModel
-
     out = common.ensure_out(out)
     y = common.start_state(model, y0, "--y0")
     # the two front ends (the gear pair's ``lyapunov``, any model's ``lyapunov_flow``) give one
     # key set; the gear pair's adds its sum rule and impact counts
-    data, history = (_gear_exponents if isinstance(model, GearModel) else _model_exponents)(
+    data, history = (_gear_exponents if common.gear_engine(model) else _model_exponents)(
         model, y, periods, transient)
     if out is not None:
         from ..storage import atomic_write_json

@@ -53,9 +53,7 @@ def plane(model, x_param, x_lo, x_hi, nx, y_param, y_lo, y_hi, ny, grid, sweeps,
     """Two-parameter brute-force map: every row (one y value) is a multi-initial-condition
     bifurcation diagram over x; every point is reduced to its dominant attractor, the number
     of coexisting attractors, sweep hysteresis and the largest Lyapunov exponent."""
-    from ..model import GearModel
-
-    gear = isinstance(model, GearModel)
+    gear = common.gear_engine(model)
     name = type(model).__name__
     if ny == 1 and y_hi != y_lo:
         raise click.UsageError(f"--ny 1 is the single row --y-from {y_lo:g}; give --y-to "

@@ -39,21 +39,20 @@ def simulate(model, y0, transient, periods, samples, section, out, progress, as_
     and the grazing distance of the surface function, and the sticking phases."""
     import numpy as np
 
-    from ..model import GearModel
     from ..trajectory import EVENT_NAMES
     from ..trajectory import simulate as sim
 
     out = common.ensure_out(out)
     y = common.start_state(model, y0, "--y0")
+    gear = common.gear_engine(model)
     with CommandProgress("simulate", progress, as_json) as pg:
         with pg.stage(f"{transient} transient + {periods} dense periods"):
             tr = sim(model, list(y), periods, samples_per_period=samples, transient=transient)
         start = tr.y[-1]
         with pg.stage(f"Poincare section, {section} periods"):
             # (a model's trajectory that failed in its transient has no section)
-            st = _section(model, start, section) if tr.status == 0 or isinstance(
-                model, GearModel) else None
-    if not isinstance(model, GearModel):
+            st = _section(model, start, section) if tr.status == 0 or gear else None
+    if not gear:
         return _simulate_model(model, y, tr, st, transient, periods, samples, out, as_json)
     pts = np.asarray(st.poincare).reshape(-1, 2)
     kinds = {}
@@ -155,10 +154,9 @@ def simulate_text(model, data: dict, *, transient_failed: bool, last_state=()) -
 def _section(model, start, section):
     """``section`` Poincare points from ``start`` (the gear pair's map or the generic flow)."""
     from ..flow import strobe_flow
-    from ..model import GearModel
     from ..stroboscopic import strobe
 
-    if isinstance(model, GearModel):
+    if common.gear_engine(model):
         return strobe(model, start, section, record=section)
     return strobe_flow(model, start, section, record=section)
 

@@ -121,10 +121,10 @@ def axes_options(*, x_help: str, counts: bool, x_lo: str, x_hi: str, y_lo: str, 
 def check_axes(model, x_param, y_param, x_lo, x_hi, y_lo, y_hi) -> str:
     """The checks of ``axes_options``' values; returns ``y_param`` (default ``b`` for the gear
     pair, else required)."""
-    from ..model import GearModel
+    from .common import gear_engine
 
     if y_param is None:
-        if not isinstance(model, GearModel):
+        if not gear_engine(model):
             raise click.UsageError(f"--y is required for {type(model).__name__}: choose from "
                                    f"{', '.join(model.parameters)}")
         y_param = "b"
