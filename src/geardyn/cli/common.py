@@ -272,13 +272,8 @@ def gear_engine(model) -> bool:
 def preset_model(cls, **changes):
     """The model the command line builds when it names ``cls``: the class's default named
     preset with ``changes`` over it (``cls.preset()``, the presets the models offer; the gear
-    pair's is ``"seed_study"``, phi = pi), or, for a class without presets, its defaults.
-    (Until every model class has ``preset``, a class's ``seed_study`` is its named preset.)"""
-    preset = getattr(cls, "preset", None)
-    if preset is not None:
-        return preset(None, **changes)
-    named = getattr(cls, "seed_study", None)
-    return cls(**changes) if named is None else named(**changes)
+    pair's is ``"seed_study"``, phi = pi), or its defaults where it offers none."""
+    return cls.preset(None, **changes)
 
 
 #: the one status vocabulary of every command's JSON (``status``, with the kernel's integer
