@@ -74,7 +74,8 @@ class RunDirError(ValueError):
 #: study file schema (its settings are hashed themselves) and the demo.  Every other module of
 #: the package is numerics (the gear-geometry front end too: the seed_vs_geometry part uses it).
 PRESENTATION = ("cli/", "report/", "plots/design.py", "demo.py", "study/runner.py",
-                "study/claims.py", "study/spec.py", "study/profiles.py", "study/__init__.py")
+                "study/claims.py", "study/spec.py", "study/convert.py", "study/schema.py",
+                "study/resolve.py", "study/profiles.py", "study/__init__.py")
 
 
 def numerics_fingerprint(package=None) -> str:
