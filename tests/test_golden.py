@@ -19,6 +19,7 @@ from pathlib import Path
 
 import pytest
 
+from geardyn.report import build_report
 from geardyn.study import load_profile, run_study
 
 GOLDEN = Path(__file__).parent / "data" / "golden" / "claims_quick.json"
@@ -65,7 +66,7 @@ def test_compare_claims_catches_what_it_should():
 @pytest.fixture(scope="module")
 def quick_claims(tmp_path_factory):
     out = tmp_path_factory.mktemp("golden") / "quick"
-    run_study(load_profile("quick"), out, progress="quiet")
+    run_study(load_profile("quick"), out, progress="quiet", report=build_report)
     return json.loads((out / "claims.json").read_text())
 
 

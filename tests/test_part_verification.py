@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from geardyn.report import build_report
 from geardyn.study import load_text, run_study
 from geardyn.study import runner as R
 from geardyn.study.claims import load_results
@@ -38,7 +39,7 @@ def _fixed_engine():
 @pytest.fixture(scope="module")
 def base(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("verify") / "run"
-    run_study(load_text(FIG1), out, progress="quiet")
+    run_study(load_text(FIG1), out, progress="quiet", report=build_report)
     return out
 
 
@@ -47,7 +48,7 @@ def _rerun(base: Path, tmp_path: Path, corrupt) -> tuple[R.RunResult, str, Path]
     shutil.copytree(base, out)
     corrupt(out / "parts" / PART)
     stream = io.StringIO()
-    res = run_study(load_text(FIG1), out, progress="plain", stream=stream)
+    res = run_study(load_text(FIG1), out, progress="plain", stream=stream, report=build_report)
     return res, stream.getvalue(), out
 
 

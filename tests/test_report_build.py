@@ -10,6 +10,7 @@ import re
 import pytest
 
 from geardyn.study import claims as C
+from geardyn.study import claims_figures as CF
 from support.studies import reference_run
 
 
@@ -112,8 +113,8 @@ def test_coverage_and_coexistence_intervals():
     pieces = C.coverage(segs, lambda s: s["stable"])
     assert C.components(pieces, 3) == [(0.566, 0.69)]
     res = {"branches": [{"segments": segs}]}
-    assert C._interval_a(res) == (0.566, 0.69)
-    st, un = C._labels_at(res, 0.65)
+    assert CF._interval_a(res) == (0.566, 0.69)
+    st, un = CF._labels_at(res, 0.65)
     assert st == {"1-0-0", "1-1-1", "1-1-0"} and un == {"U1-1-0"}
 
 
@@ -126,9 +127,9 @@ def test_continuation_claims_on_synthetic_branches():
            "label_before": "2-1-1", "label_after": "U2-1-1"}]
     res = {"special_points": sp, "branches": [], "max_period": 2}
     claim = next(c for c in C.CLAIMS if c.id == "C-b0.2-01")
-    assert C._c_sn(res, claim).verdict == "agrees"
+    assert CF._c_sn(res, claim).verdict == "agrees"
     pd = next(c for c in C.CLAIMS if c.id == "C-b0.6-05")
-    m = C._c_first_pd(res, pd)
+    m = CF._c_first_pd(res, pd)
     assert m.verdict == "disagrees" and m.value == 1.20
     assert "1.107" in m.how  # the nearest PD on another branch is named
 
@@ -152,10 +153,11 @@ def _figure1_results(hysteresis):
 
 
 def test_hysteresis_table_has_no_python_list_reprs(tmp_path):
-    from geardyn.report.build import Doc, _figure1_section
+    from geardyn.report.build import Doc
+    from geardyn.report.seed_sections import figure1_section
 
     doc = Doc()
-    _figure1_section(doc, tmp_path, "figure1_b0.6", _figure1_results(
+    figure1_section(doc, tmp_path, "figure1_b0.6", _figure1_results(
         [{"lo": 0.62, "hi": 0.688, "n_values": 18, "up_labels": ["1-0-0", "1-1-0"],
           "down_labels": ["1-1-1"]}]))
     md = doc.markdown()
@@ -213,3 +215,20 @@ def test_one_boundary_share_threshold():
     va, vb = a.evaluate(res, a), b.evaluate(res, b)
     assert va.verdict == vb.verdict == "agrees"  # the same share counts for both intervals
     assert f">= {C.BOUNDARY_SHARE:g}" in va.how and f">= {C.BOUNDARY_SHARE:g}" in vb.how
+
+
+def test_model_docstrings_are_plain_text_in_the_report():
+    """Issue 23 item 11: the model's RST docstring is rendered as plain text (one rule)."""
+    import sys
+
+    from geardyn.models import shipped_models
+    from geardyn.report.document import plain_text
+
+    got = plain_text("Title\n=====\n\nsee :class:`Foo`, ``f_b(y) = y - b`` and `bar <http://x>`_"
+                     " with **strong** and *emphasis*; a * b * c stays::\n\n    x'' = -x\n"
+                     ".. math::\n\n   y = 2*pi*x\n")
+    assert got == ("Title\n\nsee Foo, f_b(y) = y - b and bar with strong and emphasis; "
+                   "a * b * c stays:\n\n    x'' = -x\n\n   y = 2*pi*x")
+    for name, cls in shipped_models().items():
+        text = plain_text(sys.modules[cls.__module__].__doc__ or "")
+        assert "`" not in text and ":math:" not in text, name

@@ -11,6 +11,7 @@ import math
 import numpy as np
 import pytest
 
+from geardyn.report import build_report
 from geardyn.storage import settings_hash
 from geardyn.study import SpecError, load_profile, load_text, run_study
 from support.cli import check_usage_error
@@ -196,7 +197,7 @@ def test_census_compares_every_state_coordinate():
 @pytest.fixture(scope="module")
 def stop_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("stop") / "run"
-    res = run_study(load_text(STOP, "stop.toml"), out, progress="quiet")
+    res = run_study(load_text(STOP, "stop.toml"), out, progress="quiet", report=build_report)
     return out, res
 
 
@@ -239,11 +240,11 @@ def test_tiny_study_report_has_the_generic_sections(stop_run):
 def test_tiny_study_reuses_its_parts_and_recomputes_a_corrupt_one(stop_run):
     out, _ = stop_run
     st = load_text(STOP, "stop.toml")
-    again = run_study(st, out, progress="quiet", report=False)
+    again = run_study(st, out, progress="quiet")
     assert {o.status for o in again.outcomes} == {"reused"}
     f = out / "parts" / "lyapunov" / "results.json"
     f.write_text(f.read_text().replace("exponents", "exponentz"))
-    third = run_study(st, out, progress="quiet", report=False)
+    third = run_study(st, out, progress="quiet")
     status = {o.name: o.status for o in third.outcomes}
     assert status == {"diagram": "reused", "continuation": "reused", "lyapunov": "computed",
                       "basins": "reused"}
@@ -251,7 +252,7 @@ def test_tiny_study_reuses_its_parts_and_recomputes_a_corrupt_one(stop_run):
     # another parameter value recomputes the parts (their settings hold the model)
     changed = load_text(STOP.replace("gap = 0.63", "gap = 0.6"), "stop.toml")
     with pytest.raises(ValueError, match="other settings"):
-        run_study(changed, out, progress="quiet", report=False)
+        run_study(changed, out, progress="quiet")
 
 
 def test_impact_pair_study_runs(tmp_path):
@@ -282,7 +283,7 @@ window = [[-0.9, 0.9], [-1.0, 1.0]]
 [output]
 formats = ["png"]
 """
-    res = run_study(load_text(text), tmp_path / "r", progress="quiet")
+    res = run_study(load_text(text), tmp_path / "r", progress="quiet", report=build_report)
     assert [o.name for o in res.outcomes] == ["diagram", "basins"]
     md = (tmp_path / "r" / "report.md").read_text()
     assert "ImpactPair" in md and "restitution" in md and "lower stop" in md
@@ -316,7 +317,7 @@ transient = 50
     assert type(st.model()).__name__ == "StiffeningSpring" and st.model().extra == 2.0
     src = st.parts()[0].settings["model"]
     assert len(src["source_sha256"]) == 64  # the user's module is part of the part hashes
-    res = run_study(st, tmp_path / "u", progress="quiet")
+    res = run_study(st, tmp_path / "u", progress="quiet", report=build_report)
     assert [o.status for o in res.outcomes] == ["computed", "computed"]
     md = (tmp_path / "u" / "report.md").read_text()
     assert "StiffeningSpring" in md and "support.user_model:StiffeningSpring" in md
@@ -377,11 +378,11 @@ def test_interrupted_model_study_resumes_with_the_finished_parts(tmp_path, monke
 
     monkeypatch.setitem(model_parts.RUNNERS, "model_basins", killed)
     with pytest.raises(KeyboardInterrupt):
-        run_study(st, tmp_path / "r", progress="quiet")
+        run_study(st, tmp_path / "r", progress="quiet", report=build_report)
     assert (tmp_path / "r" / "parts" / "lyapunov" / "part.json").exists()
     assert not (tmp_path / "r" / "parts" / "basins").exists()
     monkeypatch.undo()
-    res = run_study(st, tmp_path / "r", progress="quiet")
+    res = run_study(st, tmp_path / "r", progress="quiet", report=build_report)
     # the basins part is resumable: its work directory (the killed runner's file in it) was
     # kept and resumed; what it finished with is only what it wrote and recorded
     assert [(o.name, o.status) for o in res.outcomes] == [("lyapunov", "reused"),
@@ -407,14 +408,13 @@ def test_model_parts_resume_per_piece_with_identical_results(tmp_path, monkeypat
     parts of model studies restarted from zero)."""
     import importlib
 
-    SL = importlib.import_module("geardyn.basins.slice")
-    FL = importlib.import_module("geardyn.flow")
+    MP = importlib.import_module("geardyn.study.model_parts")  # the parts' own names
     MD = importlib.import_module("geardyn.diagram.model_diagram")  # the module, not the function
 
     whole, _ = stop_run
     two = {"values = [0.8]": "values = [0.8, 1.0]"}  # two basin slices: one before the kill
     run_study(load_text(_one_part_of_stop("basins", **two)), tmp_path / "whole",
-              progress="quiet", report=False)
+              progress="quiet")
 
     def dying(fn, n_calls):
         calls = {"n": 0}
@@ -430,19 +430,19 @@ def test_model_parts_resume_per_piece_with_identical_results(tmp_path, monkeypat
     # the 4 grid runs together and each sweep alone at each of its 10 values
     for name, target, attr, n, total, ref in (
             ("diagram", MD, "strobe_flow", 15, 30, whole),
-            ("lyapunov", FL, "lyapunov_flow", 1, 2, whole),
-            ("basins", SL, "slice_basins", 1, 2, tmp_path / "whole")):
+            ("lyapunov", MP, "lyapunov_flow", 1, 2, whole),
+            ("basins", MP, "slice_basins", 1, 2, tmp_path / "whole")):
         st = load_text(_one_part_of_stop(name, **(two if name == "basins" else {})))
         out = tmp_path / name
         with monkeypatch.context() as mp:
             fn, calls = dying(getattr(target, attr), n)
             mp.setattr(target, attr, fn)
             with pytest.raises(KeyboardInterrupt):
-                run_study(st, out, progress="quiet", report=False)
+                run_study(st, out, progress="quiet")
         with monkeypatch.context() as mp:  # only the unfinished pieces are computed now
             fn, calls = dying(getattr(target, attr), 10**6)
             mp.setattr(target, attr, fn)
-            res = run_study(st, out, progress="quiet", report=False)
+            res = run_study(st, out, progress="quiet")
         assert [(o.name, o.status) for o in res.outcomes] == [(name, "resumed")]
         assert calls["n"] == total - n, (name, calls["n"])
         a = json.loads((out / "parts" / name / "results.json").read_text())

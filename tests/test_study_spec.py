@@ -30,8 +30,8 @@ def test_full_profile_is_the_default_study():
     full = load_profile("full").settings
     d = defaults()
     for t in SCHEMA:
-        if t != "study":
-            assert full[t] == d[t], t
+        if t != "study":  # (frf also holds the param and range it resolves to)
+            assert {k: v for k, v in full[t].items() if k in d[t]} == d[t], t
 
 
 def test_profiles_cover_the_seed_study():
@@ -40,7 +40,8 @@ def test_profiles_cover_the_seed_study():
         parts = [p.name for p in st.parts()]
         assert parts == ["continuation_b0.6", "continuation_b0.2", "figure1_b0.2",
                          "figure1_b0.6", "basins_A", "basins_B", "phi_comparison",
-                         "bifurcation_set", "seed_vs_geometry"]
+                         "bifurcation_set", "seed_vs_geometry"] + (
+                             ["frf", "nvh"] if name == "full" else [])
         s = st.settings
         assert s["model"]["phi"] == math.pi
         assert s["basins"]["intervals"] == {"A": [0.56, 0.61, 0.65], "B": [1.2, 1.22, 1.24]}

@@ -10,6 +10,7 @@ import shutil
 import pytest
 
 from geardyn.diagram import study as DS
+from geardyn.report import build_report
 from geardyn.study import load_text, run_study
 from geardyn.study import parts as P
 from geardyn.study import runner as R
@@ -30,7 +31,7 @@ def _fixed_engine():
 
 def test_corrupt_chunk_in_an_unfinished_work_store_is_recomputed(tmp_path, monkeypatch):
     base = tmp_path / "base"
-    run_study(load_text(FIG1), base, progress="quiet")
+    run_study(load_text(FIG1), base, progress="quiet", report=build_report)
     out = tmp_path / "run"
     original = P.RUNNERS["figure1"]
 
@@ -40,7 +41,7 @@ def test_corrupt_chunk_in_an_unfinished_work_store_is_recomputed(tmp_path, monke
 
     monkeypatch.setitem(P.RUNNERS, "figure1", killed_after_the_diagram)
     with pytest.raises(Stop):
-        run_study(load_text(FIG1), out, progress="quiet")
+        run_study(load_text(FIG1), out, progress="quiet", report=build_report)
     monkeypatch.setitem(P.RUNNERS, "figure1", original)
     stores = list((out / ".work").glob(f"{PART}-*/store/*.zarr"))
     assert len(stores) == 1
@@ -57,7 +58,8 @@ def test_corrupt_chunk_in_an_unfinished_work_store_is_recomputed(tmp_path, monke
         return ds
 
     monkeypatch.setattr(DS, "bifurcation_diagram", spy)
-    res = run_study(load_text(FIG1), out, progress="quiet")  # the part silences warnings
+    # the part silences warnings
+    res = run_study(load_text(FIG1), out, progress="quiet", report=build_report)
     assert {o.name: o.status for o in res.outcomes} == {PART: "resumed"}
     assert len(seen) == 1 and seen[0]["pieces_computed"] == 1
     assert "grid_pts/c/1/" in seen[0]["store_recomputed"]

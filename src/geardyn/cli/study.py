@@ -33,9 +33,11 @@ def claims_line(report: dict) -> str:
 
 def execute(study, out: Path, update: bool, no_report: bool, progress: str,
             as_json: bool) -> int:
+    from ..report import build_report
     from ..study import run_study, timing_table
 
-    res = run_study(study, out, update=update, progress=progress, report=not no_report)
+    res = run_study(study, out, update=update, progress=progress,
+                    report=None if no_report else build_report)
     data = {"run_dir": str(res.path), "study": study.name, "seconds": res.seconds,
             "parts": [o.__dict__ for o in res.outcomes], "report": res.report}
     lines = [timing_table(res)]

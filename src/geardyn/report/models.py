@@ -17,17 +17,20 @@ from pathlib import Path
 from ..storage import atomic_write_text
 from ..study import claims as C
 from ..study.spec import SEED_ONLY, build_model
-from .build import Doc, _f, _pct, _settings_section, _timings_section, run_header
+from .document import (
+    Doc,
+    _f,
+    _mults,
+    _pct,
+    plain_text,
+    run_header,
+    settings_section,
+    timings_section,
+)
+from .hb_sections import frf_section
 
 #: census rows shown in the report (the whole census is in the part's census.csv)
 MAX_CENSUS_ROWS = 200
-
-
-def _mults(m) -> str:
-    if not m:
-        return "-"
-    return ", ".join(f"{re_:+.4f}" if abs(im) < 1e-12 else f"{re_:+.4f}{im:+.4f}j"
-                     for re_, im in m)
 
 
 def build_model_report(run, manifest) -> dict:
@@ -58,7 +61,7 @@ def build_model_report(run, manifest) -> dict:
           f"(a study file without [model] kind).")
     doc.table(["part", "why it is the seed's"], [[k if k != "claims" else "claims table",
                                                   v] for k, v in SEED_ONLY.items()])
-    _settings_section(doc, manifest)
+    settings_section(doc, manifest)
     if "diagram" in results:
         _diagram_section(doc, run, results["diagram"])
     _census_section(doc, results)
@@ -68,7 +71,9 @@ def build_model_report(run, manifest) -> dict:
         _lyapunov_section(doc, results["lyapunov"])
     if "basins" in results:
         _basins_section(doc, run, results["basins"])
-    _timings_section(doc, run, manifest, results)
+    if "frf" in results:
+        frf_section(doc, run, "frf", results["frf"])
+    timings_section(doc, run, manifest, results)
     atomic_write_text(run / "report.md", doc.markdown())
     atomic_write_text(run / "report.html", doc.html(f"geardyn report: {manifest['study']['name']}"))
     return {"report_md": str(run / "report.md"), "report_html": str(run / "report.html"),
@@ -86,7 +91,7 @@ def _model_section(doc: Doc, model, ms):
           f"tau = 0 mod T, T = 2 pi / Omega.")
     text = (getattr(sys.modules.get(type(model).__module__), "__doc__", None) or "").strip()
     if text:  # the model's own file says what it is (the equations of a shipped model)
-        doc.pre(text)
+        doc.pre(plain_text(text))
     desc = model.description
     surf = model.surfaces()
     resets = {(r.surface, r.side): r for r in model.resets()}

@@ -117,6 +117,17 @@ def _in_range(x, k: Key, lo=None, hi=None, lo_open=False, hi_open=False, shown=N
 
 
 def _convert(v, k: Key):
+    """``v`` converted by the rule of ``k`` (raises ``_Bad`` with the rule's text)."""
+    if k.kind in _SCALAR_KINDS:
+        return _convert_scalar(v, k)
+    return _convert_compound(v, k)
+
+
+_SCALAR_KINDS = ("bool", "str", "str0", "float", "int", "angle", "choice")
+
+
+def _convert_scalar(v, k: Key):
+    """A boolean, string, number, angle or one choice."""
     kind = k.kind
     if kind == "bool":
         if not isinstance(v, bool):
@@ -148,6 +159,12 @@ def _convert(v, k: Key):
         if not isinstance(v, str) or v not in k.args["choices"]:
             raise _Bad(f"must be {k.rule}, got {v!r}")
         return v
+    raise AssertionError(kind)  # pragma: no cover
+
+
+def _convert_compound(v, k: Key):
+    """A list, pair, range, window or table of intervals."""
+    kind = k.kind
     if kind == "choices":
         if not isinstance(v, list) or not all(isinstance(s, str) for s in v) or \
                 (not v and not k.args.get("allow_empty")):
@@ -203,7 +220,7 @@ def _convert(v, k: Key):
         return [lo, hi]
     if kind == "names":
         if not isinstance(v, list) or not all(isinstance(x, str) for x in v) or \
-                len(v) not in (0, 2):
+                len(v) not in k.args.get("lengths", (0, 2)):
             raise _Bad(f"must be {k.rule}, got {v!r}")
         return list(v)
     if kind == "ipair":

@@ -35,9 +35,25 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from matplotlib.colors import to_rgb
+from matplotlib.figure import Figure
+from matplotlib.patches import Patch
 
-from ..storage import ChunkStore, atomic_write_text, check_record, file_record, write_zarr
+from .. import shoot
+from ..basins.attractors import DIVERGED, UNRESOLVED
+from ..basins.slice import slice_basins
+from ..continuation import continuation
+from ..continuation.table import save_table, special_point_rows
+from ..diagram.census import _intervals, model_census_table
+from ..diagram.model_diagram import model_diagram
+from ..flow import STATUS_TEXT, lyapunov_flow
+from ..plots import save_figure
+from ..plots.basins import OUTCOME_COLOURS, label_colour
+from ..plots.branch import plot_branches
+from ..plots.diagram import plot_diagram
+from ..storage import atomic_write_text, write_zarr
 from .parts import _records, _rel
+from .pieces import part_pieces, stored_piece
 from .spec import build_model
 
 
@@ -78,24 +94,12 @@ def _tag(v: float) -> str:
     return _key(v).replace(".", "p").replace("-", "m")
 
 
-def _pieces(work: Path, part) -> ChunkStore:
-    """The resumable store of a part's per-value pieces (settings: the part's kind and
-    settings; a store of other settings is started afresh)."""
-    return ChunkStore(work / "pieces", {"kind": part.kind, "settings": part.settings},
-                      overwrite=True)
-
-
 def _surface_names(model) -> list[str]:
     return [s.name or f"surface {k}" for k, s in enumerate(model.surfaces())]
 
 
 # -- bifurcation diagram and census ---------------------------------------------------------------
 def run_model_diagram_part(part, work: Path, progress):
-    from ..diagram.census import _intervals, model_census_table
-    from ..diagram.model_diagram import model_diagram
-    from ..plots import save_figure
-    from ..plots.diagram import plot_diagram
-
     s = part.settings
     model = build_model(s["model"])
     p, obs = s["param"], s["observable"]
@@ -147,11 +151,6 @@ def run_model_diagram_part(part, work: Path, progress):
 
 # -- continuation ---------------------------------------------------------------------------------
 def run_model_continuation_part(part, work: Path, progress):
-    from .. import shoot
-    from ..continuation import continuation
-    from ..continuation.table import save_table, special_point_rows
-    from ..plots.branch import plot_branches
-
     s = part.settings
     p = s["param"]
     lo, hi = (float(v) for v in s["range"])
@@ -207,13 +206,11 @@ def run_model_continuation_part(part, work: Path, progress):
 
 # -- Lyapunov spectrum ----------------------------------------------------------------------------
 def run_model_lyapunov_part(part, work: Path, progress):
-    from ..flow import STATUS_TEXT, lyapunov_flow
-
     s = part.settings
     model = build_model(s["model"])
     p = s["param"]
     rows = []
-    pieces = _pieces(work, part)
+    pieces = part_pieces(work, part)
     for v in _values(model, s):
         key = f"value/{v!r}"
         if not pieces.is_done(key):
@@ -234,13 +231,6 @@ def run_model_lyapunov_part(part, work: Path, progress):
 
 # -- basins on a slice ----------------------------------------------------------------------------
 def _slice_figure(sb, title):
-    from matplotlib.colors import to_rgb
-    from matplotlib.figure import Figure
-    from matplotlib.patches import Patch
-
-    from ..basins.attractors import DIVERGED, UNRESOLVED
-    from ..plots.basins import OUTCOME_COLOURS, label_colour
-
     lab = sb.labels
     img = np.ones(lab.shape + (3,))
     img[lab == UNRESOLVED] = to_rgb(OUTCOME_COLOURS.get(UNRESOLVED, "#b0b0b0"))
@@ -267,66 +257,58 @@ def _slice_figure(sb, title):
     return fig
 
 
-def run_model_basins_part(part, work: Path, progress):
-    from ..basins.slice import slice_basins
-    from ..plots import save_figure
-
-    s = part.settings
-    model = build_model(s["model"])
+def _basin_slice(s, model, v, work: Path, progress):
+    """The basins on the slice at ``param = v``: ``({"summary": ...}, files)``."""
     p = s["param"]
     names = list(model.state_names)
     axes = tuple(names.index(a) for a in s["axes"])
-    files, out, figures = [], {}, []
-    pieces = _pieces(work, part)
-    for v in _values(model, s):
-        key = f"value/{v!r}"
-        if pieces.is_done(key) and all(
-                check_record(work / rel, rec) is None
-                for rel, rec in pieces.meta(key)["files"].items()):
-            done = pieces.meta(key)
-            files += list(done["files"])
-            figures.append(done["summary"]["figure"])
-            out[_key(v)] = done["summary"]
-            continue
-        m = model.replace(**{p: v})
-        task = progress.task(f"basins of {type(model).__name__}, {p} = {v:g} "
-                             f"({s['resolution'][0]} x {s['resolution'][1]} cells on "
-                             f"{s['axes'][0]}, {s['axes'][1]})")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            sb = slice_basins(m, s["window"], tuple(s["resolution"]), axes=axes,
-                              fixed=s["fixed"], transient=s["transient"], record=s["record"],
-                              max_periods=s["max_periods"], max_period=s["max_period"],
-                              tol=s["tol"])
-        task.done()
-        tag = _tag(v)
-        ds = sb.to_dataset()
-        ds.attrs.update({"param": p, "value": v, "model_kind": s["model"]["kind"]})
-        write_zarr(ds, work / f"basins_{tag}.zarr")
-        fig = _slice_figure(sb, f"{type(model).__name__}, {p} = {v:g}: basins on the slice "
-                                f"({s['axes'][0]}, {s['axes'][1]})")
-        mine = [f"basins_{tag}.zarr"] + _rel(work, save_figure(
-            fig, work / f"basins_{tag}", formats=s["formats"], dpi=150))
-        files += mine
-        figures.append(f"basins_{tag}.png")
-        n = sb.labels.size
-        atts = []
-        for k, a in enumerate(sb.attractors):
-            f = float(np.sum(sb.labels == k)) / n
-            atts.append({"label": a.label, "kind": sb.kinds[k], "period": int(a.period),
-                         "fraction": f,
-                         "se": math.sqrt(f * (1.0 - f) / n),  # binomial standard error
-                         "multipliers": [] if a.multipliers is None else _mults(a.multipliers),
-                         "state": [float(x) for x in a.y0]})
-        out[_key(v)] = {"value": v, "fractions": sb.fractions, "attractors": atts,
+    m = model.replace(**{p: v})
+    task = progress.task(f"basins of {type(model).__name__}, {p} = {v:g} "
+                         f"({s['resolution'][0]} x {s['resolution'][1]} cells on "
+                         f"{s['axes'][0]}, {s['axes'][1]})")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sb = slice_basins(m, s["window"], tuple(s["resolution"]), axes=axes,
+                          fixed=s["fixed"], transient=s["transient"], record=s["record"],
+                          max_periods=s["max_periods"], max_period=s["max_period"],
+                          tol=s["tol"])
+    task.done()
+    tag = _tag(v)
+    ds = sb.to_dataset()
+    ds.attrs.update({"param": p, "value": v, "model_kind": s["model"]["kind"]})
+    write_zarr(ds, work / f"basins_{tag}.zarr")
+    fig = _slice_figure(sb, f"{type(model).__name__}, {p} = {v:g}: basins on the slice "
+                            f"({s['axes'][0]}, {s['axes'][1]})")
+    mine = [f"basins_{tag}.zarr"] + _rel(work, save_figure(
+        fig, work / f"basins_{tag}", formats=s["formats"], dpi=150))
+    n = sb.labels.size
+    atts = []
+    for k, a in enumerate(sb.attractors):
+        f = float(np.sum(sb.labels == k)) / n
+        atts.append({"label": a.label, "kind": sb.kinds[k], "period": int(a.period),
+                     "fraction": f,
+                     "se": math.sqrt(f * (1.0 - f) / n),  # binomial standard error
+                     "multipliers": [] if a.multipliers is None else _mults(a.multipliers),
+                     "state": [float(x) for x in a.y0]})
+    return {"summary": {"value": v, "fractions": sb.fractions, "attractors": atts,
                         "cells": int(n), "periods_mapped": int(sb.periods_mapped),
-                        "dataset": f"basins_{tag}.zarr", "figure": f"basins_{tag}.png"}
-        pieces.mark_done(key, {"summary": out[_key(v)],
-                               "files": {rel: file_record(work / rel) for rel in mine}})
-        out[_key(v)] = pieces.meta(key)["summary"]  # as a resumed run reads it back
-    results = {"model": s["model"], "param": p, "axes": s["axes"], "window": s["window"],
-               "fixed": s["fixed"], "resolution": s["resolution"], "slices": out,
-               "figures": figures}
+                        "dataset": f"basins_{tag}.zarr", "figure": f"basins_{tag}.png"}}, mine
+
+
+def run_model_basins_part(part, work: Path, progress):
+    s = part.settings
+    model = build_model(s["model"])
+    files, out, figures = [], {}, []
+    pieces = part_pieces(work, part)
+    for v in _values(model, s):  # a piece per value, as a resumed run reads it back
+        done = stored_piece(pieces, work, f"value/{v!r}",
+                            lambda v=v: _basin_slice(s, model, v, work, progress))
+        files += list(done["files"])
+        figures.append(done["summary"]["figure"])
+        out[_key(v)] = done["summary"]
+    results = {"model": s["model"], "param": s["param"], "axes": s["axes"],
+               "window": s["window"], "fixed": s["fixed"], "resolution": s["resolution"],
+               "slices": out, "figures": figures}
     return results, files
 
 

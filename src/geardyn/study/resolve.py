@@ -12,11 +12,15 @@ import inspect
 from pathlib import Path
 
 from .. import limits
+from ..model import GearModel
 from ..models import model_class
 from .convert import SpecError, _Bad, _convert, _tname, parse_number
 from .schema import (
     _AXES,
     _HINTS,
+    DEFAULT_PARTS,
+    GEAR_FIELDS,
+    MODEL_DEFAULT_PARTS,
     MODEL_PART_TABLES,
     MODEL_SCHEMA,
     MODEL_TABLES,
@@ -134,9 +138,71 @@ def resolve(data: dict, source: str = "<study>") -> dict:
     if c["step"] > c["max_step"]:
         raise SpecError(f"{source}: [continuation] step = {c['step']!r} must be <= max_step = "
                         f"{c['max_step']!r}")
+    _default_parts(data, out, PART_TABLES, DEFAULT_PARTS)
     for t in PART_TABLES:
         _disable_unlisted(source, data, out, t)
+    if out["frf"]["enabled"]:
+        f = out["frf"]
+        gear = GearModel(**{k: out["model"][k] for k in GEAR_FIELDS}, b=f["b"],
+                         Omega=f["omega_range"][0])
+        f.update(param="Omega", range=list(f["omega_range"]))
+        check_frf(source, f, gear)
+    if out["nvh"]["enabled"]:
+        check_nvh(source, out["nvh"])
     return out
+
+
+def _default_parts(data: dict, out: dict, tables, default) -> None:
+    """Without ``[study] parts``: the ``default`` parts and every other part of ``tables``
+    whose table the file gives."""
+    if "parts" not in (data.get("study") or {}):
+        out["study"]["parts"] = [t for t in tables if t in default or t in data]
+
+
+def check_frf(source: str, s: dict, model) -> None:
+    """The rules of an ``[frf]`` table that need its model: no impact laws (harmonic balance
+    has no resets), observables that are state coordinates (default the first), check values
+    the model accepts.  Fills in ``observables``; raises ``SpecError``."""
+    cname = type(model).__name__
+    names = list(model.state_names)
+    if model.resets():
+        raise SpecError(f"{source}: [frf] needs a model without impact laws: harmonic balance "
+                        f"represents a continuous periodic state as a Fourier series, and "
+                        f"{cname} has {len(model.resets())} reset(s) (impacts)")
+    obs = s["observables"] or names[:1]
+    bad = [o for o in obs if o not in names]
+    if bad or len(set(obs)) != len(obs):
+        raise SpecError(f"{source}: [frf] observables = {obs!r} must be distinct state "
+                        f"coordinates of {cname}: {', '.join(repr(n) for n in names)}")
+    s["observables"] = list(obs)
+    for v in s["check_at"]:
+        try:
+            model.replace(**{s["param"]: v})
+        except (ValueError, TypeError) as exc:
+            raise SpecError(f"{source}: [frf] check_at = {s['check_at']!r}: {exc}") from None
+
+
+def check_nvh(source: str, s: dict) -> None:
+    """The rules of ``[nvh]`` that involve several keys: a window no longer than the run-up,
+    and every speed valid for the Table 2 pair at the operating point (pitch-line velocity,
+    quasi-static Omega; ``geardyn.gears.Scaling.model``).  Raises ``SpecError``."""
+    lo, hi = s["runup_rpm"]
+    duration = (hi - lo) / s["rpm_per_s"]
+    if s["window"] > duration:
+        raise SpecError(f"{source}: [nvh] window = {s['window']!r} s is longer than the run-up "
+                        f"({duration:.4g} s from {lo:g} to {hi:g} rpm at {s['rpm_per_s']:g} "
+                        f"rpm/s)")
+    from ..gears import HelicalPair, OperatingPoint  # loads numba: only for a study with [nvh]
+
+    try:
+        op = OperatingPoint(torque_Nm=s["torque_Nm"], speed_rpm=lo,
+                            backlash_um=s["backlash_um"], te_amplitude_um=s["te_amplitude_um"],
+                            zeta=s["zeta"], bc_um=s["bc_um"])
+        scaling = op.scaling(HelicalPair.seed_table2())
+        for rpm in (lo, hi, *s["contact_rpm"], *s["spectrum_rpm"]):
+            scaling.model(rpm, op.backlash_um)
+    except (ValueError, TypeError) as exc:
+        raise SpecError(f"{source}: [nvh] {exc}") from None
 
 
 
@@ -247,6 +313,7 @@ def resolve_model_study(data: dict, source: str = "<study>") -> dict:
             _set_key(out, source, table, key, value, MODEL_SCHEMA)
     names = tuple(model.state_names)
     d = model.dimension
+    _default_parts(data, out, MODEL_PART_TABLES, MODEL_DEFAULT_PARTS)
     for t in MODEL_PART_TABLES:
         s = out[t]
         _disable_unlisted(source, data, out, t)
@@ -283,6 +350,9 @@ def resolve_model_study(data: dict, source: str = "<study>") -> dict:
             s["axes"] = ax
         if "max_period" in s:
             _check_record(source, t, s)
+    if out["frf"]["enabled"]:
+        check_frf(source, out["frf"], model.replace(**{out["frf"]["param"]:
+                                                       out["frf"]["range"][0]}))
     dg = out["diagram"]
     if dg["enabled"]:
         obs = dg["observable"] or names[0]

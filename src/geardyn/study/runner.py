@@ -41,6 +41,7 @@ import shutil
 import sys
 import time
 import uuid
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -74,7 +75,8 @@ class RunDirError(ValueError):
 #: study file schema (its settings are hashed themselves) and the demo.  Every other module of
 #: the package is numerics (the gear-geometry front end too: the seed_vs_geometry part uses it).
 PRESENTATION = ("cli/", "report/", "plots/design.py", "demo.py", "study/runner.py",
-                "study/claims.py", "study/spec.py", "study/convert.py", "study/schema.py",
+                "study/claims.py", "study/claims_figures.py", "study/claims_basins.py",
+                "study/verdicts.py", "study/spec.py", "study/convert.py", "study/schema.py",
                 "study/resolve.py", "study/profiles.py", "study/__init__.py")
 
 
@@ -398,8 +400,7 @@ def _finalize(rd: RunDir, name: str, work: Path) -> None:
 
 
 def run_part(rd: RunDir, part: PartSpec, h: str, progress: Progress) -> PartOutcome:
-    from . import model_parts as MP
-    from . import parts as P
+    from .registry import RESUMABLE, RUNNERS  # the numerics (numba): loaded when a part runs
 
     note = ""
     done = rd.finished_part(part.name, h)
@@ -430,7 +431,7 @@ def run_part(rd: RunDir, part: PartSpec, h: str, progress: Progress) -> PartOutc
         progress.line(f"{part.name}: finished work directory failed verification: {bad}; "
                       f"recomputing the part")
         shutil.rmtree(work)
-    resumable = part.kind in P.RESUMABLE + MP.RESUMABLE
+    resumable = part.kind in RESUMABLE
     resumed = work.exists() and any(work.iterdir())
     if resumed and not resumable:
         shutil.rmtree(work)
@@ -438,7 +439,7 @@ def run_part(rd: RunDir, part: PartSpec, h: str, progress: Progress) -> PartOutc
     work.mkdir(parents=True, exist_ok=True)
     rd.log("part_start", part=part.name, hash=h, resumed=resumed)
     t0 = time.perf_counter()
-    results, files = {**P.RUNNERS, **MP.RUNNERS}[part.kind](part, work, progress)
+    results, files = RUNNERS[part.kind](part, work, progress)
     seconds = time.perf_counter() - t0
     atomic_write_json(work / "results.json", results)
     listing = {}
@@ -458,9 +459,18 @@ def run_part(rd: RunDir, part: PartSpec, h: str, progress: Progress) -> PartOutc
 
 
 def run_study(study: Study, out, *, update: bool = False, progress: str = "auto",
-              report: bool = True, stream=None) -> RunResult:
-    """Run every part of ``study`` into the run directory ``out`` (see the module docstring)
-    and, with ``report``, write the report.  ``progress``: "auto", "bar", "plain", "quiet"."""
+              report: Callable[[Path], dict] | None = None, stream=None) -> RunResult:
+    """Run every part of ``study`` into the run directory ``out`` (see the module docstring).
+
+    ``report`` is the report builder the runner is given (``geardyn.report.build_report``: the
+    run directory -> its answer, stored in ``RunResult.report``), called once every part is
+    done; None writes no report.  ``progress``: "auto", "bar", "plain", "quiet".  Raises
+    ``TypeError`` for a ``report`` that is not callable (``report=True`` included: the runner
+    does not know the report package)."""
+    if report is not None and not callable(report):
+        raise TypeError(f"report must be a report builder such as "
+                        f"geardyn.report.build_report (called with the run directory) or None, "
+                        f"got {report!r}")
     t_start = time.perf_counter()
     out = Path(out)
     _check_writable(out)
@@ -501,11 +511,9 @@ def _run_locked(study, out, update, progress, report, stream, t_start) -> RunRes
                                             "seconds": res.seconds,
                                             "parts": {o.name: o.status for o in res.outcomes}}]
     atomic_write_json(rd.manifest_path, m)
-    if report:
-        from ..report import build_report
-
+    if report is not None:
         t0 = time.perf_counter()
-        res.report = build_report(rd.path)
+        res.report = report(rd.path)
         res.report["seconds"] = time.perf_counter() - t0
         rd.log("report_done", seconds=res.report["seconds"])
     res.seconds = time.perf_counter() - t_start

@@ -51,7 +51,15 @@ from pathlib import Path
 from ..model import GearModel
 from .convert import Key, SpecError, parse_number
 from .resolve import build_model, defaults, model_settings, resolve
-from .schema import MODEL_PART_TABLES, MODEL_SCHEMA, PART_TABLES, SCHEMA, SEED_ONLY, TABLES
+from .schema import (
+    GEAR_FIELDS,
+    MODEL_PART_TABLES,
+    MODEL_SCHEMA,
+    PART_TABLES,
+    SCHEMA,
+    SEED_ONLY,
+    TABLES,
+)
 
 __all__ = ["MODEL_PART_TABLES", "MODEL_SCHEMA", "PART_TABLES", "SCHEMA", "SEED_ONLY", "TABLES",
            "Key", "PartSpec", "SpecError", "Study", "build_model", "defaults", "load",
@@ -111,7 +119,7 @@ class Study:
             return [PartSpec(t, f"model_{t}", {"model": s["model"], **{
                 k: v for k, v in s[t].items() if k != "enabled"}, "formats": fmts})
                 for t in MODEL_PART_TABLES if s[t]["enabled"]]
-        model = {k: s["model"][k] for k in ("zeta", "Wm", "We", "chi", "beta_deg", "phi")}
+        model = {k: s["model"][k] for k in GEAR_FIELDS}
         out = []
         for kind in PART_TABLES:
             t = s[kind]
@@ -121,7 +129,13 @@ class Study:
             if kind == "bifurcation_set":
                 out.append(PartSpec(kind, kind, {"model": model, **base, "formats": fmts}))
                 continue
-            if kind == "seed_vs_geometry":  # the pair's own model: [model] does not apply
+            if kind == "frf":  # the gear pair at b, as a study on [model] kind names it
+                base = {k: v for k, v in base.items() if k != "omega_range"}
+                gear = {"kind": "gear_pair", "class": "GearModel",
+                        "parameters": {**model, "b": t["b"], "Omega": t["range"][0]}}
+                out.append(PartSpec(kind, kind, {**base, "model": gear, "formats": fmts}))
+                continue
+            if kind in ("seed_vs_geometry", "nvh"):  # the pair's own model: [model] not used
                 out.append(PartSpec(kind, kind, {**base, "formats": fmts}))
                 continue
             if kind in ("figure1", "continuation"):
