@@ -30,24 +30,6 @@ from .schema import (
     TABLES,
 )
 
-#: the preset a study builds its model on where the model's class offers it (the gear pair's
-#: Table 1 with phi = pi); a class without it is built from its own defaults
-STUDY_PRESET = "seed_study"
-
-
-def preset_model(cls, name: str, changes: dict):
-    """``cls`` on its preset ``name`` with ``changes``: the entry ``name`` of ``cls.presets``
-    (a mapping, or a callable returning one, of preset name -> constructor taking the changes)
-    where the class has it, else its classmethod ``name``, else ``cls(**changes)`` (a model
-    without presets).  No dispatch on the class: any model may offer the preset."""
-    presets = getattr(cls, "presets", None)
-    if callable(presets):
-        presets = presets()
-    make = presets.get(name) if isinstance(presets, dict) else None
-    if make is None:
-        make = getattr(cls, name, None)
-    return make(**changes) if callable(make) else cls(**changes)
-
 
 # -- resolving a study ----------------------------------------------------------------------------
 def defaults() -> dict:
@@ -230,7 +212,7 @@ def model_settings(kind: str, params: dict | None = None, source: str = "<study>
         except _Bad as exc:
             raise SpecError(f"{source}: [model] {key} {exc}") from None
     try:
-        model = preset_model(cls, STUDY_PRESET, given)
+        model = cls.preset(None, **given)   # the class's default named preset, if any
     except (ValueError, TypeError) as exc:
         raise SpecError(f"{source}: [model] {exc}") from None
     out = {"kind": kind, "class": cls.__name__,
