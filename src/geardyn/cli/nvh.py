@@ -128,10 +128,9 @@ def waterfall_cmd(pair, op, scaling, model, observable, rpm_from, rpm_to, rate, 
     """A run-up (geardyn.run_up) from --from to --to at --rate rpm/s as a waterfall of the DTE
     or mesh force against speed with the mesh-order lines k z1 rpm / 60, its order cuts and
     the order-tracked order spectrum."""
-    import geardyn
-    from geardyn import nvh as N
-
-    from ..plots.nvh import plot_contact_loss, plot_order_cuts, plot_waterfall
+    from .. import nvh as N
+    from ..plots.nvh import plot_contact_loss
+    from ..runup import SpeedRamp, plot_order_cuts, plot_waterfall, run_up
 
     for name, v in (("--from", rpm_from), ("--to", rpm_to), ("--rate", rate),
                     ("--window", window)):
@@ -150,12 +149,12 @@ def waterfall_cmd(pair, op, scaling, model, observable, rpm_from, rpm_to, rate, 
     orders = list(range(1, max_order + 1))
     try:
         _check_speeds(scaling, op, rpm_from, rpm_to)
-        ramp = geardyn.SpeedRamp.from_rpm(scaling, rpm_from, rpm_to,
+        ramp = SpeedRamp.from_rpm(scaling, rpm_from, rpm_to,
                                           math.copysign(rate, rpm_to - rpm_from))
         N.observable(model, observable, scaling)
         with CommandProgress("nvh waterfall", progress, as_json) as pg:
             with pg.stage(f"run-up {rpm_from:g} -> {rpm_to:g} rpm at {rate:g} rpm/s"):
-                r = geardyn.run_up(model, ramp, scaling=scaling)
+                r = run_up(model, ramp, scaling=scaling)
             with pg.stage(f"dense signal, {len(r)} mesh periods x {samples} samples"):
                 sig = N.runup_signal(model, r, observable=observable, scaling=scaling,
                                      samples_per_period=samples)
@@ -220,8 +219,7 @@ def spectrum_cmd(pair, op, scaling, model, observable, rpm, periods, transient, 
     orders (exact lines: a whole number of periods, no window)."""
     import numpy as np
 
-    from geardyn import nvh as N
-
+    from .. import nvh as N
     from ..plots.nvh import plot_spectrum
 
     _positive("--rpm", rpm)
@@ -281,8 +279,7 @@ def contact_loss_cmd(pair, op, scaling, model, observable, rpm_from, rpm_to, poi
     period against speed, exact from the crossing events of geardyn.simulate."""
     import numpy as np
 
-    from geardyn import nvh as N
-
+    from .. import nvh as N
     from ..plots.nvh import plot_contact_loss
 
     _positive("--from", rpm_from)

@@ -39,7 +39,6 @@ from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from .. import shoot
 from ..basins.attractors import DIVERGED, UNRESOLVED
 from ..basins.slice import slice_basins
 from ..continuation import continuation
@@ -51,6 +50,7 @@ from ..plots import save_figure
 from ..plots.basins import OUTCOME_COLOURS, label_colour
 from ..plots.branch import plot_branches
 from ..plots.diagram import plot_diagram
+from ..shooting import shoot
 from ..storage import atomic_write_text, write_zarr
 from .parts import _records, _rel
 from .pieces import part_pieces, stored_piece
