@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..continuation.curves import merge_codim2
+from ..continuation.curves.merge import merge_codim2
 from .diagram import _LABELS, _style
 
 CURVE_STYLE = {"SN": {"color": "#1f4e9c", "ls": "-"}, "PD": {"color": "#c0392b", "ls": "-."},

@@ -23,15 +23,9 @@ from __future__ import annotations
 from ..options import CurveOptions
 from .codim2 import CODIM2_KINDS, REFINED_KINDS, CurveSpecialPoint, refine_codim2
 from .march import stop_reason, trace
+from .merge import Codim2Point, merge_codim2
 from .result import LABEL_GRAZING_RTOL, Curve, follow_curve, grazing_label_ev, load_curve
-from .sets import (
-    BifurcationSet,
-    Codim2Point,
-    bifurcation_set,
-    curve_key,
-    merge_codim2,
-    plane_boundaries,
-)
+from .sets import BifurcationSet, bifurcation_set, curve_key, plane_boundaries
 from .start import curve, curve_from_special_point
 from .system import CURVE_KINDS, CurveFailure, CurvePoint, ExtendedSystem, TwoParameterMap
 
