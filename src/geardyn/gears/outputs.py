@@ -23,7 +23,7 @@ tau)``:
   scale); in newtons the normal mesh force ``Kv F_bn``, ``F_bn = T1 / (rb1 cos(beta_b))``
   (``force_max_N``, ``force_static_N``);
 * fractions of time in separation (``|y1| <= b``) and back-side contact (``y1 < -b``), exact
-  from the crossing times;
+  from the crossing times (``geardyn.nvh.contact_fractions``);
 * impacts per mesh cycle (one excitation period is one mesh cycle) on the drive (``y1 = b``
   upwards) and back (``y1 = -b`` downwards) side, and the impact velocities ``|y2|`` there
   (physically ``bc omega_n |y2|``).
@@ -42,6 +42,7 @@ from .. import _checks
 from ..diagram.classify import detect_period
 from ..kernels import layout as L
 from ..model import GearModel
+from ..nvh.contact import contact_fractions
 from ..stroboscopic import DEFAULT_BOUND
 from ..trajectory import Trajectory
 from ..trajectory import simulate as dense_trajectory
@@ -72,27 +73,6 @@ def simulate(model: GearModel, y0=None, *, transient: int = 200, periods: int = 
     y = static_state(model) if y0 is None else y0
     return dense_trajectory(model, y, periods, samples_per_period=n_steps, transient=transient,
                             bound=bound)
-
-
-def _region_times(traj: Trajectory) -> tuple[float, float, float]:
-    """Exact time spent in (back, free, contact) from the crossing times of the event log."""
-    b = traj.model.b
-    total = traj.n_periods * traj.model.period
-    y1 = traj.y[0, 0]
-    r = L.REGION_CONTACT if y1 > b else (L.REGION_BACK if y1 < -b else L.REGION_FREE)
-    after = {L.EV_ENTER_CONTACT: L.REGION_CONTACT, L.EV_LEAVE_CONTACT: L.REGION_FREE,
-             L.EV_ENTER_BACK: L.REGION_BACK, L.EV_LEAVE_BACK: L.REGION_FREE}
-    times = [0.0, 0.0, 0.0]
-    t_prev = 0.0
-    for tau, _y1, _y2, kind in traj.events:
-        k = int(kind)
-        if k == L.EV_TURNING:
-            continue
-        times[r] += tau - t_prev
-        t_prev = tau
-        r = after[k]
-    times[r] += total - t_prev
-    return float(times[0] / total), float(times[1] / total), float(times[2] / total)
 
 
 @dataclass(frozen=True, eq=False)
@@ -265,7 +245,7 @@ def response(traj: Trajectory, scaling: Scaling | None = None) -> Response:
     y_max = float(max(y1.max(), turning.max() if turning.size else -np.inf))
     v_in = np.abs(ev[kinds == L.EV_ENTER_CONTACT, 2]) if ev.size else np.empty(0)
     v_back = np.abs(ev[kinds == L.EV_ENTER_BACK, 2]) if ev.size else np.empty(0)
-    f_back, f_free, f_contact = _region_times(traj)
+    frac = contact_fractions(traj)
     period = detect_period(traj.poincare, MAX_DETECTED_PERIOD, PERIOD_TOL)
     kv = float(ftot.max() / static) if static > 0 else nan
     kv_el = float(fel.max() / static) if static > 0 else nan
@@ -274,8 +254,9 @@ def response(traj: Trajectory, scaling: Scaling | None = None) -> Response:
         y_mean=float(y1[w].mean()), y_min=y_min, y_max=y_max,
         y_rms=float(np.sqrt(np.mean((y1[w] - y1[w].mean()) ** 2))),
         force_max=float(ftot.max()), force_elastic_max=float(fel.max()), force_static=static,
-        Kv=kv, Kv_elastic=kv_el, separation_fraction=f_free, back_contact_fraction=f_back,
-        contact_fraction=f_contact, impacts_per_cycle=v_in.size / traj.n_periods,
+        Kv=kv, Kv_elastic=kv_el, separation_fraction=frac["separation_fraction"],
+        back_contact_fraction=frac["back_contact_fraction"],
+        contact_fraction=frac["contact_fraction"], impacts_per_cycle=v_in.size / traj.n_periods,
         back_impacts_per_cycle=v_back.size / traj.n_periods,
         impact_velocity_max=float(v_in.max()) if v_in.size else 0.0,
         back_impact_velocity_max=float(v_back.max()) if v_back.size else 0.0,
