@@ -47,12 +47,21 @@ The model classes and the parameter naming are in :mod:`geardyn.models.mechanica
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._checks import as_real
+from .assembly_checks import (
+    as_direction,
+    as_int,
+    as_matrix,
+    as_sequence,
+    check_mass,
+    force_order,
+    modulation_pairs,
+    state_names,
+)
 from .base import LinearField, Reset, Surface
 
 __all__ = ["ELEMENTS", "KINDS", "Assembly", "Clearance", "Clutch", "Force", "Friction",
@@ -168,82 +177,6 @@ def scalar_slots(part) -> list[tuple[str, object]]:
         for j, pair in enumerate(part.modulation, start=1):
             out += [(f"chi{j}", pair[0]), (f"psi{j}", pair[1])]
     return out
-
-
-# -- validation helpers ---------------------------------------------------------------------------
-def _matrix(value, n, where: str) -> np.ndarray:
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{where} must be a matrix of real numbers, got {value!r}") from exc
-    if n is None:
-        if arr.ndim != 2 or arr.shape[0] != arr.shape[1] or arr.shape[0] < 1:
-            raise ValueError(f"{where} must be a square n x n matrix (n >= 1), got shape "
-                             f"{arr.shape}")
-    elif arr.shape != (n, n):
-        raise ValueError(f"{where} must have shape ({n}, {n}) (n = {n} coordinates, from M), "
-                         f"got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{where} must be finite, got {arr.tolist()}")
-    return arr
-
-
-def _check_mass(M: np.ndarray, where: str = "M") -> None:
-    scale = float(np.max(np.abs(M)))
-    if np.max(np.abs(M - M.T)) > 1e-12 * scale:
-        raise ValueError(f"{where} must be symmetric positive definite; it is not symmetric: "
-                         f"{M.tolist()}")
-    try:
-        np.linalg.cholesky(M)
-    except np.linalg.LinAlgError:
-        raise ValueError(f"{where} must be symmetric positive definite (nonsingular, positive "
-                         f"masses); eigenvalues {np.linalg.eigvalsh(M).tolist()}") from None
-    if np.min(np.linalg.eigvalsh(M)) <= 1e-13 * scale:
-        raise ValueError(f"{where} must be symmetric positive definite; it is singular to "
-                         f"rounding: eigenvalues {np.linalg.eigvalsh(M).tolist()}")
-
-
-def _direction(value, coords: tuple, velocities: tuple, where: str) -> np.ndarray:
-    """A direction ``c`` over the n coordinates: a coordinate name or n numbers."""
-    n = len(coords)
-    if isinstance(value, str):
-        if value in coords:
-            c = np.zeros(n)
-            c[coords.index(value)] = 1.0
-            return c
-        if value in velocities:
-            raise ValueError(f"{where} = {value!r} is a velocity, not a coordinate: an element "
-                             f"acts on a coordinate combination c . q and its rate c . q' (give "
-                             f"a coordinate with a velocity, one of {list(coords)})")
-        raise ValueError(f"{where} = {value!r} names no coordinate; coordinates are "
-                         f"{list(coords)}")
-    try:
-        c = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{where} must be a coordinate name or {n} real numbers, got "
-                        f"{value!r}") from exc
-    if c.shape == (2 * n,) and n > 0:
-        raise ValueError(f"{where} has {2 * n} entries (the state); it must have {n}, one per "
-                         f"coordinate (an element acts on c . q and its rate c . q', so every "
-                         f"entry needs a coordinate with a velocity)")
-    if c.shape != (n,):
-        raise ValueError(f"{where} must have {n} entries (one per coordinate), got shape "
-                         f"{c.shape}")
-    if not np.all(np.isfinite(c)) or not np.any(c != 0.0):
-        raise ValueError(f"{where} must be finite and nonzero, got {c.tolist()}")
-    return c
-
-
-def _int(value, where: str, allowed=None, minimum=None) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or \
-            not float(value).is_integer():
-        raise TypeError(f"{where} must be an integer, got {value!r}")
-    v = int(value)
-    if allowed is not None and v not in allowed:
-        raise ValueError(f"{where} = {v} must be one of {list(allowed)}")
-    if minimum is not None and v < minimum:
-        raise ValueError(f"{where} = {v} must be >= {minimum}")
-    return v
 
 
 def _combination(c, coords) -> str:
@@ -479,12 +412,12 @@ def assemble(M, C, K, *, forcing=(), stiffness=(), elements=(), names=None,
         Naming the matrix, element or parameter and the rule it violates.
     """
     labels = labels or {}
-    M = _matrix(M, None, f"{owner}: M")
+    M = as_matrix(M, None, f"{owner}: M")
     n = M.shape[0]
-    _check_mass(M, f"{owner}: M")
-    C = _matrix(C, n, f"{owner}: C")
-    K = _matrix(K, n, f"{owner}: K")
-    names = _state_names(names, n, owner)
+    check_mass(M, f"{owner}: M")
+    C = as_matrix(C, n, f"{owner}: C")
+    K = as_matrix(K, n, f"{owner}: K")
+    names = state_names(names, n, owner)
     coords, vels = names[:n], names[n:]
 
     def value(part, where, attr, raw):
@@ -510,8 +443,8 @@ def assemble(M, C, K, *, forcing=(), stiffness=(), elements=(), names=None,
             raise TypeError(f"{owner}: {where} must be a geardyn.models.mechanical.Modulation, "
                             f"got {type(part).__name__} {part!r}")
         vals = checked(part, where)
-        order = _int(part.order, f"{owner}: {where} Modulation.order", minimum=1)
-        modulations.append((order, _matrix(part.matrix, n, f"{owner}: {where} matrix"),
+        order = as_int(part.order, f"{owner}: {where} Modulation.order", minimum=1)
+        modulations.append((order, as_matrix(part.matrix, n, f"{owner}: {where} matrix"),
                             vals["amplitude"], vals["phase"]))
     for j, part in enumerate(as_sequence(forcing, f"{owner}: forcing")):
         where = f"forcing[{j}]"
@@ -520,7 +453,7 @@ def assemble(M, C, K, *, forcing=(), stiffness=(), elements=(), names=None,
                             f"{type(part).__name__} {part!r}")
         order = force_order(part, f"{owner}: {where}")
         vals = checked(part, where)
-        forces.append((order, _direction(part.direction, coords, vels,
+        forces.append((order, as_direction(part.direction, coords, vels,
                                          f"{owner}: {where} Force.direction"),
                        vals["amplitude"], vals.get("phase", 0.0)))
     for j, part in enumerate(as_sequence(elements, f"{owner}: elements")):
@@ -533,40 +466,8 @@ def assemble(M, C, K, *, forcing=(), stiffness=(), elements=(), names=None,
         if isinstance(part, Clearance):
             modulation_pairs(part.modulation, f"{owner}: {where} Clearance.modulation")
         vals = checked(part, where)
-        c = _direction(part.direction, coords, vels, f"{owner}: {where} {kind}.direction")
-        el = {"kind": kind, "c": c, **vals}
-        if kind == "Clearance":
-            mod = [(vals[f"chi{k}"], vals[f"psi{k}"]) for k in range(1, len(part.modulation) + 1)]
-            total = sum(abs(chi) for chi, _ in mod)
-            if total >= 1.0:
-                raise ValueError(f"{owner}: {where} Clearance.modulation: sum of |chi_j| = "
-                                 f"{total} violates the rule sum |chi_j| < 1 (the stiffness "
-                                 f"must stay positive)")
-            el["modulation"] = mod
-        elif kind in ("Spring", "Stop"):
-            el["side"] = _int(part.side, f"{owner}: {where} {kind}.side", allowed=(-1, 1))
-            if kind == "Stop":
-                nz = np.flatnonzero(c)
-                if len(nz) != 1:
-                    raise ValueError(f"{owner}: {where} Stop.direction = {c.tolist()} must be "
-                                     "one coordinate (c = a e_k): the impact law reverses one "
-                                     "velocity")
-                k = int(nz[0])
-                if np.any(np.delete(M[k], k) != 0.0):
-                    raise ValueError(f"{owner}: {where} Stop on coordinate {coords[k]!r}: its "
-                                     f"inertia is coupled (M[{k}] = {M[k].tolist()}); the "
-                                     "impact law reverses that velocity alone, which needs "
-                                     f"M[{k}, j] = 0 for j != {k}")
-                a = c[k]
-                el["c"] = np.zeros(n)
-                el["c"][k] = 1.0
-                el["position"] = vals["position"] / a
-                if a < 0:
-                    el["side"] = -el["side"]
-        elif kind == "Friction":
-            el["level"] = vals["mu"] * vals["normal"]
-        elif kind == "Clutch":
-            el["level"] = vals["capacity"]
+        c = as_direction(part.direction, coords, vels, f"{owner}: {where} {kind}.direction")
+        el = _element_entry(part, vals, c, M, coords, f"{owner}: {where}")
         elems.append(el)
     m = sum(2 if el["kind"] == "Clearance" else 1 for el in elems)
     if m > 12:
@@ -575,45 +476,41 @@ def assemble(M, C, K, *, forcing=(), stiffness=(), elements=(), names=None,
     return Assembly(n, names, M, C, K, modulations, forces, elems)
 
 
-def force_order(part, where) -> int:
-    """A ``Force``'s order (>= 0); a constant force (order 0) must not have a phase."""
-    order = _int(part.order, f"{where} Force.order", minimum=0)
-    if order == 0 and not (isinstance(part.phase, numbers.Real) and part.phase == 0.0):
-        raise ValueError(f"{where} is a constant force (order 0) and has no phase, got phase "
-                         f"{part.phase!r}")
-    return order
-
-
-def as_sequence(value, where):
-    if isinstance(value, str | bytes) or not hasattr(value, "__iter__"):
-        raise TypeError(f"{where} must be a sequence, got {value!r}")
-    return list(value)
-
-
-def modulation_pairs(value, where):
-    try:
-        pairs = [tuple(p) for p in value]
-    except TypeError as exc:
-        raise TypeError(f"{where} must be a sequence of (chi_j, psi_j) pairs, got "
-                        f"{value!r}") from exc
-    for p in pairs:
-        if len(p) != 2:
-            raise ValueError(f"{where} must be a sequence of (chi_j, psi_j) pairs, got {p!r}")
-    return pairs
-
-
-def _state_names(names, n, owner) -> tuple:
-    if names is None:
-        return tuple(f"q{k}" for k in range(1, n + 1)) + tuple(f"v{k}" for k in range(1, n + 1))
-    if isinstance(names, str) or not all(isinstance(s, str) and s for s in names):
-        raise TypeError(f"{owner}: names must be a sequence of non-empty strings, got "
-                        f"{names!r}")
-    names = tuple(names)
-    if len(names) == n:
-        names = names + tuple(f"{s}_dot" for s in names)
-    if len(names) != 2 * n:
-        raise ValueError(f"{owner}: names must hold {n} coordinate names or {2 * n} state "
-                         f"names, got {len(names)}")
-    if len(set(names)) != len(names):
-        raise ValueError(f"{owner}: names must be distinct, got {list(names)}")
-    return names
+def _element_entry(part, vals: dict, c: np.ndarray, M: np.ndarray, coords: tuple,
+                   where: str) -> dict:
+    """The numeric entry of one element: its kind, direction ``c`` and checked scalars
+    ``vals``, with the Clearance's modulation pairs (``sum |chi_j| < 1``), the side of a Spring
+    or Stop, a Stop's direction normalised to ``e_k`` (position and side scaled by ``a`` of
+    ``c = a e_k``, the inertia of ``q_k`` decoupled) and the friction level ``L``."""
+    kind = type(part).__name__
+    el = {"kind": kind, "c": c, **vals}
+    if kind == "Clearance":
+        mod = [(vals[f"chi{k}"], vals[f"psi{k}"]) for k in range(1, len(part.modulation) + 1)]
+        total = sum(abs(chi) for chi, _ in mod)
+        if total >= 1.0:
+            raise ValueError(f"{where} Clearance.modulation: sum of |chi_j| = {total} violates "
+                             f"the rule sum |chi_j| < 1 (the stiffness must stay positive)")
+        el["modulation"] = mod
+    elif kind in ("Spring", "Stop"):
+        el["side"] = as_int(part.side, f"{where} {kind}.side", allowed=(-1, 1))
+        if kind == "Stop":
+            nz = np.flatnonzero(c)
+            if len(nz) != 1:
+                raise ValueError(f"{where} Stop.direction = {c.tolist()} must be one "
+                                 "coordinate (c = a e_k): the impact law reverses one velocity")
+            k = int(nz[0])
+            if np.any(np.delete(M[k], k) != 0.0):
+                raise ValueError(f"{where} Stop on coordinate {coords[k]!r}: its inertia is "
+                                 f"coupled (M[{k}] = {M[k].tolist()}); the impact law reverses "
+                                 f"that velocity alone, which needs M[{k}, j] = 0 for j != {k}")
+            a = c[k]
+            el["c"] = np.zeros(len(c))
+            el["c"][k] = 1.0
+            el["position"] = vals["position"] / a
+            if a < 0:
+                el["side"] = -el["side"]
+    elif kind == "Friction":
+        el["level"] = vals["mu"] * vals["normal"]
+    elif kind == "Clutch":
+        el["level"] = vals["capacity"]
+    return el

@@ -47,12 +47,10 @@ from .assembly import (
     Modulation,
     Spring,
     Stop,
-    as_sequence,
     assemble,
-    force_order,
-    modulation_pairs,
     scalar_slots,
 )
+from .assembly_checks import as_sequence, force_order, modulation_pairs
 from .base import PiecewiseLinearModel
 
 __all__ = ["Assembly", "Clearance", "Clutch", "Force", "Friction", "MechanicalModel",
