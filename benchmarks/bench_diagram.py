@@ -24,7 +24,8 @@ import numpy as np
 
 from geardyn import GearModel
 from geardyn.diagram import bifurcation_diagram, census_table, hysteresis_intervals
-from geardyn.diagram.sweep import initial_conditions
+from geardyn.diagram.runlog import run_record
+from geardyn.diagram.settings import initial_conditions
 from geardyn.kernels.periodmap import strobe_batch
 from geardyn.stroboscopic import propagators
 
@@ -91,7 +92,7 @@ def main(argv=None) -> dict:
             total_work += work
             total_nominal += nominal
             mot = ds.motion.values
-            print(f"  b = {b}: {wall:6.1f} s (compute {ds.attrs['compute_seconds']:.1f} s; "
+            print(f"  b = {b}: {wall:6.1f} s (compute {run_record(ds)['compute_seconds']:.1f} s; "
                   f"cpu {cpu:.1f} s = {cpu / wall:.2f} cores busy), "
                   f"{work / 1e6:.1f} M periods integrated of {nominal / 1e6:.1f} M nominal; "
                   f"{work / wall / 1e3:,.0f} k integrated periods/s, "

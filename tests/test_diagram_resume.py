@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from geardyn import GearModel
-from geardyn.diagram import bifurcation_diagram
+from geardyn.diagram import bifurcation_diagram, run_record
 from geardyn.storage import (
     ChunkStore,
     SettingsMismatch,
@@ -76,10 +76,10 @@ def test_interrupted_run_resumes_bit_identical(tmp_path, reference):
     for p, t in mtimes.items():
         assert p.stat().st_mtime_ns == t, p
     _assert_identical(ds, reference)
-    assert ds.attrs["periods_this_call"] < ds.attrs["periods_integrated"]
+    assert run_record(ds)["periods_this_call"] < ds.attrs["periods_integrated"]
     # a third call computes nothing and still gives the same Dataset
     again = bifurcation_diagram(m, "Omega", VALUES, store=store, **KW)
-    assert again.attrs["periods_this_call"] == 0
+    assert run_record(again)["periods_this_call"] == 0
     _assert_identical(again, reference)
 
 
@@ -88,7 +88,7 @@ def test_killed_subprocess_resumes_bit_identical(tmp_path, reference):
     script = textwrap.dedent(f"""
         import time, numpy as np
         from geardyn import GearModel
-        from geardyn.diagram import bifurcation_diagram
+        from geardyn.diagram import bifurcation_diagram, run_record
         m = GearModel.seed_study(b=0.6)
         bifurcation_diagram(m, "Omega", np.array({VALUES.tolist()!r}), store={str(store)!r},
                             progress=lambda ev: time.sleep(0.4), **{KW!r})
@@ -228,11 +228,12 @@ def test_corrupt_chunk_of_an_unfinished_store_is_detected_and_recomputed(tmp_pat
     computed = [k for e in events for k in e.computed]
     assert sorted(computed) == sorted(["up/1", "grid/2", "up/2", "down/1", "grid/3", "up/3",
                                        "down/0"])
-    assert "up_pts/c/1" in ds.attrs["store_recomputed"]
+    assert "up_pts/c/1" in run_record(ds)["store_recomputed"]
     _assert_identical(ds, reference)
     # the recomputed piece verifies on the next open: nothing is recomputed
     again = bifurcation_diagram(m, "Omega", VALUES, store=store, **KW)
-    assert again.attrs["periods_this_call"] == 0 and again.attrs["store_recomputed"] == ""
+    rec = run_record(again)
+    assert rec["periods_this_call"] == 0 and rec["store_recomputed"] == ""
 
 
 def test_chunkstore_records_and_verifies_piece_files(tmp_path):

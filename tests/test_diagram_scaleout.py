@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from geardyn import GearModel, scaleout
-from geardyn.diagram import bifurcation_diagram, parameter_plane
+from geardyn.diagram import bifurcation_diagram, parameter_plane, run_record
 
 M = GearModel.seed_study(b=0.6)
 OMEGA = np.round(np.linspace(0.9, 1.3, 8), 10)
@@ -56,16 +56,17 @@ def diagram_ref():
 def test_plane_on_a_local_cluster_equals_the_serial_plane(client, plane_ref):
     ds = _plane(scheduler=client)
     _same(ds, plane_ref, list(plane_ref.data_vars))
-    assert ds.attrs["pieces_computed"] == 2 * PIECES_PER_ROW
-    assert ds.attrs["workers"] == 2 and ds.attrs["scheduler"].startswith("client of tcp://")
-    assert plane_ref.attrs["scheduler"].startswith("none")
+    assert run_record(ds)["pieces_computed"] == 2 * PIECES_PER_ROW
+    rec = run_record(ds)
+    assert rec["workers"] == 2 and rec["scheduler"].startswith("client of tcp://")
+    assert run_record(plane_ref)["scheduler"].startswith("none")
 
 
 def test_diagram_on_a_local_cluster_equals_the_serial_diagram(client, diagram_ref):
     events = []
     ds = bifurcation_diagram(M, "Omega", OMEGA, scheduler=client, progress=events.append, **KW)
     _same(ds, diagram_ref, DIAGRAM_VARS)
-    assert ds.attrs["pieces_computed"] == PIECES_PER_ROW == len(events)
+    assert run_record(ds)["pieces_computed"] == PIECES_PER_ROW == len(events)
     assert sorted(k for e in events for k in e.computed) == sorted(
         f"{k}/{c}" for k in ("grid", "up", "down") for c in range(3))
     # a sweep's chunks complete in chain order (each starts from its predecessor's end)
@@ -92,12 +93,13 @@ def test_interrupted_plane_resumes_without_recomputing_finished_chunks(client, p
     ds = _plane(scheduler="serial", store=store,
                 progress=lambda r, n, ev: again.extend(f"row{r}/{k}" for k in ev.computed))
     assert not set(again) & done  # nothing finished is computed again
-    assert ds.attrs["pieces_skipped"] == len(done)
-    assert ds.attrs["pieces_computed"] == len(again) == 2 * PIECES_PER_ROW - len(done)
+    assert run_record(ds)["pieces_skipped"] == len(done)
+    assert run_record(ds)["pieces_computed"] == len(again) == 2 * PIECES_PER_ROW - len(done)
     _same(ds, plane_ref, list(plane_ref.data_vars))
     # the in-process engine resumes the same store and finds it complete
     full = _plane(store=store)
-    assert full.attrs["pieces_computed"] == 0 and full.attrs["periods_this_call"] == 0
+    rec = run_record(full)
+    assert rec["pieces_computed"] == 0 and rec["periods_this_call"] == 0
     _same(full, plane_ref, list(plane_ref.data_vars))
 
 
@@ -118,7 +120,7 @@ def test_interrupted_diagram_resumes_on_a_cluster(client, diagram_ref, tmp_path)
                              progress=events.append, **KW)
     computed = {k for e in events for k in e.computed}
     assert not computed & done and len(computed) == PIECES_PER_ROW - 4
-    assert ds.attrs["pieces_skipped"] == 4
+    assert run_record(ds)["pieces_skipped"] == 4
     _same(ds, diagram_ref, DIAGRAM_VARS)
 
 
@@ -135,8 +137,8 @@ def test_corrupt_plane_chunk_is_detected_and_recomputed(plane_ref, tmp_path):
         ds = _plane(scheduler="serial", store=store,
                     progress=lambda r, n, ev: events.append((r, ev.computed)))
     assert events == [(1, ("down/1",))]
-    assert ds.attrs["pieces_computed"] == 1 and "row1/down_pts/c/1" in ds.attrs[
-        "store_recomputed"]
+    rec = run_record(ds)
+    assert rec["pieces_computed"] == 1 and "row1/down_pts/c/1" in rec["store_recomputed"]
     _same(ds, plane_ref, list(plane_ref.data_vars))
 
 
@@ -156,7 +158,7 @@ def test_bad_scheduler_is_a_clear_error(monkeypatch):
 
 def test_run_pieces_follow_ups_run_in_chain_order(client):
     """A piece's follow-ups are submitted once it is complete, serially and on a cluster."""
-    from geardyn.diagram.sweep import MemorySink
+    from geardyn.diagram.engine import MemorySink
 
     for sched in ("serial", client):
         sink = MemorySink()
@@ -189,7 +191,7 @@ def test_plane_of_another_model_on_a_local_cluster(client):
     ds = parameter_plane(OneSidedStop(), "Omega", [0.6, 0.8], "gap", [0.5, 0.63],
                          scheduler=client, **kw)
     _same(ds, ref, list(ref.data_vars))
-    assert ds.attrs["pieces_computed"] == 2 and ds.attrs["workers"] == 2
+    assert run_record(ds)["pieces_computed"] == 2 and run_record(ds)["workers"] == 2
 
 
 def test_worker_killed_mid_plane_completes_identically(client, plane_ref):
@@ -211,7 +213,7 @@ def test_worker_killed_mid_plane_completes_identically(client, plane_ref):
 
     ds = _plane(scheduler=client, progress=kill_busy_worker)
     assert state["killed"] is not None
-    assert ds.attrs["pieces_computed"] == 2 * PIECES_PER_ROW
+    assert run_record(ds)["pieces_computed"] == 2 * PIECES_PER_ROW
     _same(ds, plane_ref, list(plane_ref.data_vars))
     client.wait_for_workers(2, timeout=60)  # the nanny restarts the killed worker
 
@@ -220,14 +222,14 @@ def test_auto_scheduler_is_this_process_for_small_work_and_a_local_cluster_for_b
         monkeypatch, diagram_ref, plane_ref):
     """The default ``scheduler="auto"``: below ``AUTO_CLUSTER_STEPS`` grid steps this process
     (no dask), from it on a LocalCluster; the results are the same either way."""
-    from geardyn.diagram import sweep
+    from geardyn.diagram import settings
 
-    assert diagram_ref.attrs["scheduler"] == "none (this process)"
-    assert plane_ref.attrs["scheduler"] == "none (this process)"
-    assert sweep.auto_scheduler("auto", sweep.AUTO_CLUSTER_STEPS) == "local"
-    assert sweep.auto_scheduler("auto", sweep.AUTO_CLUSTER_STEPS / 2) is None
-    assert sweep.auto_scheduler("serial", 1e30) == "serial"
-    monkeypatch.setattr(sweep, "AUTO_CLUSTER_STEPS", 1.0)
+    assert run_record(diagram_ref)["scheduler"] == "none (this process)"
+    assert run_record(plane_ref)["scheduler"] == "none (this process)"
+    assert settings.auto_scheduler("auto", settings.AUTO_CLUSTER_STEPS) == "local"
+    assert settings.auto_scheduler("auto", settings.AUTO_CLUSTER_STEPS / 2) is None
+    assert settings.auto_scheduler("serial", 1e30) == "serial"
+    monkeypatch.setattr(settings, "AUTO_CLUSTER_STEPS", 1.0)
     ds = bifurcation_diagram(M, "Omega", OMEGA, **KW, workers=1)
-    assert ds.attrs["scheduler"].startswith("local")
+    assert run_record(ds)["scheduler"].startswith("local")
     _same(ds, diagram_ref, DIAGRAM_VARS)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import geardyn
+from geardyn.diagram import run_record
 from geardyn.diagram.model_diagram import run_period
 from geardyn.models import OneSidedStop, TwoClearance
 
@@ -86,7 +87,7 @@ def test_plane_of_any_model_summarises_its_diagrams(soft_plane):
 
     pl = soft_plane
     assert pl.sizes == {"gap": 2, "Omega": 3} and pl.attrs["observable"] == "v"
-    assert pl.attrs["model"] == "OneSidedStop" and pl.attrs["pieces_computed"] == 2
+    assert pl.attrs["model"] == "OneSidedStop" and run_record(pl)["pieces_computed"] == 2
     for j, g in enumerate(GAPS):
         ds = geardyn.bifurcation_diagram(OneSidedStop(gap=g), "Omega", OMEGAS,
                                          observable="v", **PLANE_KW)
@@ -130,7 +131,7 @@ def test_plane_of_any_model_resumes_from_its_store(soft_plane, tmp_path):
     again = geardyn.parameter_plane(OneSidedStop(), "Omega", OMEGAS, "gap", GAPS,
                                     observable="v", store=store, scheduler="serial",
                                     **PLANE_KW)
-    assert again.attrs["pieces_skipped"] == 1 and again.attrs["pieces_computed"] == 1
+    assert run_record(again)["pieces_skipped"] == 1 and run_record(again)["pieces_computed"] == 1
     for k in soft_plane.data_vars:
         np.testing.assert_array_equal(again[k].values, soft_plane[k].values, err_msg=k)
 

@@ -40,7 +40,7 @@ def test_every_start_state_is_the_static_equilibrium(Wm):
 
 
 def test_sweeps_start_from_the_static_equilibrium():
-    from geardyn.diagram.sweep import make_settings
+    from geardyn.diagram.settings import make_settings
 
     m = GearModel.seed_study(Wm=-0.2, b=0.3)
     s = make_settings(m, "Omega", np.linspace(1.0, 1.2, 3), ics=np.empty((0, 2)),

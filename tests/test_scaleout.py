@@ -11,7 +11,7 @@ import pytest
 import xarray as xr
 
 from geardyn import scaleout
-from geardyn.diagram.sweep import MemorySink
+from geardyn.diagram.engine import MemorySink
 from geardyn.gears import HelicalPair, OperatingPoint
 from geardyn.gears import design as D
 

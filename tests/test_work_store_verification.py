@@ -10,6 +10,7 @@ import shutil
 import pytest
 
 from geardyn.diagram import study as DS
+from geardyn.diagram.runlog import run_record
 from geardyn.study import load_text, run_study
 from geardyn.study import parts as P
 from geardyn.study import runner as R
@@ -53,7 +54,7 @@ def test_corrupt_chunk_in_an_unfinished_work_store_is_recomputed(tmp_path, monke
 
     def spy(*a, **kw):
         ds = diagram(*a, **kw)
-        seen.append(dict(ds.attrs))
+        seen.append(run_record(ds))
         return ds
 
     monkeypatch.setattr(DS, "bifurcation_diagram", spy)

@@ -17,7 +17,7 @@ chunk starts from the state its previous chunk ended in, so the chunks of one sw
 after the other while independent pieces (other sweeps, grid chunks, other rows) run beside
 them.  Users: ``geardyn.gears.design.design_map`` (rows of a design map),
 ``geardyn.bifurcation_diagram`` and ``geardyn.diagram.parameter_plane`` (``scheduler=``; the
-chunks of the diagram engine, ``geardyn.diagram.sweep.compute_distributed``).
+chunks of the diagram engine, ``geardyn.diagram.distributed.compute_distributed``).
 
 Where pieces run (``scheduler``):
 

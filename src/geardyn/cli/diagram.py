@@ -127,6 +127,7 @@ def diagram(model, param, lo, hi, n, grid, window, slice_, fix, sweeps, guess, o
 
     from ..diagram.census import census_table, hysteresis_intervals, model_census_table
     from ..diagram.events import chaos_intervals
+    from ..diagram.runlog import run_record
     from ..diagram.sweep import bifurcation_diagram
 
     values = np.linspace(lo, hi, n)
@@ -153,8 +154,8 @@ def diagram(model, param, lo, hi, n, grid, window, slice_, fix, sweeps, guess, o
             "hysteresis_intervals": [] if hyst is None else _rounded(hyst.to_dict("records")),
             "attractor_rows": int(len(tab)),
             "labels": {str(k): int(v) for k, v in tab["label"].value_counts().items()},
-            "scheduler": ds.attrs.get("scheduler", "none (this process)"),
-            "workers": int(ds.attrs.get("workers", 1))}
+            "scheduler": run_record(ds).get("scheduler", "none (this process)"),
+            "workers": int(run_record(ds).get("workers", 1))}
     if not gear:
         data["observable"] = ds.attrs["observable"]
         data["grid_runs"] = 0 if ics is None else len(ics)

@@ -85,6 +85,7 @@ def plane(model, x_param, x_lo, x_hi, nx, y_param, y_lo, y_hi, ny, grid, sweeps,
     import numpy as np
 
     from ..diagram.plane import parameter_plane
+    from ..diagram.runlog import run_record
 
     xv, yv = np.linspace(x_lo, x_hi, nx), np.linspace(y_lo, y_hi, ny)
     kw = {"grid": (3, 3) if grid is None else grid, "chunk": chunk} if gear else \
@@ -106,8 +107,8 @@ def plane(model, x_param, x_lo, x_hi, nx, y_param, y_lo, y_hi, ny, grid, sweeps,
                              scheduler=scheduler, workers=workers, progress=report, **kw)
     data = plane_summary(ds)
     data.update({"model": model_dict(model), "x_param": x_param, "y_param": y_param,
-                 "scheduler": ds.attrs.get("scheduler", "none (this process)"),
-                 "workers": int(ds.attrs.get("workers", 1))})
+                 "scheduler": run_record(ds).get("scheduler", "none (this process)"),
+                 "workers": int(run_record(ds).get("workers", 1))})
     if out is not None:
         from ..plots.diagram import plot_plane
         from ..storage import write_zarr

@@ -13,13 +13,14 @@ Two runs at one parameter value reach the same attractor when
 Divergent runs get attractor index -1.  Attractor indices are assigned per value in run order
 (grid runs first, then the sweeps).  Hysteresis intervals are the maximal parameter intervals
 where the up and down sweeps sit on different attractors.  ``census_table`` reads the gear pair's
-diagram engine (``geardyn.diagram.sweep``); ``model_census_table`` the diagram of any model
-(``geardyn.diagram.model_diagram``), comparing every state coordinate.
+diagram engine (``geardyn.diagram.sweep``); ``run_attractors`` and ``model_census_table`` the
+diagram of any model (``geardyn.diagram.model_diagram``), comparing every state coordinate.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 from numba import njit
 
 from .classify import CHAOTIC, DIVERGENT, MOTIONS, PERIODIC, QUASI_PERIODIC
@@ -137,6 +138,19 @@ def assign_attractors(pts, period, p, q, motion, *, match_tol: float = MATCH_TOL
     return out
 
 
+def run_attractors(points, period, label, motion, *, match_tol: float = MATCH_TOL,
+                   cloud_tol: float = CLOUD_TOL) -> np.ndarray:
+    """Attractor index of every run of one parameter value (runs, points, d): runs of one
+    label whose cycles coincide in every state coordinate, or aperiodic runs whose clouds
+    overlap (``assign_attractors`` with the label as the impact signature); -1 for
+    diverged runs."""
+    codes = {lab: c for c, lab in enumerate(dict.fromkeys(str(x) for x in label))}
+    sig = np.array([codes[str(x)] for x in label], dtype=np.int64)
+    return assign_attractors(np.ascontiguousarray(points), np.asarray(period, dtype=np.int64),
+                             sig, np.zeros_like(sig), np.asarray(motion),
+                             match_tol=match_tol, cloud_tol=cloud_tol)
+
+
 def census_table(ds):
     """One row per (parameter value, attractor) of a bifurcation-diagram Dataset.
 
@@ -146,25 +160,14 @@ def census_table(ds):
     ``in_up``, ``in_down`` (reached by the sweeps), ``grid_runs`` (indices of the grid ICs),
     ``y1``, ``y2`` (the cycle point of smallest y1, or the first point), ``y1_min``, ``y1_max``.
     """
-    import pandas as pd
-
     param = ds.attrs["param"]
     vals = ds[param].values
     kind = ds["kind"].values
     is_grid = kind == "grid"
     n_grid = int(is_grid.sum())
-    att = ds["attractor"].values
-    lp_all = ds["lle_periods"].values
-    per_all = ds["period"].values
-    lab_all = ds["label"].values
-    mot_all = ds["motion"].values
-    p_all = ds["p"].values
-    q_all = ds["q"].values
-    lle_all = ds["lle"].values
-    y1_all = ds["y1"].values
-    y2_all = ds["y2"].values
-    ymin_all = ds["y1_min"].values
-    ymax_all = ds["y1_max"].values
+    (att, lp_all, per_all, lab_all, mot_all, p_all, q_all, lle_all, y1_all, y2_all, ymin_all,
+     ymax_all) = (ds[k].values for k in ("attractor", "lle_periods", "period", "label", "motion",
+                                         "p", "q", "lle", "y1", "y2", "y1_min", "y1_max"))
     rows = []
     for iv, v in enumerate(vals):
         a_v = att[iv]
@@ -203,7 +206,7 @@ def census_table(ds):
 def model_census_table(ds, *, match_tol: float = MATCH_TOL, cloud_tol: float = CLOUD_TOL):
     """One row per (parameter value, attractor) of a ``geardyn.diagram.model_diagram`` Dataset
     of any model: the runs of each value grouped into attractors (the dataset's ``attractor``,
-    ``model_diagram.run_attractors``: ``assign_attractors`` on the full Poincare states,
+    ``run_attractors``: ``assign_attractors`` on the full Poincare states,
     periodic runs of one label whose cycles coincide, chaotic or unresolved runs whose clouds
     overlap; recomputed when other tolerances are given), labelled by the model's label rule
     (the diagram's ``label``: ``n-c1-c2-...``).
@@ -213,8 +216,6 @@ def model_census_table(ds, *, match_tol: float = MATCH_TOL, cloud_tol: float = C
     ``basin_fraction`` (share of the grid initial conditions, the diverged ones included in the
     count), ``in_up``, ``in_down``, ``state`` (the first member's last recorded state) and
     ``<observable>_min`` / ``<observable>_max`` over the members' recorded points."""
-    import pandas as pd
-
     param = ds.attrs["param"]
     obs = ds.attrs.get("observable", str(ds["state"].values[0]))
     vals = ds[param].values
@@ -231,8 +232,6 @@ def model_census_table(ds, *, match_tol: float = MATCH_TOL, cloud_tol: float = C
     if "attractor" in ds and match_tol == MATCH_TOL and cloud_tol == CLOUD_TOL:
         atts = ds["attractor"].values
     else:
-        from .model_diagram import run_attractors
-
         atts = np.stack([run_attractors(poin[iv], period[iv], label[iv], motion[iv],
                                         match_tol=match_tol, cloud_tol=cloud_tol)
                          for iv in range(len(vals))]) if len(vals) else np.empty((0, 0), int)
@@ -284,8 +283,6 @@ def hysteresis_intervals(ds):
     interval), ``n_values``, ``up_labels``, ``down_labels`` (the labels met by each sweep inside
     the interval, in order of appearance).  Values where either sweep diverged are excluded.
     """
-    import pandas as pd
-
     param = ds.attrs["param"]
     vals = ds[param].values
     kind = ds["kind"].values
@@ -308,8 +305,6 @@ def hysteresis_intervals(ds):
 def coexistence_intervals(ds, min_attractors: int = 2):
     """Parameter intervals where at least ``min_attractors`` distinct attractors are found
     (over all runs).  Columns ``lo``, ``hi``, ``n_values``, ``max_attractors``, ``labels``."""
-    import pandas as pd
-
     param = ds.attrs["param"]
     vals = ds[param].values
     att = ds["attractor"].values
@@ -324,4 +319,4 @@ def coexistence_intervals(ds, min_attractors: int = 2):
 
 
 __all__ = ["CHAOTIC", "QUASI_PERIODIC", "assign_attractors", "census_table",
-           "coexistence_intervals", "hysteresis_intervals", "model_census_table"]
+           "coexistence_intervals", "hysteresis_intervals", "model_census_table", "run_attractors"]

@@ -25,6 +25,8 @@ import numpy as np
 
 from .. import _checks
 from ..kernels.layout import STATUS_OK
+from ..kernels.sweep import detect_period as _detect
+from ..shooting import orbit_label
 
 PERIODIC, UNRESOLVED, CHAOTIC, DIVERGENT = 0, 1, 2, 3
 QUASI_PERIODIC = UNRESOLVED  # the former name of the code (kept for callers)
@@ -52,8 +54,6 @@ def detect_period(points, max_period: int = 64, tol: float = PERIOD_TOL) -> int:
     ``MIN_PERIOD_RECORD`` points; 0 as well when a point is not finite.  The compiled
     ``geardyn.kernels.sweep.detect_period`` computes it (the rule of the diagrams).
     """
-    from ..kernels.sweep import detect_period as _detect
-
     max_period = _checks.as_count(max_period, "max_period", 1)
     tol = _checks.as_positive(tol, "tol")
     pts = np.ascontiguousarray(points, dtype=float)
@@ -87,8 +87,6 @@ def motion_names(codes) -> np.ndarray:
 def run_labels(period, p, q, codes) -> np.ndarray:
     """``"n-p-q"`` (``geardyn.shooting.orbit_label``) for periodic runs, the motion name
     otherwise (object array of str)."""
-    from ..shooting import orbit_label
-
     period = np.asarray(period)
     p = np.asarray(p)
     q = np.asarray(q)

@@ -24,6 +24,9 @@ value of the new state), ``kind``, ``from`` and ``to`` labels.
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
+
+from .census import _intervals
 
 JUMP_TOL = 0.15
 JUMP_FACTOR = 8.0
@@ -135,8 +138,6 @@ def segments(ds, sweep: str = "up", max_gap: int = 3):
 def sweep_events(ds, sweep: str = "up", *, max_gap: int = 3, jump_tol: float = JUMP_TOL,
                  jump_factor: float = JUMP_FACTOR):
     """Events along one sweep (see the module docstring); a pandas DataFrame."""
-    import pandas as pd
-
     vals, states, labs, sets = sweep_states(ds, sweep)
     jump, dist = jumps_mask(sets, jump_tol, jump_factor)
     rows = []
@@ -187,8 +188,6 @@ def chaos_intervals(ds, which: str = "any", merge_gap: float = 0.0):
     ``which``: ``"any"`` (some run is chaotic), ``"up"`` / ``"down"`` (that sweep), ``"all"``
     (every non-divergent run).  Intervals closer than ``merge_gap`` are merged (periodic windows
     inside a chaotic band).  Returns a DataFrame ``lo, hi, n_values, max_lle``."""
-    import pandas as pd
-
     param = ds.attrs["param"]
     vals = ds[param].values
     mot = ds["motion"].values
@@ -202,8 +201,6 @@ def chaos_intervals(ds, which: str = "any", merge_gap: float = 0.0):
         mask = mot[:, _sweep_run(ds, which)] == "chaotic"
     else:
         raise ValueError(f"which must be 'any', 'all', 'up' or 'down', got {which!r}")
-    from .census import _intervals
-
     ivs = _intervals(vals, mask)
     merged = []
     for i, j in ivs:
@@ -220,10 +217,6 @@ def chaos_intervals(ds, which: str = "any", merge_gap: float = 0.0):
 
 def period_intervals(ds, period: int, which: str = "up"):
     """Intervals where the ``which`` sweep (or ``"any"`` run) is periodic with ``period``."""
-    import pandas as pd
-
-    from .census import _intervals
-
     param = ds.attrs["param"]
     vals = ds[param].values
     per = ds["period"].values

@@ -7,7 +7,9 @@ is detected on every pair of state coordinates with the diagrams' rule
 (``geardyn.diagram.classify.detect_period``; the run's period is their least common multiple),
 the sweeps' largest Lyapunov exponent is averaged over ``lle_periods`` periods
 (``geardyn.flow.lyapunov_flow``), and each periodic run is labelled ``n-c1-c2-...`` by the
-model's label events over one cycle.  The gear pair's own diagram engine
+model's label events over one cycle, an aperiodic bounded run by its motion (``unresolved`` /
+``chaotic``, as the gear engine's ``classify.run_labels``), a diverged one ``diverged``.  The
+gear pair's own diagram engine
 (``geardyn.diagram.sweep``: early settling, census) is its fast path.
 
 With ``store`` the mapped runs are checkpointed in a resumable ``geardyn.storage.ChunkStore``
@@ -19,7 +21,9 @@ uninterrupted run; the store's chunks are verified by their hashes when it is re
 
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -37,9 +41,10 @@ from ..flow import (
 )
 from ..shooting import model_label
 from ..storage import ChunkStore, canonical
-from . import census as C
+from .census import run_attractors
 from .classify import CHAOS_MARGIN, PERIOD_TOL, detect_period, motion_codes, motion_names
-from .sweep import check_values, rest_starts
+from .engine import engine_fingerprint
+from .settings import check_values, rest_starts
 
 
 def run_period(points: np.ndarray, max_period: int, tol: float) -> int:
@@ -55,19 +60,6 @@ def run_period(points: np.ndarray, max_period: int, tol: float) -> int:
             return 0
         n = math.lcm(n, p)
     return n if n <= max_period else 0
-
-
-def run_attractors(points, period, label, motion, *, match_tol: float = C.MATCH_TOL,
-                   cloud_tol: float = C.CLOUD_TOL) -> np.ndarray:
-    """Attractor index of every run of one parameter value (runs, points, d): runs of one
-    label whose cycles coincide in every state coordinate, or aperiodic runs whose clouds
-    overlap (``census.assign_attractors`` with the label as the impact signature); -1 for
-    diverged runs."""
-    codes = {lab: c for c, lab in enumerate(dict.fromkeys(str(x) for x in label))}
-    sig = np.array([codes[str(x)] for x in label], dtype=np.int64)
-    return C.assign_attractors(np.ascontiguousarray(points), np.asarray(period, dtype=np.int64),
-                               sig, np.zeros_like(sig), np.asarray(motion),
-                               match_tol=match_tol, cloud_tol=cloud_tol)
 
 
 def model_diagram(model, param: str = "Omega", values=None, *, ics=None,
@@ -164,6 +156,9 @@ def model_diagram(model, param: str = "Omega", values=None, *, ics=None,
                 _, jac, st, _, _ = orbit_flow(m, poin[j, i, -1], n, log_capacity=0)
                 label[j, i] = model_label(m, n, st, is_stable(multipliers(jac)))
     motion = motion_codes(period, lle, np.where(status == 0, 0, 1), chaos_margin)
+    # an aperiodic bounded run is labelled by its motion, as the gear engine's run_labels does
+    aperiodic = (period == 0) & (status == 0)
+    label[aperiodic] = motion_names(motion)[aperiodic]
     attractor = np.stack([run_attractors(poin[j], period[j], label[j], motion[j])
                           for j in range(n_vals)])
     k = names.index(observable)
@@ -189,11 +184,6 @@ def model_diagram(model, param: str = "Omega", values=None, *, ics=None,
 def engine() -> str:
     """Digest of the generic flow's numerics (the diagram engine's fingerprint plus the
     generic kernels, the flow front end and this module): part of every store's settings."""
-    import hashlib
-    from pathlib import Path
-
-    from .sweep import engine_fingerprint
-
     pkg = Path(__file__).resolve().parent.parent
     h = hashlib.sha256(engine_fingerprint().encode())
     for f in sorted((pkg / "kernels" / "pwl").glob("*.py")) + [pkg / "flow.py",

@@ -20,30 +20,33 @@ The chunks of every row are resumable pieces of one ``ChunkStore`` when ``store=
 
 from __future__ import annotations
 
+import json
 import time
 
 import numpy as np
+import xarray as xr
 
-from .. import _checks, limits
+from .. import _checks, limits, scaleout
+from ..flow import as_model_states, require_pwl_model
+from ..model import GearModel
 from ..storage import ChunkStore, canonical
+from ..stroboscopic import DEFAULT_BOUND
 from . import census as C
+from .assembly import assemble
 from .classify import CHAOS_MARGIN, PERIOD_TOL
+from .distributed import run_engine
+from .engine import MemorySink, engine_fingerprint, piece_keys, report_corrupt
 from .model_diagram import engine as model_engine
-from .sweep import (
-    DEFAULT_BOUND,
+from .model_diagram import model_diagram
+from .runlog import attach_run
+from .settings import (
     MAX_TRANSIENT,
     RECORD_BYTES,
     RUN_BYTES,
-    MemorySink,
-    assemble,
     auto_scheduler,
     check_param,
     check_values,
-    engine_fingerprint,
     make_settings,
-    piece_keys,
-    report_corrupt,
-    run_engine,
     work_steps,
 )
 
@@ -121,12 +124,8 @@ def dominant_runs(attractor, kind) -> tuple[np.ndarray, np.ndarray]:
 
 def summarize_row(ds):
     """Per-value design-map quantities of one 1-D diagram (dict of arrays over the values)."""
-    kind = ds["kind"].values
-    att = ds["attractor"].values
-    lab = ds["label"].values
-    mot = ds["motion"].values
-    per = ds["period"].values
-    lle = ds["lle"].values
+    kind, att, lab, mot, per, lle = (ds[k].values for k in ("kind", "attractor", "label",
+                                                            "motion", "period", "lle"))
     grid = np.flatnonzero(kind == "grid")
     up = np.flatnonzero(kind == "up")
     down = np.flatnonzero(kind == "down")
@@ -187,7 +186,7 @@ def parameter_plane(model, x_param: str = "Omega", x_values=None, y_param: str =
     ``(row, n_rows, ChunkEvent)``.
 
     ``scheduler``: ``"auto"`` (default) is ``"local"`` when the plane needs at least
-    ``geardyn.diagram.sweep.AUTO_CLUSTER_STEPS`` grid steps, else None; None computes the rows
+    ``geardyn.diagram.settings.AUTO_CLUSTER_STEPS`` grid steps, else None; None computes the rows
     one after the other in this process;
     ``"local"`` (a LocalCluster of ``workers`` x ``threads_per_worker`` on ``host``, default
     loopback), ``"serial"``, a scheduler address (``"tcp://host:8786"``) or a
@@ -205,10 +204,6 @@ def parameter_plane(model, x_param: str = "Omega", x_values=None, y_param: str =
     gear pair's engine.  The gear pair keeps its engine (``sweep_start`` and ``observable``
     are not used there: its sweeps start from the static equilibrium).
     """
-    import xarray as xr
-
-    from ..model import GearModel
-
     if not isinstance(model, GearModel):
         return model_plane(model, x_param, x_values, y_param, y_values, ics=ics,
                            sweeps=sweeps, sweep_start=sweep_start, transient=transient,
@@ -225,35 +220,20 @@ def parameter_plane(model, x_param: str = "Omega", x_values=None, y_param: str =
     if x_values is None or y_values is None:
         raise ValueError("x_values and y_values must be given")
     yv = check_values(y_values, "y_values")
-    try:
-        first = model.replace(**{y_param: float(yv[0])})
-    except ValueError as exc:
-        raise ValueError(f"y_values: {exc}") from exc
-    s0 = make_settings(first, x_param, x_values, ics=ics, grid=grid, box=box, sweeps=sweeps,
-                       transient=transient, record=record, lle_periods=lle_periods,
-                       grid_lle_periods=grid_lle_periods, max_period=max_period,
-                       period_tol=period_tol, settle_tol=settle_tol, bound=bound, chunk=chunk,
-                       max_transient=max_transient)
+    opts = {"ics": ics, "grid": grid, "box": box, "sweeps": sweeps, "transient": transient,
+            "record": record, "lle_periods": lle_periods, "grid_lle_periods": grid_lle_periods,
+            "max_period": max_period, "period_tol": period_tol, "settle_tol": settle_tol,
+            "bound": bound, "chunk": chunk, "max_transient": max_transient}
+    s0 = make_settings(_row_model(model, y_param, yv[0]), x_param, x_values, **opts)
     check_plane(model, x_param, s0.n_values, s0.values, y_param, yv,
                 len(s0.ics) + len(s0.sweeps), s0.transient,
                 s0.record, max(s0.record, s0.lle_periods, s0.grid_lle_periods), store is None)
-    rows_settings = []
-    for y in yv:
-        try:
-            m = model.replace(**{y_param: float(y)})
-        except ValueError as exc:
-            raise ValueError(f"y_values: {exc}") from exc
-        rows_settings.append(make_settings(
-            m, x_param, x_values, ics=ics, grid=grid, box=box, sweeps=sweeps,
-            transient=transient, record=record, lle_periods=lle_periods,
-            grid_lle_periods=grid_lle_periods, max_period=max_period, period_tol=period_tol,
-            settle_tol=settle_tol, bound=bound, chunk=chunk, max_transient=max_transient))
+    rows_settings = [make_settings(_row_model(model, y_param, y), x_param, x_values, **opts)
+                     for y in yv]
     plane_settings = {"kind": "parameter_plane", "x_param": x_param, "y_param": y_param,
                       "rows": rows_settings, "engine": engine_fingerprint()}
     scheduler = auto_scheduler(scheduler, sum(work_steps(s) for s in rows_settings))
     if scheduler is not None:
-        from .. import scaleout
-
         scaleout.check_scheduler(scheduler)
         scaleout._check_workers(workers, threads_per_worker)
     sink = MemorySink() if store is None else ChunkStore(store, plane_settings,
@@ -283,16 +263,7 @@ def parameter_plane(model, x_param: str = "Omega", x_values=None, y_param: str =
         if bar is not None:
             bar.stop()
     summaries = [summarize_row(assemble(s, sk, chaos_margin=chaos_margin)) for s, sk in jobs]
-    xv = np.array(rows_settings[0].values)
-    data = {}
-    for key in summaries[0]:
-        arr = np.stack([sm[key] for sm in summaries])
-        if arr.dtype == object:
-            arr = arr.astype(str)
-        data[key] = ((y_param, x_param), arr)
-    ds = xr.Dataset(data, coords={y_param: yv, x_param: xv})
-    import json
-
+    ds = _stack_rows(summaries, y_param, yv, x_param, np.array(rows_settings[0].values))
     s0 = rows_settings[0]
     ds.attrs.update({
         "x_param": x_param, "y_param": y_param, "transient": s0.transient,
@@ -300,14 +271,15 @@ def parameter_plane(model, x_param: str = "Omega", x_values=None, y_param: str =
         "grid_lle_periods": s0.grid_lle_periods, "max_period": s0.max_period,
         "period_tol": s0.period_tol, "settle_tol": s0.settle_tol, "n_ics": len(s0.ics),
         "sweeps": list(s0.sweeps), "chaos_margin": float(chaos_margin),
-        "match_tol": C.MATCH_TOL, "cloud_tol": C.CLOUD_TOL, **run,
-        "compute_seconds": time.perf_counter() - t0, "store_recomputed": recomputed,
+        "match_tol": C.MATCH_TOL, "cloud_tol": C.CLOUD_TOL,
         "settings_json": json.dumps(canonical({k: v for k, v in plane_settings.items()
                                                if k != "engine"}), sort_keys=True),
         **{f"model_{f}": float(getattr(model, f)) for f in
            ("zeta", "Wm", "We", "chi", "beta_deg", "b", "Omega", "phi")},
     })
-    return ds
+    return attach_run(ds, {**run, "compute_seconds": time.perf_counter() - t0,
+                           "store": "" if store is None else str(store),
+                           "store_recomputed": recomputed})
 
 
 # -- any model ------------------------------------------------------------------------------------
@@ -321,8 +293,6 @@ def _model_row(model, x_param, x_values, kw, observable):
     """One row of ``model_plane`` (a dask task): the per-point summaries of the diagram of
     ``model`` over ``x_param``, plus the observable's range over the dominant run's recorded
     Poincare points (``obs_min`` / ``obs_max``).  Plain lists (JSON-able)."""
-    from .model_diagram import model_diagram
-
     ds = model_diagram(model, x_param, x_values, observable=observable, **kw)
     sm = summarize_row(ds)
     dom, _ = dominant_runs(ds["attractor"].values, ds["kind"].values)
@@ -350,7 +320,7 @@ def model_plane(model, x_param: str = "Omega", x_values=None, y_param: str | Non
     """The parameter plane of any ``PiecewiseLinearModel`` (see ``parameter_plane``).
 
     Every row is a ``model_diagram`` over ``x_values`` at one ``y`` value, reduced per point
-    as the gear pair's plane is (``summarize_row``: attractors by ``model_diagram.
+    as the gear pair's plane is (``summarize_row``: attractors by ``census.
     run_attractors``, dominant attractor of the grid runs or the sweeps, exponents, labels
     ``n-c1-c2-...`` by the model's label rule), plus ``<observable>_min`` / ``_max``: the range
     of the observable over the dominant run's recorded Poincare points.  Rows are the pieces of
@@ -359,13 +329,6 @@ def model_plane(model, x_param: str = "Omega", x_values=None, y_param: str | Non
     an interrupted plane resumes at its first unfinished row.  ``progress``: a callable
     receiving ``(row, n_rows, None)`` after each row.
     """
-    import json
-
-    import xarray as xr
-
-    from ..flow import as_model_states, require_pwl_model
-    from .model_diagram import model_diagram  # noqa: F401 - validates before any row runs
-
     require_pwl_model(model)
     names = list(model.parameters)
     for label, p in (("x_param", x_param), ("y_param", y_param)):
@@ -389,12 +352,6 @@ def model_plane(model, x_param: str = "Omega", x_values=None, y_param: str | Non
           as_model_states(model, sweep_start, "sweep_start")[0].tolist(), "transient": transient,
           "record": record, "lle_periods": lle_periods, "max_period": max_period,
           "period_tol": period_tol, "chaos_margin": chaos_margin, "bound": bound}
-    def row_model(y):
-        try:
-            return model.replace(**{y_param: float(y)})
-        except ValueError as exc:
-            raise ValueError(f"y_values: {exc}") from exc
-
     # the whole plane's resources first (cheap), then every setting on the first row's first
     # value, before anything runs or is stored
     n_runs = (0 if kw["ics"] is None else len(kw["ics"])) + len(kw["sweeps"])
@@ -402,14 +359,12 @@ def model_plane(model, x_param: str = "Omega", x_values=None, y_param: str | Non
               ((transient, "transient"), (record, "record"), (lle_periods, "lle_periods"))]
     check_plane(model, x_param, len(xv), xv, y_param, yv, n_runs, counts[0], counts[1],
                 max(counts[1], counts[2]), store is None)
-    model_diagram(row_model(yv[0]), x_param, xv[:1], observable=obs,
+    model_diagram(_row_model(model, y_param, yv[0]), x_param, xv[:1], observable=obs,
                   **{**kw, "transient": 0, "lle_periods": 0})
-    rows = [row_model(y) for y in yv]
+    rows = [_row_model(model, y_param, y) for y in yv]
     scheduler = auto_scheduler(scheduler, limits.total_steps(model, x_param, xv) * len(rows)
                                * n_runs * (transient + max(record, lle_periods)))
     if scheduler is not None:
-        from .. import scaleout
-
         scaleout.check_scheduler(scheduler)
         scaleout._check_workers(workers, threads_per_worker)
     settings = {"kind": "model_plane", "model": type(model).__name__, "rows": rows,
@@ -430,8 +385,6 @@ def model_plane(model, x_param: str = "Omega", x_values=None, y_param: str | Non
         run = {"scheduler": "none (this process)", "workers": 1, "pieces_computed": computed,
                "pieces_skipped": len(rows) - computed, "pieces_resubmitted": 0}
     else:
-        from .. import scaleout
-
         def report(done, total, key):
             if callable(progress):
                 progress(int(key.split("/")[1]), len(rows), None)
@@ -443,7 +396,39 @@ def model_plane(model, x_param: str = "Omega", x_values=None, y_param: str | Non
         run = {"scheduler": stats.scheduler, "workers": int(stats.workers),
                "pieces_computed": stats.computed, "pieces_skipped": stats.skipped,
                "pieces_resubmitted": stats.resubmitted}
-    res = [sink.meta(k) for k, _ in pieces]
+    ds = _model_rows(obs, [sink.meta(k) for k, _ in pieces], y_param, yv, x_param, xv)
+    ds.attrs.update({
+        "model": type(model).__name__, "x_param": x_param, "y_param": y_param,
+        "observable": obs, "transient": int(transient), "record": int(record),
+        "lle_periods": int(lle_periods), "max_period": int(max_period),
+        "period_tol": float(period_tol), "chaos_margin": float(chaos_margin),
+        "n_ics": 0 if ics is None else len(kw["ics"]), "sweeps": list(kw["sweeps"]),
+        "match_tol": C.MATCH_TOL, "cloud_tol": C.CLOUD_TOL,
+        "settings_json": json.dumps(canonical({k: v for k, v in settings.items()
+                                               if k != "engine"}), sort_keys=True),
+        "model_json": json.dumps(canonical(model), sort_keys=True),
+    })
+    return attach_run(ds, {**run, "compute_seconds": time.perf_counter() - t0,
+                           "store": "" if store is None else str(store),
+                           "store_recomputed": recomputed})
+
+
+def _stack_rows(summaries, y_param, yv, x_param, xv):
+    """The plane's Dataset from the per-row summaries (``summarize_row`` dicts of arrays over
+    ``x``): every key stacked along ``y`` (text as str)."""
+    data = {}
+    for key in summaries[0]:
+        arr = np.stack([sm[key] for sm in summaries])
+        if arr.dtype == object:
+            arr = arr.astype(str)
+        data[key] = ((y_param, x_param), arr)
+    return xr.Dataset(data, coords={y_param: yv, x_param: xv})
+
+
+def _model_rows(obs, res, y_param, yv, x_param, xv):
+    """The Dataset of ``model_plane`` from its rows' JSON-able results (``_model_row``): the
+    ``_NUMERIC`` variables with their integer / boolean types, the ``_TEXT`` labels and the
+    observable's range ``<obs>_min`` / ``<obs>_max``."""
     dims = (y_param, x_param)
     data = {}
     for k in _NUMERIC:
@@ -457,17 +442,13 @@ def model_plane(model, x_param: str = "Omega", x_values=None, y_param: str | Non
         data[k] = (dims, np.array([r[k] for r in res], dtype=str))
     data[f"{obs}_min"] = (dims, np.array([r["obs_min"] for r in res], dtype=float))
     data[f"{obs}_max"] = (dims, np.array([r["obs_max"] for r in res], dtype=float))
-    ds = xr.Dataset(data, coords={y_param: yv, x_param: xv})
-    ds.attrs.update({
-        "model": type(model).__name__, "x_param": x_param, "y_param": y_param,
-        "observable": obs, "transient": int(transient), "record": int(record),
-        "lle_periods": int(lle_periods), "max_period": int(max_period),
-        "period_tol": float(period_tol), "chaos_margin": float(chaos_margin),
-        "n_ics": 0 if ics is None else len(kw["ics"]), "sweeps": list(kw["sweeps"]),
-        "match_tol": C.MATCH_TOL, "cloud_tol": C.CLOUD_TOL, **run,
-        "compute_seconds": time.perf_counter() - t0, "store_recomputed": recomputed,
-        "settings_json": json.dumps(canonical({k: v for k, v in settings.items()
-                                               if k != "engine"}), sort_keys=True),
-        "model_json": json.dumps(canonical(model), sort_keys=True),
-    })
-    return ds
+    return xr.Dataset(data, coords={y_param: yv, x_param: xv})
+
+
+def _row_model(model, y_param: str, y):
+    """The model of the plane's row at ``y_param = y`` (its rule violations named as
+    ``y_values``)."""
+    try:
+        return model.replace(**{y_param: float(y)})
+    except ValueError as exc:
+        raise ValueError(f"y_values: {exc}") from exc

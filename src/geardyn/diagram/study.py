@@ -12,14 +12,17 @@ is read off the computed diagram by the rules of ``geardyn.diagram.events``.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from ..model import GearModel
+from ..plots.diagram import plot_diagram, save_figure
 from ..storage import atomic_path, atomic_write_text, write_zarr
-from .census import census_table, hysteresis_intervals
+from .census import _intervals, census_table, hysteresis_intervals
 from .events import chaos_intervals, segments, sweep_events
 from .sweep import bifurcation_diagram
 
@@ -35,31 +38,45 @@ class Claim:
     source: str
 
 
-#: the seed's statements about Figure 1 (section 3.1) and the b = 0.6 continuation (3.2)
-SEED_CLAIMS = (
-    Claim(0.2, "SN jump", "~0.62", 0.62, "3.1"),
-    Claim(0.2, "SN jump", "~0.69", 0.69, "3.1"),
-    Claim(0.2, "SN jump", "~0.88", 0.88, "3.1"),
-    Claim(0.2, "SN jump", "~0.92", 0.92, "3.1"),
-    Claim(0.2, "PD P-1 -> P-2", "~1.11", 1.11, "3.1"),
-    Claim(0.2, "end of the P-2 window", "~1.59", 1.59, "3.1"),
-    Claim(0.2, "chaos starts", "~1.59", 1.59, "3.1"),
-    Claim(0.2, "chaos ends", "~1.65", 1.65, "3.1"),
-    Claim(0.2, "P-4 window after the chaos", "present", math.nan, "3.1"),
-    Claim(0.2, "further chaotic band starts", "not mentioned", math.nan, "-"),
-    Claim(0.2, "further chaotic band ends", "not mentioned", math.nan, "-"),
-    Claim(0.2, "P-1 from", "> 1.94", 1.94, "3.1"),
-    Claim(0.6, "PD P-1 -> P-2 (PD1)", "~1.106", 1.106, "3.2"),
-    Claim(0.6, "P-2 window starts", "~1.11", 1.11, "3.1"),
-    Claim(0.6, "P-2 window ends", "~1.32", 1.32, "3.1"),
-    Claim(0.6, "P-2 / P-4 coexist from (interval B)", "~1.058", 1.058, "3.2"),
-    Claim(0.6, "P-2 / P-4 coexist until (interval B)", "~1.308", 1.308, "3.2"),
-    Claim(0.6, "chaos starts", "~1.32", 1.32, "3.1"),
-    Claim(0.6, "chaos ends", "~1.82", 1.82, "3.1"),
-    Claim(0.6, "P-4 window after the chaos", "present", math.nan, "3.1"),
-    Claim(0.6, "three P-1 attractors from (interval A)", "~0.567", 0.567, "3.2"),
-    Claim(0.6, "three P-1 attractors until (interval A)", "~0.689", 0.689, "3.2"),
-)
+#: the seed's statements about Figure 1 (section 3.1) and the b = 0.6 continuation (3.2):
+#: b | claim | the seed's value as stated | section (its number: ``seed_number``)
+_SEED_TABLE = """
+    0.2 | SN jump                                 | ~0.62         | 3.1
+    0.2 | SN jump                                 | ~0.69         | 3.1
+    0.2 | SN jump                                 | ~0.88         | 3.1
+    0.2 | SN jump                                 | ~0.92         | 3.1
+    0.2 | PD P-1 -> P-2                           | ~1.11         | 3.1
+    0.2 | end of the P-2 window                   | ~1.59         | 3.1
+    0.2 | chaos starts                            | ~1.59         | 3.1
+    0.2 | chaos ends                              | ~1.65         | 3.1
+    0.2 | P-4 window after the chaos              | present       | 3.1
+    0.2 | further chaotic band starts             | not mentioned | -
+    0.2 | further chaotic band ends               | not mentioned | -
+    0.2 | P-1 from                                | > 1.94        | 3.1
+    0.6 | PD P-1 -> P-2 (PD1)                     | ~1.106        | 3.2
+    0.6 | P-2 window starts                       | ~1.11         | 3.1
+    0.6 | P-2 window ends                         | ~1.32         | 3.1
+    0.6 | P-2 / P-4 coexist from (interval B)     | ~1.058        | 3.2
+    0.6 | P-2 / P-4 coexist until (interval B)    | ~1.308        | 3.2
+    0.6 | chaos starts                            | ~1.32         | 3.1
+    0.6 | chaos ends                              | ~1.82         | 3.1
+    0.6 | P-4 window after the chaos              | present       | 3.1
+    0.6 | three P-1 attractors from (interval A)  | ~0.567        | 3.2
+    0.6 | three P-1 attractors until (interval A) | ~0.689        | 3.2
+"""
+
+
+def seed_number(seed: str) -> float:
+    """The number in a seed statement (``"~0.62"``, ``"> 1.94"``), NaN for a qualitative one
+    (``"present"``, ``"not mentioned"``)."""
+    m = re.search(r"[0-9]+(?:\.[0-9]+)?", seed)
+    return float(m.group()) if m else math.nan
+
+
+SEED_CLAIMS = tuple(
+    Claim(float(b), claim, seed, seed_number(seed), source)
+    for b, claim, seed, source in (
+        [cell.strip() for cell in line.split("|")] for line in _SEED_TABLE.strip().splitlines()))
 
 
 #: periodic windows narrower than this are merged into the surrounding chaotic band
@@ -69,10 +86,6 @@ CHAOS_MERGE = 0.005
 def _sweep_chaos(ds):
     """Chaotic bands of the union of the sweeps (a value counts when either sweep is
     chaotic), windows narrower than ``CHAOS_MERGE`` merged."""
-    import pandas as pd
-
-    from .census import _intervals
-
     param = ds.attrs["param"]
     vals = ds[param].values
     mot = ds["motion"].values
@@ -154,8 +167,6 @@ def measure_claims(datasets: dict, claims=SEED_CLAIMS):
 
     ``datasets`` maps b -> Dataset.  Columns: ``b, claim, source, seed, measured, delta,
     how``."""
-    import pandas as pd
-
     rows = []
     cache = {}
     for c in claims:
@@ -282,10 +293,6 @@ def run_figure1(b_values=(0.2, 0.6), out_dir="results/figure1", resolution: int 
     ``settings`` override ``figure1_settings`` (e.g. ``grid=(3, 3)`` for a quick look).
     With ``resume`` the diagrams live in resumable stores under ``out_dir/store``.
     """
-    import pandas as pd
-
-    from ..plots.diagram import plot_diagram, save_figure
-
     if isinstance(resolution, bool) or not isinstance(resolution, int) or resolution < 2:
         raise ValueError(f"resolution must be an integer >= 2, got {resolution!r}")
     out = Path(out_dir)

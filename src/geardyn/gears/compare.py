@@ -219,7 +219,8 @@ def compare_with_seed(pair, op, rpm, *, order: int = 5, modifications=None, devi
     summary, "geometric": summary, "shifts": [...], "unmatched_geometric": [...],
     "max_shift_rpm": float, "danger_zones": {...}, "zone_shifts": [...], "models": {"seed":
     GearModel, "geometric": MultiHarmonicGear}, "datasets": {...}, "rpm": array}``."""
-    from ..diagram.sweep import bifurcation_diagram, make_settings
+    from ..diagram.settings import make_settings
+    from ..diagram.sweep import bifurcation_diagram
     from .design import generic_row_diagram, line_danger_zones
 
     max_shift_rpm = as_positive(max_shift_rpm, "max_shift_rpm")
