@@ -12,6 +12,7 @@ import xarray as xr
 
 from geardyn import scaleout
 from geardyn.diagram.engine import MemorySink
+from geardyn.diagram.runlog import run_record
 from geardyn.gears import HelicalPair, OperatingPoint
 from geardyn.gears import design as D
 
@@ -73,7 +74,7 @@ def test_worker_killed_mid_sweep_completes_identically(client, reference, tmp_pa
     dm = D.design_map(PAIR, OP, scheduler=client, store=tmp_path / "kill.zarr",
                       progress=kill_busy_worker, **MAP)
     assert state["killed"] is not None and state["killed"][1] < dm.sizes["b"]
-    assert dm.attrs["rows_computed"] == dm.sizes["b"]
+    assert run_record(dm)["rows_computed"] == dm.sizes["b"]
     assert np.all(dm["n_attractors"].values >= 1)  # every point computed
     xr.testing.assert_identical(_data(dm), _data(reference))
     client.wait_for_workers(2, timeout=60)  # the nanny restarts the killed worker
@@ -94,12 +95,13 @@ def test_interrupted_sweep_resumes(client, reference, tmp_path):
     seen = []
     dm = D.design_map(PAIR, OP, scheduler="serial", store=store,
                       progress=lambda d, t, k: seen.append(k), **MAP)
-    assert dm.attrs["rows_skipped"] >= 3
-    assert dm.attrs["rows_computed"] == dm.sizes["b"] - dm.attrs["rows_skipped"] == len(seen)
+    rec = run_record(dm)
+    assert rec["rows_skipped"] >= 3
+    assert rec["rows_computed"] == dm.sizes["b"] - rec["rows_skipped"] == len(seen)
     xr.testing.assert_identical(_data(dm), _data(reference))
     # a complete store computes nothing
     again = D.design_map(PAIR, OP, scheduler="serial", store=store, **MAP)
-    assert again.attrs["rows_computed"] == 0
+    assert run_record(again)["rows_computed"] == 0
     with pytest.raises(ValueError, match="other settings"):
         D.design_map(PAIR, OP, scheduler="serial", store=store, **{**MAP, "transient": 201})
 

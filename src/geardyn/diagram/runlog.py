@@ -7,7 +7,9 @@ byte-identical files.  What one call did changes from one call to the next: its 
 ``""`` without one) and what it found there (``pieces_computed``, ``pieces_skipped``,
 ``pieces_resubmitted``, ``periods_this_call``, ``store_recomputed``).  That record travels with
 the returned Dataset in its ``encoding`` (which the netCDF and zarr writers do not store) and is
-read with ``run_record(ds)``; a Dataset read back from a file has none.
+read with ``run_record(ds)``; a Dataset read back from a file has none.  A design map
+(``geardyn.gears.design.design_map``) counts its pieces as rows (``rows_computed``,
+``rows_skipped``, ``rows_resubmitted``).
 """
 
 from __future__ import annotations
@@ -16,7 +18,8 @@ __all__ = ["RUN_FIELDS", "attach_run", "run_record"]
 
 #: the fields of a run record (``run_record``)
 RUN_FIELDS = ("compute_seconds", "scheduler", "workers", "pieces_computed", "pieces_skipped",
-              "pieces_resubmitted", "periods_this_call", "store", "store_recomputed")
+              "pieces_resubmitted", "periods_this_call", "store", "store_recomputed",
+              "rows_computed", "rows_skipped", "rows_resubmitted")
 _KEY = "geardyn_run"
 
 
@@ -37,7 +40,8 @@ def attach_run(ds, record: dict):
 
 
 def run_record(ds) -> dict:
-    """The run record of a Dataset returned by ``bifurcation_diagram`` or ``parameter_plane``
+    """The run record of a Dataset returned by ``bifurcation_diagram``, ``parameter_plane`` or
+    ``design_map``
     (see the module docstring): a dict of ``RUN_FIELDS``, empty for a Dataset read from a
     file."""
     return dict(ds.encoding.get(_KEY, {}))

@@ -83,6 +83,7 @@ from ..diagram.classify import (
     run_labels,
 )
 from ..diagram.engine import MemorySink, engine_fingerprint
+from ..diagram.runlog import attach_run
 from ..diagram.settings import check_resources, initial_conditions, make_settings
 from ..models import MultiHarmonicGear
 from ..storage import ChunkStore, canonical
@@ -411,9 +412,6 @@ def _assemble_map(ax: MapAxes, settings: MapSettings, s0, sink, op, pair, stats,
         "record": settings.record, "lle_periods": settings.lle_periods,
         "grid_lle_periods": s0.grid_lle_periods, "max_period": settings.max_period,
         "chaos_margin": settings.chaos_margin, "responses": list(RESPONSES),
-        "scheduler": stats.scheduler, "workers": stats.workers,
-        "rows_computed": stats.computed, "rows_skipped": stats.skipped,
-        "rows_resubmitted": stats.resubmitted, "compute_seconds": seconds,
         "points": int(len(ax.b) * len(ax.Omega)),
         "model": "seed" if settings.model is None else "geometric",
     })
@@ -427,6 +425,8 @@ def _assemble_map(ax: MapAxes, settings: MapSettings, s0, sink, op, pair, stats,
             "stiffness_ratio": float(getattr(g, "stiffness_ratio", 1.0)),
             "error_mean_um": float(getattr(g, "error_mean", 0.0)) * sc.bc_um,
             "contact_damping": int(bool(g.contact_damping))})  # 0 / 1: netCDF has no bool
-    return ds
+    return attach_run(ds, {"scheduler": stats.scheduler, "workers": stats.workers,
+                           "rows_computed": stats.computed, "rows_skipped": stats.skipped,
+                           "rows_resubmitted": stats.resubmitted, "compute_seconds": seconds})
 
 

@@ -7,6 +7,7 @@ import json
 
 import numpy as np
 
+from ..diagram.runlog import run_record
 from .design_rows import RESPONSES
 
 
@@ -54,8 +55,7 @@ def report_section(ds, zones, *, curves=None, robustness=None, figures=()) -> st
     lines.append(f"Map: {ds.sizes['Omega']} speeds {rpm[0]:.0f}-{rpm[-1]:.0f} rpm x "
                  f"{ds.sizes['b']} backlash values {bl[0]:g}-{bl[-1]:g} um, {a['n_ics']} initial "
                  f"conditions per point plus run-up and run-down sweeps "
-                 f"({a['points']} points, {a['compute_seconds']:.1f} s, scheduler "
-                 f"{a['scheduler']}).")
+                 f"({a['points']} points{_run_text(ds)}).")
     total = ds.sizes["Omega"] * ds.sizes["b"]
     shares = ", ".join(f"{name} {np.mean(ds['response'].values == k) * 100:.0f} %"
                        for k, name in enumerate(RESPONSES)
@@ -95,3 +95,12 @@ def report_section(ds, zones, *, curves=None, robustness=None, figures=()) -> st
         lines.extend(f"![{f}]({f})" for f in figures)
     lines.append("")
     return "\n".join(lines)
+
+
+def _run_text(ds) -> str:
+    """``", <seconds> s, scheduler <name>"`` from the map's run record (``run_record``), empty
+    for a map read from a file (which has none)."""
+    rec = run_record(ds)
+    if "compute_seconds" not in rec:
+        return ""
+    return f", {rec['compute_seconds']:.1f} s, scheduler {rec['scheduler']}"
