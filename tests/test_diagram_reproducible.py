@@ -40,7 +40,8 @@ def test_identical_diagrams_write_identical_files(tmp_path):
         assert not set(RUN_FIELDS) & set(ds.attrs)
         write_zarr(ds, tmp_path / f"d{k}.zarr")
     rec = [run_record(ds) for ds in runs]
-    assert set(rec[0]) == set(RUN_FIELDS) and rec[0]["compute_seconds"] > 0
+    assert set(RUN_FIELDS) - {"rows_computed", "rows_skipped", "rows_resubmitted"} == set(rec[0])
+    assert rec[0]["compute_seconds"] > 0
     assert rec[0]["store"] != rec[1]["store"]
     assert rec[2]["pieces_computed"] == 0 and rec[2]["pieces_skipped"] > 0
     assert _digest(tmp_path / "d0.zarr") == _digest(tmp_path / "d1.zarr")
