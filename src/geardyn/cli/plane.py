@@ -93,6 +93,7 @@ def plane(model, x_param, x_lo, x_hi, nx, y_param, y_lo, y_hi, ny, grid, sweeps,
     import warnings
 
     from ..diagram.plane import parameter_plane
+    from ..diagram.runlog import run_record
 
     kw = {"grid": grid, "chunk": chunk} if gear else \
         {"observable": observable}  # sweeps start at the static equilibrium, else the origin
@@ -113,8 +114,8 @@ def plane(model, x_param, x_lo, x_hi, nx, y_param, y_lo, y_hi, ny, grid, sweeps,
                              scheduler=scheduler, workers=workers, progress=report, **kw)
     data = plane_summary(ds)
     data.update({"model": common.model_dict(model), "x_param": x_param, "y_param": y_param,
-                 "scheduler": ds.attrs.get("scheduler", "none (this process)"),
-                 "workers": int(ds.attrs.get("workers", 1))})
+                 "scheduler": run_record(ds).get("scheduler", "none (this process)"),
+                 "workers": int(run_record(ds).get("workers", 1))})
     if out is not None:
         from ..plots.diagram import plot_plane
         from ..storage import write_zarr
