@@ -26,6 +26,7 @@ from geardyn.flow import strobe_flow
 from geardyn.model import GearModel
 from geardyn.models import TwoClearance, coulomb_oscillator
 from support.belt_friction import BeltFriction, grazing_sliding_amplitude
+from support.sliding_reference import crossing_sliding_mu
 
 
 def den_hartog_boundary(P: float, Omega: float) -> float:
@@ -67,6 +68,22 @@ def test_crossing_sliding_round_trips_and_prints(coulomb_branch, tmp_path):
     text = coulomb_branch.print_table()
     row = next(line for line in text.splitlines() if "SLC1" in line)
     assert "SLC" in row and f"{a.value:.10f}" in row
+
+
+def test_crossing_sliding_with_soft_stops_against_solve_ivp():
+    """A spring beyond a clearance besides the friction (soft stops at |x| = 1.2, damping): the
+    located point against an independent solve_ivp location (support.sliding_reference)."""
+    p = dict(P=1.0, Omega=0.7, zeta=0.05, k=1.0, gap=1.2)
+    model = coulomb_oscillator(mu=0.62, P=1.0, Omega=0.7, zeta=0.05, stops=2, gap=1.2,
+                               stop_stiffness=1.0)
+    y = strobe_flow(model, [1.0, 0.0], 300).y
+    br = continuation(model, "mu", y, 0.655)
+    sps = br.special_points
+    assert [sp.kind for sp in sps] == ["SLC"], [(sp.kind, sp.value) for sp in sps]
+    assert sps[0].located and sps[0].label_after.endswith("-sl2")
+    assert sps[0].label_before.split("-")[:2] != sps[0].label_after.split("-")[:2]
+    reference = crossing_sliding_mu(0.62, 0.66, br.point(0).y0, **p)
+    assert abs(sps[0].value - reference) <= 1e-8
 
 
 def test_grazing_sliding_of_a_mass_on_a_belt():

@@ -10,13 +10,14 @@ terminal events ``x' = 0`` and ``x = +-gap``.  At each reversal ``(t*, x*)`` rea
 ``s = sign(x')`` the field it continues into has the acceleration
 ``a_new = P cos(Omega t*) - x* - k dz(x*) + s mu``; the crossing-sliding point is where
 ``-s a_new`` (the new side's rate away from ``x' = 0``) vanishes, located in ``mu`` by
-``brentq``."""
+bisection between friction levels with and without a crossing non-stop orbit."""
 
 import math
+import warnings
 
 import numpy as np
 from scipy.integrate import solve_ivp
-from scipy.optimize import brentq, fsolve
+from scipy.optimize import fsolve
 
 
 def _dz(x, gap):
@@ -55,11 +56,23 @@ def period_map(y0, *, mu, P, Omega, zeta, k, gap, rtol=1e-13, atol=1e-14):
         if which == 0:
             z[1] = 0.0
             reversals.append((t, float(z[0]), s))
+            if -s * _new_acceleration(t, z[0], s, mu, P, Omega, k, gap) <= 0.0:
+                raise PastBoundary(f"the reversal at t = {t} points back (mu = {mu})")
             z[1] = -s * 1e-300   # continue on the other side (a crossing)
         else:
             z[0] = math.copysign(gap, z[0])
             z[0] = np.nextafter(z[0], math.copysign(math.inf, z[1]))  # into the zone ahead
     return z, reversals
+
+
+class PastBoundary(Exception):
+    """A reversal reached the sliding region: no non-stop motion at this friction level."""
+
+
+def _new_acceleration(t, x, s, mu, P, Omega, k, gap):
+    """The acceleration at a reversal ``(t, x)`` reached from the side ``s`` on the side it
+    continues into (friction ``+s mu`` there, zero velocity)."""
+    return P * math.cos(Omega * t) - x - k * _dz(x, gap) + s * mu
 
 
 def crossing_rate(mu, guess, **p):
@@ -68,20 +81,43 @@ def crossing_rate(mu, guess, **p):
     def residual(y):
         return period_map(y, mu=mu, **p)[0] - y
 
-    y0 = fsolve(residual, guess, xtol=1e-13)
+    with warnings.catch_warnings():   # slow progress is judged by the residual below
+        warnings.simplefilter("ignore", RuntimeWarning)
+        y0 = fsolve(residual, guess, xtol=1e-13)
     _, revs = period_map(y0, mu=mu, **p)
-    rates = [-s * (p["P"] * math.cos(p["Omega"] * t) - x - p["k"] * _dz(x, p["gap"]) + s * mu)
+    if np.max(np.abs(period_map(y0, mu=mu, **p)[0] - y0)) > 1e-10:
+        raise PastBoundary(f"no non-stop periodic orbit found at mu = {mu}")
+    rates = [-s * _new_acceleration(t, x, s, mu, p["P"], p["Omega"], p["k"], p["gap"])
              for t, x, s in revs]
     return min(rates), y0
 
 
-def crossing_sliding_mu(lo, hi, guess, **p):
-    """The friction level in ``[lo, hi]`` where the non-stop orbit's reversal reaches the
-    boundary of the sliding region."""
-    state = {"y": np.array(guess, dtype=float)}
-
-    def f(mu):
-        r, state["y"] = crossing_rate(mu, state["y"], **p)
-        return r
-
-    return brentq(f, lo, hi, xtol=1e-13, rtol=1e-15)
+def crossing_sliding_mu(lo, hi, guess, *, tol=1e-10, **p):
+    """The friction level in ``(lo, hi)`` where the non-stop orbit's reversal reaches the
+    boundary of the sliding region: secant estimates of the root of ``q(mu) = min(-s a_new)``
+    from friction levels below it only (past the root there is no non-stop orbit, and close
+    to it Newton's difference steps may leave it), each next level a thousandth of the
+    remaining gap short of the estimate (halved back towards the last level where that is past
+the root); the estimate once two successive ones agree to ``tol``."""
+    y = np.array(guess, dtype=float)
+    mu_a = lo
+    q_a, y = crossing_rate(mu_a, y, **p)
+    mu_b = lo + 1e-3 * (hi - lo)
+    q_b, y = crossing_rate(mu_b, y, **p)
+    last = math.inf
+    for _ in range(50):
+        est = mu_b - q_b * (mu_b - mu_a) / (q_b - q_a)
+        if not lo < est < hi:
+            raise ValueError(f"the secant estimate {est} left ({lo}, {hi})")
+        if abs(est - last) <= tol:
+            return est
+        last = est
+        target = est - 1e-3 * abs(est - mu_b)
+        while True:   # past the root (q is not linear): back towards the last level below
+            try:
+                q_t, y_t = crossing_rate(target, y, **p)
+                break
+            except PastBoundary:
+                target = 0.5 * (mu_b + target)
+        mu_a, q_a, mu_b, q_b, y = mu_b, q_b, target, q_t, y_t
+    raise RuntimeError("no convergence")
