@@ -8,31 +8,23 @@ side's field points back (``n . f+ = n . f- - 2 mu``): a grazing-sliding bifurca
 
 from dataclasses import dataclass
 
-import numpy as np
-
-from geardyn.models import LinearField, PiecewiseLinearModel, Surface
+from geardyn.models import Surface
+from support.contact_models import Coulomb
 
 
 @dataclass(frozen=True)
-class BeltFriction(PiecewiseLinearModel):
-    """See the module docstring."""
+class BeltFriction(Coulomb):
+    """See the module docstring: ``Coulomb``'s fields with the friction surface at the belt
+    speed."""
 
     mu: float = 0.3
     P: float = 0.4
     c: float = 0.1
-    belt: float = 1.0
     Omega: float = 0.8
-
-    dimension = 2
-    state_names = ("x", "v")
+    belt: float = 1.0
 
     def surfaces(self):
         return [Surface((0.0, 1.0), self.belt, "v = belt")]
-
-    def field(self, signs):
-        friction = -self.mu if signs[0] > 0 else self.mu
-        return LinearField(A=[np.array([[0.0, 1.0], [-1.0, -self.c]])],
-                           g=[np.array([0.0, friction]), np.array([0.0, self.P])])
 
 
 def grazing_sliding_amplitude(c: float, belt: float, Omega: float) -> float:
