@@ -24,7 +24,7 @@ from geardyn.continuation.problem import GearProblem, ModelProblem
 from geardyn.continuation.sliding import sliding_surfaces
 from geardyn.flow import strobe_flow
 from geardyn.model import GearModel
-from geardyn.models import TwoClearance, coulomb_oscillator
+from geardyn.models import TwoClearance, clutch_drivetrain, coulomb_oscillator
 from support.belt_friction import BeltFriction, grazing_sliding_amplitude
 from support.sliding_reference import crossing_sliding_mu
 
@@ -99,6 +99,21 @@ def test_grazing_sliding_of_a_mass_on_a_belt():
     assert sps[0].located
     assert abs(sps[0].value - grazing_sliding_amplitude(0.1, 1.0, 0.8)) <= 1e-8
     assert sps[0].label_before == "1-0" and sps[0].label_after == "1-0-sl1"
+
+
+def test_clutch_sticks_and_an_unlocated_change_is_reported():
+    """The clutch drivetrain (backlash y = +-b, clutch slip surface vx - vy = 0): the non-stop
+    orbit's slip reversals reach the sticking region (SLC, the label gains two sliding
+    phases); further on its two sticking phases become one, which no test function here
+    locates: it is reported as SL with located False, never passed silently."""
+    model = clutch_drivetrain(capacity=0.08)
+    y = strobe_flow(model, model.static_equilibrium, 100).y
+    br = continuation(model, "capacity", y, 0.159)
+    slc, sl = br.special("SLC"), br.special("SL")
+    assert len(slc) == 1 and slc[0].located and slc[0].boundary == 0.0
+    assert slc[0].label_before == "1-0-0-1" and slc[0].label_after == "1-0-0-0-sl2"
+    assert 0.0966 < slc[0].value < 0.0968
+    assert len(sl) == 1 and not sl[0].located and "from 2 to 1" in sl[0].note
 
 
 def test_no_sliding_test_functions_without_sliding_regions():

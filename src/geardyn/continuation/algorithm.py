@@ -351,7 +351,7 @@ def _merge_grsn(sps: list[SpecialPoint], opts) -> list[SpecialPoint]:
 
 
 def _name(sps: list[SpecialPoint]) -> None:
-    count = {"GR": 0, "SN": 0, "PD": 0, "NS": 0, "SLC": 0, "SLG": 0}
+    count = {"GR": 0, "SN": 0, "PD": 0, "NS": 0, "SLC": 0, "SLG": 0, "SL": 0}
     for sp in sps:
         if sp.kind == "GR-SN":
             count["GR"] += 1

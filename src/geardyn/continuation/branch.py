@@ -18,15 +18,16 @@ import numpy as np
 from ..storage import load_dataset, save_dataset
 from .problem import MapProblem, problem_from_attrs
 
-KINDS = ("SN", "PD", "NS", "GR", "GR-SN", "SLC", "SLG")
+KINDS = ("SN", "PD", "NS", "GR", "GR-SN", "SLC", "SLG", "SL")
 
 
 @dataclass
 class SpecialPoint:
     """A located bifurcation on a branch.
 
-    kind : "SN", "PD", "NS", "GR", "GR-SN", "SLC" (crossing-sliding) or "SLG" (grazing-sliding,
-    ``continuation.sliding``); name : "SN1", "GR2-SN2", ...;
+    kind : "SN", "PD", "NS", "GR", "GR-SN", "SLC" (crossing-sliding), "SLG" (grazing-sliding,
+    ``continuation.sliding``) or "SL" (the sliding phases changed otherwise, not located);
+    name : "SN1", "GR2-SN2", ...;
     value : the parameter there; y0, period, multipliers : the orbit there (``orbit`` gives the
     full ``PeriodicOrbit`` for the gear model); label_before / label_after : the orbit labels on
     either side along the branch; index : the branch point just before it; test_value : the

@@ -19,7 +19,8 @@ Test functions (all evaluated on corrected points, never on smooth fits):
 * SLC crossing-sliding, SLG grazing-sliding (``continuation.sliding``): on surfaces with a
                     sliding region, the new side's normal rate at a hit and the signed distance
                     of the free flow's (real or virtual) turning point change sign; detected
-                    with ``"GR"`` (the discontinuity-induced bifurcations).
+                    with ``"GR"`` (the discontinuity-induced bifurcations).  A step whose
+                    sliding phases change without either is reported as ``SL``, not located.
 
 Location: Brent's method (bisection safeguarded) on the test function along the segment,
 parametrised by the pseudo-arclength ``sigma = t_A . (u - u_A)`` with a corrector solve at every
@@ -272,6 +273,13 @@ def _sliding_points(problem, surfaces, loc: Locator, a: ContPoint, b: ContPoint)
         many = [f"{f.extra['hits']} events of surface {f.boundary} at once"] if (
             f.extra["hits"] > 1) else []
         f.note = "; ".join(many + f.extra["notes"])
+    n_a, n_b = dict(a.ev.named).get("sl", 0), dict(b.ev.named).get("sl", 0)
+    if not out and n_a != n_b:
+        # the sliding phases changed by a mechanism without a test function here
+        # (switching- or adding-sliding): reported at the segment's end, not located
+        out.append(Located("SL", loc.sigma_b, b, math.nan, located=False,
+                           note=f"sliding phases changed from {n_a} to {n_b} on this step; "
+                                "switching-/adding-sliding is not located"))
     return out
 
 
