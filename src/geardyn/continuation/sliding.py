@@ -35,7 +35,9 @@ points within the kernel's noise band of the surface (``NOISE_KAPPA eps (|c_i| +
 |x|_inf)``) lie on it (a sliding exit) and are not turning points of a free flow.  Detection
 runs with the discontinuity-induced bifurcations, ``"GR"`` in ``ContinuationOptions.detect``; a
 model without sliding regions gets no sliding test functions (nothing is computed for it).
-Switching-sliding and adding-sliding are not detected (``docs/continuation.md``).
+Switching-sliding and adding-sliding have no test function here: a step on which the number of
+sliding phases changes without a located SLC / SLG is reported as ``SL``, not located
+(``events._sliding_points``; ``docs/continuation.md``).
 """
 
 from __future__ import annotations
