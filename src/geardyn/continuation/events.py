@@ -44,6 +44,7 @@ from .sliding import (
     sliding_function,
     sliding_surfaces,
 )
+from .turning import cyclic, match_turning_points
 
 #: a located grazing must have |distance| below this, else the sign change was a jump
 GRAZING_JUMP_TOL = 1e-8
@@ -65,43 +66,6 @@ class Located:
 
 def _sign(x: float) -> int:
     return 1 if x > 0 else (-1 if x < 0 else 0)
-
-
-def _cyc(d):
-    """Cyclic phase difference mapped to [-0.5, 0.5)."""
-    return (np.asarray(d) + 0.5) % 1.0 - 0.5
-
-
-def match_turning_points(pa: np.ndarray, pb: np.ndarray, max_gap: float = 0.1):
-    """Pairs ``(i, j)`` matching turning points of two nearby orbits by phase.
-
-    Equal counts: the cyclic shift of the phase-sorted lists with the least total phase gap.
-    Different counts (a pair of interior extrema born or dead): nearest phase within ``max_gap``,
-    each point used once.
-    """
-    ka, kb = len(pa), len(pb)
-    if ka == 0 or kb == 0:
-        return []
-    ia, ib = np.argsort(pa), np.argsort(pb)
-    if ka == kb:
-        best, best_s = math.inf, 0
-        for s in range(ka):
-            gap = float(np.sum(np.abs(_cyc(pb[np.roll(ib, -s)] - pa[ia]))))
-            if gap < best:
-                best, best_s = gap, s
-        rb = np.roll(ib, -best_s)
-        return [(int(ia[i]), int(rb[i])) for i in range(ka)]
-    pairs, used = [], set()
-    for i in ia:
-        gaps = np.abs(_cyc(pb - pa[i]))
-        for j in np.argsort(gaps):
-            if gaps[j] > max_gap:
-                break
-            if int(j) not in used:
-                used.add(int(j))
-                pairs.append((int(i), int(j)))
-                break
-    return pairs
 
 
 def grazing_crossings(a: ContPoint, b: ContPoint, boundaries, skip=()) -> list[dict]:
@@ -142,8 +106,9 @@ def grazing_function(crossing: dict, sigma_b: float):
             col = pt.graze[:, j]
             return float(col[np.argmin(np.abs(col))])
         frac = sigma / sigma_b if sigma_b else 0.0
-        phase = crossing["phase_a"] + frac * float(_cyc(crossing["phase_b"] - crossing["phase_a"]))
-        i = int(np.argmin(np.abs(_cyc(pt.ev.turning[:, 0] - phase))))
+        a, b = crossing["phase_a"], crossing["phase_b"]
+        phase = a + frac * float(cyclic(b - a))
+        i = int(np.argmin(np.abs(cyclic(pt.ev.turning[:, 0] - phase))))
         return float(pt.graze[i, j])
 
     return f

@@ -50,6 +50,7 @@ from scipy.integrate import solve_ivp
 
 from ..flow import orbit_flow
 from ..kernels.pwl import flow as K
+from .turning import cyclic, match_turning_points
 
 #: a located sliding test function must be below this (relative to its values at the segment
 #: ends), else the sign change was a jump (hits matched anew), not a zero
@@ -104,7 +105,7 @@ class SlidingEvents:
         idx = np.flatnonzero(sel)
         if not len(idx):
             return None
-        gaps = np.abs(_cyc(self.phase[idx] - phase))
+        gaps = np.abs(cyclic(self.phase[idx] - phase))
         k = int(np.argmin(gaps))
         return int(idx[k]) if gaps[k] <= PHASE_GAP else None
 
@@ -119,10 +120,6 @@ class SlidingEvents:
                                                int(self.side[k]), float(self.tau[k]),
                                                self.x[k], self.period_span)
         return self._virtual[k]
-
-
-def _cyc(d):
-    return (np.asarray(d) + 0.5) % 1.0 - 0.5
 
 
 def _region(desc, i: int, side: int, x) -> int:
@@ -227,7 +224,6 @@ def sliding_candidates(ea: SlidingEvents, eb: SlidingEvents, surfaces) -> list[d
     """Sign changes of sliding test functions between two orbits: one dict per candidate with
     ``kind`` ("SLC": a hit's ``q``, "SLG": a grazing distance ``G``), the surface ``j`` and the
     phases at both ends."""
-    from .events import match_turning_points
 
     out = []
     for j in surfaces:
@@ -235,7 +231,7 @@ def sliding_candidates(ea: SlidingEvents, eb: SlidingEvents, surfaces) -> list[d
         pairs = match_turning_points(ea.phase[ia], eb.phase[ib], max_gap=PHASE_GAP)
         for p, q in pairs:
             ka, kb = int(ia[p]), int(ib[q])
-            if abs(_cyc(ea.phase[ka] - eb.phase[kb])) > PHASE_GAP:
+            if abs(cyclic(ea.phase[ka] - eb.phase[kb])) > PHASE_GAP:
                 continue
             if ea.hit[ka] and eb.hit[kb]:
                 va, vb, kind = ea.value[ka], eb.value[kb], "SLC"
@@ -256,7 +252,7 @@ def sliding_function(problem, surfaces, cand: dict, sigma_b: float):
     def fn(pt, sigma: float) -> float:
         ev = sliding_events(problem, pt, surfaces)
         frac = sigma / sigma_b if sigma_b else 0.0
-        phase = cand["phase_a"] + frac * float(_cyc(cand["phase_b"] - cand["phase_a"]))
+        phase = cand["phase_a"] + frac * float(cyclic(cand["phase_b"] - cand["phase_a"]))
         k = ev.nearest(j, phase, hit=True if cand["kind"] == "SLC" else None)
         if k is None:
             raise ValueError(f"no event of surface {j} near phase {phase:.6f}")
