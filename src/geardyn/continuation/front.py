@@ -27,19 +27,29 @@ def continuation(model, param, start, stop=None, *, period: int | None = None,
 
     Parameters
     ----------
-    model : a ``GearModel`` or any ``geardyn.models.PiecewiseLinearModel`` (its parameter
-        ``param`` is continued; grazing is located per switching surface) or a ``MapProblem``
-        (then ``param`` may be None or must equal ``problem.param``).
-    param : the parameter name ("Omega", "b", "Wm", "We", "zeta", "chi", "phi", "beta_deg").
-    start : a converged ``PeriodicOrbit`` (its model sets the start value); a state guess (shot
-        at ``model``); a ``BranchPoint`` (``branch.point(i)``, restart); or a PD
-        ``SpecialPoint`` (branch switching: the period-2n branch born there).
-    stop : the final parameter value.  The branch ends there, at ``bounds`` (default: the
-        interval between the start value and ``stop``), when it merges into a lower-period
-        branch, closes, or cannot go on (reason in ``branch.end_reason``).
-    period : n (default: the start orbit's period, or 1 for a guess).
-    direction : +1 / -1 (default: towards ``stop``; an inconsistent one is an error).
-    options : ``ContinuationOptions``; keywords override single fields (``step=1e-3``, ...).
+    model : PiecewiseLinearModel or MapProblem
+        A ``GearModel`` or any model of ``geardyn.models`` (its parameter ``param`` is
+        continued; grazing is located per switching surface), or a ``MapProblem`` (then
+        ``param`` may be None or must equal ``problem.param``).
+    param : str
+        The parameter name ("Omega", "b", "Wm", ... or any float field of the model).
+    start : PeriodicOrbit, array_like, BranchPoint or SpecialPoint
+        A converged orbit (its model sets the start value); a state guess (shot at
+        ``model``); a ``BranchPoint`` (``branch.point(i)``, restart); or a PD ``SpecialPoint``
+        (branch switching: the period-2n branch born there).
+    stop : float
+        The final parameter value.  The branch ends there, at ``bounds``, when it merges into
+        a lower-period branch, closes, or cannot go on (reason in ``branch.end_reason``).
+    period : int, optional
+        n (default: the start orbit's period, or 1 for a guess).
+    direction : int, optional
+        +1 / -1 (default: towards ``stop``; an inconsistent one is an error).
+    bounds : tuple of float, optional
+        The parameter interval (default: between the start value and ``stop``).
+    options : ContinuationOptions, optional
+        The algorithm's options.
+    **overrides
+        Single fields of the options (``step=1e-3``, ``detect=("SN", "PD")``, ...).
 
     Returns
     -------
@@ -53,9 +63,11 @@ def continuation(model, param, start, stop=None, *, period: int | None = None,
 
     Examples
     --------
-    >>> import geardyn  # doctest: +SKIP
-    >>> m = geardyn.GearModel.seed_study(b=0.6, Omega=0.2)  # doctest: +SKIP
-    >>> br = geardyn.continuation(m, "Omega", [0.9, 0.0], 2.0)  # doctest: +SKIP
+    >>> import geardyn
+    >>> m = geardyn.GearModel.seed_study(Omega=0.5)
+    >>> br = geardyn.continuation(m, "Omega", m.static_equilibrium, 0.75)
+    >>> br.end_reason, sum(sp.kind in ("SN", "GR-SN") for sp in br.special_points)
+    ('reached stop (Omega = 0.75)', 4)
     """
     if isinstance(param, tuple | list):
         raise TypeError(f"param {tuple(param)!r} is a pair: two-parameter curves are "

@@ -203,6 +203,58 @@ def parameter_plane(model, x_param: str = "Omega", x_values=None, y_param: str =
     ``scheduler`` / ``store`` options (one piece per row); the other options belong to the
     gear pair's engine.  The gear pair keeps its engine (``sweep_start`` and ``observable``
     are not used there: its sweeps start from the static equilibrium).
+
+    Parameters
+    ----------
+    model : PiecewiseLinearModel
+        The base model.
+    x_param, y_param : str
+        The parameters along the rows and the columns.
+    x_values, y_values : array_like
+        Their values (finite, strictly increasing).
+    ics, grid, box, sweeps, sweep_start : optional
+        The starts of every row, as for ``bifurcation_diagram``.
+    transient, record, lle_periods, grid_lle_periods, max_period : int
+        Per run and value, as for ``bifurcation_diagram``.
+    period_tol, settle_tol, chaos_margin, bound : float
+        As for ``bifurcation_diagram``.
+    chunk : int
+        Values per resumable piece.
+    store : str or path, optional
+        A zarr store that makes the plane resumable; ``overwrite`` replaces one made with
+        other settings.
+    overwrite : bool
+        See ``store``.
+    progress : bool or callable
+        See above.
+    max_transient : int
+        Limit on ``transient``.
+    scheduler, workers, threads_per_worker, host : optional
+        See above.
+    observable : str, optional
+        A model's state coordinate shown (not the gear pair).
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimensions ``(y_param, x_param)``: the attractor type (period, chaos) and the largest
+        exponent of every cell, settings in ``attrs``.
+
+    Raises
+    ------
+    ValueError, TypeError
+        A bad setting; the whole plane above ``max_memory`` / ``max_work``, checked before any
+        row runs.
+
+    Examples
+    --------
+    >>> import numpy as np, geardyn
+    >>> m = geardyn.GearModel.seed_study()
+    >>> pl = geardyn.parameter_plane(m, "Omega", np.linspace(0.6, 0.7, 3), "b",
+    ...                              np.linspace(0.5, 0.6, 2), grid=(2, 2), transient=50,
+    ...                              record=8, max_period=4, lle_periods=50)
+    >>> pl.sizes["b"], pl.sizes["Omega"]
+    (2, 3)
     """
     if not isinstance(model, GearModel):
         return model_plane(model, x_param, x_values, y_param, y_values, ics=ics,

@@ -65,44 +65,74 @@ def bifurcation_diagram(model: GearModel, param: str = "Omega", values=None, *, 
 
     Parameters
     ----------
-    model : the base model; ``param`` (any field: Omega, b, Wm, We, zeta, chi, ...) is set to
-        each of ``values`` (non-empty, finite, strictly increasing).
-    ics : initial conditions (m, 2), or an int for that many random ones in ``box``; by default a
-        ``grid`` (5 x 5) in ``box`` (see ``default_box``).
-    sweeps : which sweeps to run (``"up"`` in the order of ``values``, ``"down"`` reversed);
-        ``sweep_start`` is their first state (default: the static equilibrium).
-    transient, record : periods discarded, and Poincare points recorded, per run and value.
-    lle_periods, grid_lle_periods : periods of the exponent average for sweeps and grid runs
-        (grid default: ``record``).
-    max_period, period_tol : period detection (n <= max_period, relative tolerance).
-    settle_tol : early end of the transient, and of the exponent window after recording, once a
-        run repeats a cycle to this relative tolerance (0: always integrate every period).
-    chaos_margin : a run is chaotic when aperiodic and ``lle > chaos_margin`` (per unit tau).
-    match_tol, cloud_tol : census tolerances (``geardyn.diagram.census``).
-    chunk : values per resumable piece; ``store`` : path of a ``ChunkStore`` (zarr) that makes
-        the run resumable; ``overwrite`` : replace a store made with other settings.
-    progress : True for a rich progress bar, a callable receiving a ``ChunkEvent`` per step (with
-        ``scheduler``: per completed piece, ``step`` counting the pieces done), or None
-        (default): a bar when stderr is a terminal and there is more than one step.
-    max_transient : limit on ``transient`` (a guard against typos); lift it explicitly.
-    observable : for a model other than the gear pair, the state coordinate shown (default
-        the first); such models run on ``geardyn.diagram.model_diagram`` (generic flow), which
-        takes ``ics``, ``sweeps``, ``sweep_start``, ``transient``, ``record``, ``lle_periods``,
-        ``max_period``, ``period_tol``, ``chaos_margin`` and ``bound``; the other options belong
-        to the gear pair's engine.
-    lean : the gear pair's lean map mode (``geardyn.strobe``): the same Poincare points,
-        labels, impacts and exponents, computed faster; ``y1_min`` / ``y1_max`` are then NaN.
-        Other models ignore it.
-    scheduler : ``"auto"`` (default): a LocalCluster (as ``"local"``) when the diagram needs at
-        least ``AUTO_CLUSTER_STEPS`` grid steps, else None.  None: this process, one parallel
-        kernel call per step.  Or the dask scale-out of the design maps (``geardyn.scaleout``):
-        ``"local"`` (a LocalCluster of ``workers`` processes x ``threads_per_worker`` threads
-        on ``host``, default loopback), ``"serial"`` (its pieces one by one in this process),
-        a scheduler address (``"tcp://host:8786"``; workers need geardyn) or a
-        ``distributed.Client``.  Every grid chunk is then a task of its own and each sweep a
-        chain of tasks (chunk after chunk); finished chunks go into ``store`` as they
-        complete, and the result is bit-identical to the in-process run.  The gear pair's
-        engine only (other models run in this process; ``"auto"`` is None for them).
+    model : PiecewiseLinearModel
+        The base model (the gear pair runs on its own engine; any other model on
+        ``geardyn.diagram.model_diagram``, the generic flow, which takes ``ics``, ``sweeps``,
+        ``sweep_start``, ``transient``, ``record``, ``lle_periods``, ``max_period``,
+        ``period_tol``, ``chaos_margin``, ``observable`` and ``bound``).
+    param : str
+        The parameter varied (any field: Omega, b, Wm, We, zeta, chi, ...).
+    values : array_like
+        Its values (non-empty, finite, strictly increasing).
+    ics : array_like or int, optional
+        Initial conditions (m, 2), or an int for that many random ones in ``box``.
+    grid : tuple of int
+        By default the initial conditions are a ``grid`` (5 x 5) in ``box``.
+    box : tuple of tuple, optional
+        The box of the grid or random starts (default ``default_box``).
+    random : int, optional
+        That many random starts in ``box`` beside the grid; ``seed`` seeds them.
+    seed : int
+        The seed of the random starts.
+    sweeps : tuple of str
+        Which sweeps to run (``"up"`` in the order of ``values``, ``"down"`` reversed).
+    sweep_start : array_like, optional
+        The sweeps' first state (default: the static equilibrium).
+    transient, record : int
+        Periods discarded, and Poincare points recorded, per run and value.
+    lle_periods, grid_lle_periods : int
+        Periods of the exponent average for sweeps and grid runs (grid default: ``record``).
+    max_period : int
+        Period detection up to n <= max_period (``record >= 2 max_period``).
+    period_tol : float
+        Relative tolerance of the period detection.
+    settle_tol : float
+        Early end of the transient, and of the exponent window after recording, once a run
+        repeats a cycle to this relative tolerance (0: always integrate every period).
+    chaos_margin : float
+        A run is chaotic when aperiodic and ``lle > chaos_margin`` (per unit tau).
+    match_tol, cloud_tol : float
+        Census tolerances (``geardyn.diagram.census``).
+    bound : float
+        A trajectory leaving ``|y_i| <= bound`` is divergent.
+    chunk : int
+        Values per resumable piece.
+    store : str or path, optional
+        Path of a ``ChunkStore`` (zarr) that makes the run resumable.
+    overwrite : bool
+        Replace a store made with other settings.
+    progress : bool, callable or None
+        True for a rich progress bar, a callable receiving a ``ChunkEvent`` per step (with
+        ``scheduler``: per completed piece), or None (default): a bar when stderr is a
+        terminal and there is more than one step.
+    max_transient : int
+        Limit on ``transient`` (a guard against typos); lift it explicitly.
+    observable : str, optional
+        For a model other than the gear pair, the state coordinate shown (default the first).
+    lean : bool
+        The gear pair's lean map mode (``geardyn.strobe``): the same Poincare points, labels,
+        impacts and exponents, computed faster; ``y1_min`` / ``y1_max`` are then NaN.
+    scheduler : str, distributed.Client or None
+        ``"auto"`` (default): a LocalCluster when the diagram needs at least
+        ``AUTO_CLUSTER_STEPS`` grid steps, else None.  None: this process.  ``"local"`` (a
+        LocalCluster of ``workers`` processes x ``threads_per_worker`` threads on ``host``),
+        ``"serial"``, a scheduler address (``"tcp://host:8786"``) or a ``distributed.Client``:
+        every grid chunk a task, each sweep a chain of tasks; bit-identical to the in-process
+        run.  The gear pair's engine only.
+    workers, threads_per_worker : int
+        The LocalCluster's size.
+    host : str, optional
+        The LocalCluster's interface (default loopback).
 
     Returns
     -------
@@ -111,6 +141,22 @@ def bifurcation_diagram(model: GearModel, param: str = "Omega", values=None, *, 
     ``motion``, ``attractor`` and diagnostics; every setting in ``attrs``; what the call
     did (wall time, scheduler, pieces computed) in ``geardyn.diagram.run_record(ds)``.  Use
     ``geardyn.diagram.census_table`` and ``hysteresis_intervals`` on it.
+
+    Raises
+    ------
+    ValueError, TypeError
+        A bad setting (the message names the value and the rule), or a run above
+        ``max_memory`` / ``max_work`` (``geardyn.limits``).
+
+    Examples
+    --------
+    >>> import numpy as np, geardyn
+    >>> m = geardyn.GearModel.seed_study(b=0.6)
+    >>> ds = geardyn.bifurcation_diagram(m, "Omega", np.linspace(0.6, 0.65, 3), grid=(2, 2),
+    ...                                  transient=50, record=8, max_period=4,
+    ...                                  lle_periods=50, progress=False)
+    >>> ds.sizes["Omega"], ds.sizes["run"], str(ds["kind"].values[-1])
+    (3, 6, 'down')
     """
     lean = check_lean(lean)
     auto = isinstance(scheduler, str) and scheduler == "auto"
