@@ -72,11 +72,69 @@ def test_noisy_data_inside_the_95_percent_intervals_3_trials(true_jumps):
     assert np.all(_coverage(true_jumps, 3, seed=7) >= 2)
 
 
+def _fold_speeds(params):
+    """The jump speeds (SN1, SN3 up; SN4 down) of the model at ``params``, each from its own
+    continuation (the fixture's independent solver)."""
+    m = geardyn.GearModel.seed_study(Omega=RANGE[0]).replace(**params)
+    br = geardyn.continuation(m, "Omega", [m.b + m.Wm / m.cos_beta, 0.0], RANGE[1])
+    sn = {sp.name: sp.value for sp in br.special_points}
+    return np.array([sn["SN1"], sn["SN3"], sn["SN4"]])
+
+
+def _truth_speeds(true_jumps):
+    return np.array([*true_jumps["up"], *true_jumps["down"]])
+
+
+@pytest.fixture(scope="module")
+def fold_jacobian(true_jumps):
+    """d(SN1, SN3, SN4) / d(b, chi) at the truth by forward differences of independent
+    continuations (h = 1e-4: the fold speeds are smooth in the parameters, the difference
+    error is about 1e-4 relative, far below the 10 % the test allows)."""
+    h = 1e-4
+    at = _truth_speeds(true_jumps)
+    return np.column_stack([(_fold_speeds({**TRUE, p: TRUE[p] + h}) - at) / h
+                            for p in ("b", "chi")])
+
+
 @pytest.mark.parametrize("sweeps", [3, 1])
-def test_noisy_data_inside_the_95_percent_intervals_20_trials(true_jumps, sweeps):
-    """b and chi each inside their 95 % interval, and both together inside the simultaneous
-    95 % intervals, in at least 18 of 20 trials: with three sweeps per jump and with one."""
-    assert np.all(_coverage(true_jumps, 20, seed=2026, sweeps=sweeps) >= 18)
+def test_noisy_data_intervals_cover_at_95_percent(true_jumps, fold_jacobian, sweeps):
+    """The 95 % intervals of a noisy fit have the coverage of the data's sampling distribution.
+
+    One exact fit of seeded noisy data (1 % relative noise, ``sweeps`` sweeps per jump): its
+    covariance equals ``(J^T W J)^-1`` of the independent finite-difference Jacobian ``J`` of
+    the fold speeds (within 10 %; a sigma or sweep-count error of the fit is a factor 3 or
+    more), its intervals contain the truth, and, shifted with the linearised estimate
+    ``theta* + (J^T W J)^-1 J^T W e`` over 400 draws of the noise ``e``, the marginal
+    intervals cover the truth in 90-99 % of the draws (95 % expected; binomial standard
+    deviation 1.1 %: intervals 30 % too narrow give about 86 %, twice too wide 100 %) and the
+    simultaneous ones together in at least 93 % (97-99 % expected for their box).
+    The full 20- and 200-trial studies of exact fits are ``benchmarks/identify_coverage.py``."""
+    rng = np.random.default_rng(2026)
+    res = geardyn.identify(_guess_model(), _noisy(_jumps(true_jumps), rng, sweeps=sweeps),
+                           rel_sigma=0.01, omega_range=RANGE)
+    assert res.status == "ok" and res.interval_method == "profile", res.message
+    truth = np.array([TRUE["b"], TRUE["chi"]])
+    jac = np.vstack([fold_jacobian] * sweeps)       # rows in the order of _noisy: per sweep
+    sigma = 0.01 * np.tile(_truth_speeds(true_jumps), sweeps)
+    w = 1.0 / sigma**2
+    cov = np.linalg.inv(jac.T @ (w[:, None] * jac))
+    assert list(res.params) == ["b", "chi"]
+    np.testing.assert_allclose(np.sqrt(np.diag(res.covariance)), np.sqrt(np.diag(cov)),
+                               rtol=0.1)
+    draws = np.random.default_rng(7).standard_normal((400, len(sigma))) * sigma
+    est = truth + draws @ (w[:, None] * jac) @ cov     # (400, 2) linearised estimates
+    theta = np.array([res.estimate["b"], res.estimate["chi"]])
+    for ci in (res.ci95, res.ci95_joint):
+        lo = np.array([ci["b"][0], ci["chi"][0]])
+        hi = np.array([ci["b"][1], ci["chi"][1]])
+        assert np.all((lo <= truth) & (truth <= hi)), ci
+        inside = (est - (theta - lo) <= truth) & (truth <= est + (hi - theta))
+        if ci is res.ci95:
+            share = inside.mean(axis=0)
+            assert np.all((0.9 <= share) & (share <= 0.99)), (ci, share)
+        else:  # the box around the joint 95 % region: 97-99 % for a linear model
+            share = inside.all(axis=1).mean()
+            assert 0.93 <= share, (ci, share)
 
 
 def test_profile_intervals_are_where_the_refitted_misfit_rises_by_the_quantile(true_jumps):
