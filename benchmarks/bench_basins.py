@@ -9,6 +9,9 @@ method.  Targets (issue 11 / 19): SCM <= 2 s and recurrence <= 6 s wall on the 2
 The machine's load average is printed with the figures (the machine is shared; wall times
 scale with the load), and so is the process CPU time of the call, which the load barely changes
 (CPU / threads is about the wall time on idle cores).
+``--baseline SRC`` also times each case's default SCM and recurrence calls with the
+``geardyn`` under ``SRC`` (e.g. the main checkout's ``src``) in a subprocess of the same run and
+prints this code's wall and CPU as ratios to it.
 The share of time in the map kernel is measured two ways: the wall time of the compiled
 mapping calls themselves, and (number of one-period maps) x (calibrated cost of one
 ``advance_period`` per core) / (cores x wall).
@@ -16,7 +19,10 @@ mapping calls themselves, and (number of one-period maps) x (calibrated cost of 
 
 from __future__ import annotations
 
+import json
 import os
+import subprocess
+import sys
 import time
 
 import numba
@@ -68,7 +74,26 @@ def _time(model, window, resolution, method, options, repeat):
     return wall, cpu, r
 
 
-def main(resolution=(1000, 1000), repeat=2):
+def _worker(case_index: int, method: str, n: int) -> None:
+    """One timed default call (after a warm-up) printed as JSON: the baseline's side of
+    ``--baseline`` (this file run with the baseline's ``geardyn`` on the path)."""
+    _, model, window = CASES[case_index]
+    gb.basins(model, window, (40, 40), method)
+    t0, c0 = time.perf_counter(), time.process_time()
+    r = gb.basins(model, window, (n, n), method)
+    print(json.dumps({"wall": time.perf_counter() - t0, "cpu": time.process_time() - c0,
+                      "census": [(lab, f) for lab, f, _ in r.census()]}))
+
+
+def _baseline(src: str, case_index: int, method: str, n: int) -> dict:
+    """``_worker`` in a subprocess whose ``geardyn`` is the one under ``src``."""
+    env = dict(os.environ, PYTHONPATH=src)
+    out = subprocess.run([sys.executable, __file__, "--worker", str(case_index), method,
+                          str(n)], env=env, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(resolution=(1000, 1000), repeat=2, baseline=None):
     threads = numba.get_num_threads()
     print(f"bench_basins: b = 0.6, {resolution[0]} x {resolution[1]} cells, {threads} threads, "
           f"best of {repeat}; {_load()}")
@@ -105,8 +130,22 @@ def main(resolution=(1000, 1000), repeat=2):
         (w, c), (w0, c0), (wr, cr) = runs["scm"], runs["scm raw"], runs["recurrence"]
         print(f"  certified default / raw cell graph: wall {w / w0:.2f}x, CPU {c / c0:.2f}x; "
               f"certified default / recurrence: wall {w / wr:.2f}x, CPU {c / cr:.2f}x")
+        if baseline:
+            k = [c[0] for c in CASES].index(case)
+            for name, method in (("scm", "scm"), ("recurrence", "recurrence")):
+                b = _baseline(baseline, k, method, resolution[0])
+                wn, cn = runs[name]
+                print(f"  {name} against the baseline {baseline} (same run, one call): "
+                      f"wall {wn:.2f} / {b['wall']:.2f} s = {wn / b['wall']:.2f}x, CPU "
+                      f"{cn:.2f} / {b['cpu']:.2f} s = {cn / b['cpu']:.2f}x")
     print(f"  ({_load()} after the runs)")
 
 
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:2] == ["--worker"]:
+        _worker(int(sys.argv[2]), sys.argv[3], int(sys.argv[4]))
+    else:
+        # --baseline SRC: also time the default calls with the geardyn under SRC (e.g. the
+        # main checkout's src/) in a subprocess of the same run, and print the ratios
+        args = sys.argv[1:]
+        main(baseline=args[args.index("--baseline") + 1] if "--baseline" in args else None)

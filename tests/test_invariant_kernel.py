@@ -16,7 +16,12 @@ import numpy as np
 import pytest
 
 from geardyn import GearModel
-from geardyn.kernels.invariant import lyapunov_batch, newton_periodic_batch, preimage_path
+from geardyn.kernels.invariant import (
+    lyapunov_batch,
+    newton_periodic_batch,
+    preimage_path,
+    preimages_batch,
+)
 from geardyn.reference import reference_map
 from geardyn.stroboscopic import DEFAULT_BOUND, propagators, strobe
 
@@ -86,6 +91,34 @@ def test_preimage_path_failure_is_flagged_and_nan():
     xs, ok, jac = preimage_path(*ARGS, far, x_start, np.asarray(s.y), np.asarray(s.monodromy),
                                 1, 1e-11, 100.0, 3)
     assert not ok[0] and np.isnan(xs[0]).all() and np.isnan(jac[0]).all()
+
+
+def test_preimages_batch_inverts_the_reference_map_from_each_anchor():
+    """Every row from its own anchor: P^2 of each solution is its target (the reference map),
+    the row equals ``preimage_path`` of that one target from that anchor, and a target with
+    no preimage inside the bound is a NaN row flagged not ok."""
+    n = 2
+    anchors = np.array([[0.9, 0.1], [0.7, -0.2], [1.1, 0.3]])
+    ys, jacs = [], []
+    for a in anchors:
+        s = strobe(MODEL, a, n, monodromy=True)
+        ys.append(np.asarray(s.y))
+        jacs.append(np.asarray(s.monodromy))
+    ys, jacs = np.array(ys), np.array(jacs)
+    targets = ys + np.array([[0.05, -0.03], [-0.04, 0.02], [1e5, 1e5]])
+    xs, ok, jac = preimages_batch(*ARGS, targets, anchors, ys, jacs, np.full(3, n), 1e-11,
+                                  100.0, 12)
+    assert ok.tolist() == [True, True, False]
+    assert np.isnan(xs[2]).all() and np.isnan(jac[2]).all()
+    for k in range(2):
+        y, mono, _ = reference_map(MODEL, xs[k], n)
+        np.testing.assert_allclose(y, targets[k], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(jac[k], mono, rtol=0, atol=1e-7)
+        one, ok1, j1 = preimage_path(*ARGS, targets[k:k + 1], anchors[k], ys[k], jacs[k], n,
+                                     1e-11, 100.0, 12)
+        assert ok1[0]
+        np.testing.assert_array_equal(one[0], xs[k])
+        np.testing.assert_array_equal(j1[0], jac[k])
 
 
 def _reference_lle(model, x0, n_transient, n_periods):

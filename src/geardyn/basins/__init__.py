@@ -20,7 +20,7 @@ from .attractors import DIVERGED, SINK, UNRESOLVED, Attractor, AttractorRegistry
 from .continuation import BasinContinuation, basin_continuation
 from .core import DEFAULT_WINDOW, basins
 from .grid import Grid, check_resolution, check_window
-from .manifolds import stable_branch, stable_manifold
+from .manifolds import stable_branch, stable_manifold, stable_manifolds
 from .mappers import AttractorMapper, RecurrenceMapper, SCMMapper, make_mapper
 from .measures import UncertaintyResult, basin_entropy, fractions, uncertainty_exponent
 from .result import BasinResult
@@ -54,6 +54,7 @@ __all__ = [
     "make_mapper",
     "stable_branch",
     "stable_manifold",
+    "stable_manifolds",
     "uncertainty_exponent",
 ]
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import solve_discrete_lyapunov
 
 from ..diagram.classify import detect_period
 from ..model import GearModel
@@ -224,8 +225,6 @@ def _lyapunov_form(mono) -> np.ndarray:
     """``Q`` with ``M^T Q M - Q = -I`` for the monodromy ``M`` of ``P^n`` (a quadratic
     Lyapunov function of the linearisation), scaled so that its smallest eigenvalue is 1:
     ``e^T Q e >= |e|^2``, so ``e^T Q e < r^2`` lies in the disc of radius ``r``."""
-    from scipy.linalg import solve_discrete_lyapunov
-
     q = solve_discrete_lyapunov(np.asarray(mono).T, np.eye(2))
     q = 0.5 * (q + q.T)
     w = np.linalg.eigvalsh(q)
@@ -355,6 +354,7 @@ class AttractorRegistry:
         self.bound = float(bound)
         self.attractors: list[Attractor] = []
         self.map_periods = 0  # periods mapped (number of states x periods), for statistics
+        self._targets = None  # (the attractors they were built from, recurrence_targets)
 
     def __len__(self):
         return len(self.attractors)
@@ -434,7 +434,11 @@ class AttractorRegistry:
         outermost nested verified ellipse (``trapping_regions``), each as a centre, the
         attractor index and the quadratic form ``(q11, q12, q22)`` of ``e^T Q e < 1``.
         Returns ``(pts (K, 2), pt_att (K,), pt_q (K, 3), occ (C, M, M), occ_box (C, 4),
-        occ_att (C,))``."""
+        occ_att (C,))``.  Built once per set of attractors (every mapper of the registry
+        shares them)."""
+        key = tuple(id(a) for a in self.attractors)
+        if self._targets is not None and self._targets[0] == key:
+            return self._targets[1]
         per = [a for a in self.attractors if a.kind == "periodic"]
         pts, att, qf = [np.empty((0, 2))], [], [np.empty((0, 3))]
         for a in per:
@@ -460,9 +464,11 @@ class AttractorRegistry:
             lo, hi, _n, dil = a._occupancy()
             occ[c] = dil
             box[c] = (lo[0], hi[0], lo[1], hi[1])
-        return (np.ascontiguousarray(np.vstack(pts)), np.array(att, dtype=np.int32),
-                np.ascontiguousarray(np.vstack(qf)), occ, box,
-                np.array([a.index for a in chaos], dtype=np.int32))
+        out = (np.ascontiguousarray(np.vstack(pts)), np.array(att, dtype=np.int32),
+               np.ascontiguousarray(np.vstack(qf)), occ, box,
+               np.array([a.index for a in chaos], dtype=np.int32))
+        self._targets = (key, out)
+        return out
 
     # -- identification ------------------------------------------------------------------
     def period_of(self, rec) -> int:

@@ -11,12 +11,13 @@ from .._checks import as_choice
 from ..model import GearModel
 from .attractors import DIVERGED, SINK, UNRESOLVED, AttractorRegistry
 from .grid import Grid, check_resolution, check_window
-from .manifolds import project_to_stable_points, sample_manifold, stable_manifold
+from .manifolds import project_to_stable_points, sample_manifold, stable_manifolds
 from .mappers import METHODS, SINK_WARN, RecurrenceMapper, make_mapper
 from .maps import require_planar
 from .measures import basin_entropy, fractions
 from .result import BasinResult
 from .saddles import find_saddles
+from .slice import slice_basins
 
 #: a window that holds the attractors of the seed's two coexistence intervals (b = 0.6)
 DEFAULT_WINDOW = ((-1.5, 2.5), (-2.0, 2.0))
@@ -87,8 +88,9 @@ def basins(model: GearModel, window=DEFAULT_WINDOW, resolution=(200, 200), metho
         and the periods <= 4 of the attractors found; ``saddle_guesses`` adds starting points,
         e.g. from continuation branches).
     manifolds : grow the saddles' stable manifolds (``manifold_options`` go to
-        ``stable_branch``); ``check_boundary`` measures for each saddle the share of manifold
-        points whose two sides go to different attractors.
+        ``stable_manifolds``: every branch of every saddle grown together); ``check_boundary``
+        measures for each saddle the share of manifold points whose two sides go to different
+        attractors.
     seeds : extra initial conditions for attractor identification (e.g. the previous
         parameter value's attractors); ``registry`` shares attractors between calls.
     entropy_box : box side (cells) of the basin entropy.
@@ -105,8 +107,6 @@ def basins(model: GearModel, window=DEFAULT_WINDOW, resolution=(200, 200), metho
     if not isinstance(model, GearModel) and (
             getattr(model, "dimension", 2) != 2
             or {"axes", "fixed"} & set(mapper_options or {})):
-        from .slice import slice_basins  # slice_basins uses this package's grid checks
-
         return slice_basins(model, window, resolution, **(mapper_options or {}))
     require_planar(model)
     method = check_method(method)
@@ -158,8 +158,9 @@ def basins(model: GearModel, window=DEFAULT_WINDOW, resolution=(200, 200), metho
             s.unstable_targets = unstable_targets(exact, s, 1e-6 * diag)
         if manifolds:
             t0 = time.perf_counter()
-            for s in found:
-                s.manifold = stable_manifold(model, s, window, **(manifold_options or {}))
+            grown = stable_manifolds(model, found, window, **(manifold_options or {}))
+            for s, manifold in zip(found, grown, strict=True):
+                s.manifold = manifold
             timings["manifolds"] = time.perf_counter() - t0
             if check_boundary:
                 t0 = time.perf_counter()

@@ -22,11 +22,13 @@ dropped.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..model import GearModel
 from ..stroboscopic import DEFAULT_BOUND
-from .maps import monodromy, preimage_path, stable_projection
+from .maps import monodromy, preimage_paths, preimages, stable_projection
 from .saddles import Saddle
 
 
@@ -41,81 +43,148 @@ def _inside(pts, box):
             & (pts[:, 1] <= box[3]))
 
 
+@dataclass
+class _Branch:
+    """One branch of a stable manifold while it grows: the targets of its next level, the
+    anchor ``(x, y = P^n(x), D P^n(x))`` of their continuation, the levels so far."""
+
+    n: int
+    targets: np.ndarray
+    anchor: tuple
+    pieces: list
+    total: int
+    active: bool = True
+
+
+def _start_branch(model, saddle: Saddle, j: int, sign: float, delta: float) -> _Branch:
+    """The fundamental segment ``p + s v``, ``s`` from ``delta |mu|`` to ``delta`` (``mu`` the
+    stable multiplier of ``P^N``, ``N = n`` or ``2n`` when ``mu_s < 0``), anchored at ``p``."""
+    p = saddle.points[j].copy()
+    v = saddle.stable_vectors[j]
+    mu = saddle.mu_s
+    big_n = saddle.period if mu > 0 else 2 * saddle.period
+    mu_n = abs(mu) if mu > 0 else mu * mu
+    mono = monodromy(model, p, big_n)
+    s = delta * np.geomspace(mu_n, 1.0, 8)
+    targets = p + sign * s[:, None] * v[None, :]
+    return _Branch(big_n, targets, (p.copy(), p.copy(), mono.copy()),
+                   [np.vstack((p, targets))], len(targets) + 1)
+
+
+def grow_branches(model, branches: list, window, *, ds: float, max_levels: int,
+                  max_points: int, pad: float, tol: float, bound: float) -> list:
+    """Grow the branches level by level (module docstring), all together: each level's paths
+    in one parallel call (``maps.preimage_paths``), each refinement round's mid-points of all
+    branches in one (``_refine``); every branch gets the points it would get alone.  Returns
+    one polyline per branch, NaN rows where it leaves the padded box."""
+    box = _box(window, pad)
+    for _level in range(max_levels):
+        act = [br for br in branches if br.active]
+        if not act:
+            break
+        sizes = np.array([len(br.targets) for br in act])
+        starts = np.concatenate(([0], np.cumsum(sizes)))
+        pre, ok, jac = preimage_paths(
+            model, np.vstack([br.targets for br in act]), starts,
+            [br.anchor[0] for br in act], [br.anchor[1] for br in act],
+            [br.anchor[2] for br in act], [br.n for br in act], tol, bound, 12)
+        level = [(br.targets, pre[a:e], ok[a:e], jac[a:e])
+                 for br, a, e in zip(act, starts[:-1], starts[1:], strict=True)]
+        refined = _refine(model, level, [br.n for br in act],
+                          [max_points - br.total for br in act], box, ds, tol, bound)
+        for br, (tg, pr, oks, jc) in zip(act, refined, strict=True):
+            br.total += len(tg) - len(br.targets)
+            keep = oks & _inside(np.where(np.isfinite(pr), pr, 1e300), box)
+            if not keep.any():
+                br.active = False
+                continue
+            level_pts = pr.copy()
+            level_pts[~keep] = np.nan
+            br.pieces.append(level_pts)
+            br.total += int(keep.sum())
+            # next level: the kept preimages, anchored at the last kept (x, y) pair
+            last = np.nonzero(keep)[0][-1]
+            br.anchor = (pr[last].copy(), tg[last].copy(), jc[last].copy())
+            br.targets = pr[keep]
+            if br.total >= max_points:
+                br.active = False
+    return [_break_long(np.vstack(br.pieces), 2.0 * ds) for br in branches]
+
+
+def _options(window, delta, ds):
+    (a1, b1), (a2, b2) = window
+    diag = float(np.hypot(b1 - a1, b2 - a2))
+    return (1e-4 * diag if delta is None else float(delta),
+            0.01 * diag if ds is None else float(ds))
+
+
 def stable_branch(model: GearModel, saddle: Saddle, j: int, sign: float, window, *,
                   delta: float | None = None, ds: float | None = None, max_levels: int = 14,
                   max_points: int = 1200, pad: float = 0.5, tol: float = 1e-11,
                   bound: float = DEFAULT_BOUND) -> np.ndarray:
     """One branch (``sign`` = +-1) of the stable manifold at orbit point ``j``: a polyline
-    (k, 2) ordered from the saddle outwards, with NaN rows where it leaves the padded box."""
-    (a1, b1), (a2, b2) = window
-    diag = float(np.hypot(b1 - a1, b2 - a2))
-    delta = 1e-4 * diag if delta is None else float(delta)
-    ds = 0.01 * diag if ds is None else float(ds)
-    box = _box(window, pad)
-    p = saddle.points[j].copy()
-    v = saddle.stable_vectors[j]
-    n = saddle.period
-    mu = saddle.mu_s
-    big_n = n if mu > 0 else 2 * n
-    mu_n = abs(mu) if mu > 0 else mu * mu
-    mono = monodromy(model, p, big_n)
-    s = delta * np.geomspace(mu_n, 1.0, 8)
-    targets = p + sign * s[:, None] * v[None, :]
-    anchor = (p.copy(), p.copy(), mono.copy())
-    pieces = [np.vstack((p, targets))]
-    total = len(targets) + 1
-    for _level in range(max_levels):
-        xa, ya, ja = anchor
-        pre, ok, jac = preimage_path(model, targets, xa, ya, ja, big_n, tol, bound, 12)
-        tg = list(targets)
-        pr = list(pre)
-        oks = list(ok)
-        jc = list(jac)
-        # refinement: insert target mid-points where the preimages are far apart
-        for _round in range(8):
-            new_tg, new_pr, new_ok, new_jc = [tg[0]], [pr[0]], [oks[0]], [jc[0]]
-            inserted = 0
-            for i in range(1, len(tg)):
-                if (oks[i] and oks[i - 1] and np.linalg.norm(pr[i] - pr[i - 1]) > ds
-                        and (_inside(np.array([pr[i], pr[i - 1]]), box).any())
-                        and total + inserted < max_points):
-                    mid = 0.5 * (tg[i] + tg[i - 1])
-                    xm, okm, jm = preimage_path(model, mid[None, :], pr[i - 1], tg[i - 1],
-                                                jc[i - 1], big_n, tol, bound, 12)
-                    if okm[0]:
-                        new_tg.append(mid)
-                        new_pr.append(xm[0])
-                        new_ok.append(True)
-                        new_jc.append(jm[0])
-                        inserted += 1
-                new_tg.append(tg[i])
-                new_pr.append(pr[i])
-                new_ok.append(oks[i])
-                new_jc.append(jc[i])
-            tg, pr, oks, jc = new_tg, new_pr, new_ok, new_jc
-            total += inserted
-            if inserted == 0:
+    (k, 2) ordered from the saddle outwards, with NaN rows where it leaves the padded box
+    (``delta`` default 1e-4, ``ds`` 1e-2 of the window's diagonal)."""
+    delta, ds = _options(window, delta, ds)
+    return grow_branches(model, [_start_branch(model, saddle, j, sign, delta)], window, ds=ds,
+                         max_levels=max_levels, max_points=max_points, pad=pad, tol=tol,
+                         bound=bound)[0]
+
+
+def _refine(model, level, ns, rooms, box, ds, tol, bound):
+    """Insert target mid-points where consecutive preimages are further apart than ``ds``
+    (one of the two in the padded ``box``), in up to 8 rounds per branch (a branch stops after
+    a round without insertion), at most ``rooms[k]`` points in branch ``k`` (taken in path
+    order; a mid-point whose preimage fails is not inserted and does not count).  Each
+    mid-point's preimage is continued from its left neighbour's solution; a round's mid-points
+    of all branches are solved at once (``maps.preimages``).  ``level``: per branch
+    ``(targets, preimages, ok, jacobians)``; returns them refined."""
+    level = [list(v) for v in level]
+    inserted = [0] * len(level)
+    going = [True] * len(level)
+    for _round in range(8):
+        cands = []
+        for k, (_tg, pr, oks, _jc) in enumerate(level):
+            if not going[k]:
+                cands.append(np.empty(0, dtype=np.int64))
+                continue
+            left_in = _inside(np.where(np.isfinite(pr), pr, 1e300), box)
+            gap = np.linalg.norm(pr[1:] - pr[:-1], axis=1)
+            with np.errstate(invalid="ignore"):
+                cands.append(np.nonzero(oks[1:] & oks[:-1] & (gap > ds)
+                                        & (left_in[1:] | left_in[:-1]))[0] + 1)
+        accepted = [[] for _ in level]
+        while True:
+            take = [c[: max(0, rooms[k] - inserted[k])] for k, c in enumerate(cands)]
+            cands = [c[len(t):] for c, t in zip(cands, take, strict=True)]
+            if not sum(len(t) for t in take):
                 break
-        tg = np.array(tg)
-        pr = np.array(pr)
-        oks = np.array(oks)
-        jc = np.array(jc)
-        keep = oks & _inside(np.where(np.isfinite(pr), pr, 1e300), box)
-        if not keep.any():
+            mid = np.vstack([0.5 * (level[k][0][t] + level[k][0][t - 1])
+                             for k, t in enumerate(take)])
+            rows = [(k, i) for k, t in enumerate(take) for i in t]
+            xm, okm, jm = preimages(model, mid, [level[k][1][i - 1] for k, i in rows],
+                                    [level[k][0][i - 1] for k, i in rows],
+                                    [level[k][3][i - 1] for k, i in rows],
+                                    [ns[k] for k, _ in rows], tol, bound, 12)
+            for r, (k, i) in enumerate(rows):
+                if okm[r]:
+                    accepted[k].append((i, mid[r], xm[r], jm[r]))
+                    inserted[k] += 1
+        for k, acc in enumerate(accepted):
+            if not going[k]:
+                continue
+            if not acc:
+                going[k] = False
+                continue
+            at = np.array([a[0] for a in acc])
+            tg, pr, oks, jc = level[k]
+            level[k] = [np.insert(tg, at, np.array([a[1] for a in acc]), axis=0),
+                        np.insert(pr, at, np.array([a[2] for a in acc]), axis=0),
+                        np.insert(oks, at, True),
+                        np.insert(jc, at, np.array([a[3] for a in acc]), axis=0)]
+        if not any(going):
             break
-        level_pts = pr.copy()
-        level_pts[~keep] = np.nan
-        pieces.append(level_pts)
-        total += int(keep.sum())
-        # next level: the kept preimages, anchored at the last kept (x, y) pair
-        last = np.nonzero(keep)[0][-1]
-        anchor = (pr[last].copy(), tg[last].copy(), jc[last].copy())
-        # targets start right after the anchor's target: reorder so that continuation runs
-        # from the anchor outwards (the level's first point is next to the anchor's target)
-        targets = pr[keep]
-        if total >= max_points:
-            break
-    return _break_long(np.vstack(pieces), 2.0 * ds)
+    return [tuple(v) for v in level]
 
 
 def _break_long(pl, limit):
@@ -132,11 +201,30 @@ def _break_long(pl, limit):
 
 def stable_manifold(model: GearModel, saddle: Saddle, window, **options) -> list[np.ndarray]:
     """Both branches of the stable manifold at every point of the saddle orbit (list of
-    polylines; NaN rows separate pieces)."""
-    out = []
-    for j in range(saddle.period):
-        for sign in (1.0, -1.0):
-            out.append(stable_branch(model, saddle, j, sign, window, **options))
+    polylines, in the order (point 0, +), (point 0, -), (point 1, +), ...; NaN rows separate
+    pieces), grown together (``stable_manifolds``)."""
+    return stable_manifolds(model, [saddle], window, **options)[0]
+
+
+def stable_manifolds(model: GearModel, saddles, window, *, delta: float | None = None,
+                     ds: float | None = None, max_levels: int = 14, max_points: int = 1200,
+                     pad: float = 0.5, tol: float = 1e-11,
+                     bound: float = DEFAULT_BOUND) -> list[list[np.ndarray]]:
+    """The stable manifolds (``stable_manifold``) of several saddles, every branch of every
+    saddle grown together (``grow_branches``: the same polylines as one branch at a time,
+    computed in parallel)."""
+    delta, ds = _options(window, delta, ds)
+    branches, owner = [], []
+    for k, s in enumerate(saddles):
+        for j in range(s.period):
+            for sign in (1.0, -1.0):
+                branches.append(_start_branch(model, s, j, sign, delta))
+                owner.append(k)
+    lines = grow_branches(model, branches, window, ds=ds, max_levels=max_levels,
+                          max_points=max_points, pad=pad, tol=tol, bound=bound)
+    out = [[] for _ in saddles]
+    for k, pl in zip(owner, lines, strict=True):
+        out[k].append(pl)
     return out
 
 
@@ -183,27 +271,31 @@ def project_to_stable(model: GearModel, saddle: Saddle, x, normal, *, k_max: int
 
 def sample_manifold(polylines, window, n: int, rng, margin: float):
     """Up to ``n`` points of the polylines inside the window (at least ``margin`` from its
-    edges) with unit normals from their neighbours."""
+    edges) with unit normals from their neighbours: at ``x_i`` the chord ``t = x_(i+1) -
+    x_(i-1)`` turned by 90 degrees, ``(-t_2, t_1) / |t|`` (points whose chord is zero or
+    longer than 5 % of the window's diagonal, or next to a NaN row, are skipped)."""
     (a1, b1), (a2, b2) = window
+    limit = 0.05 * np.hypot(b1 - a1, b2 - a2)
     pts, nrm = [], []
     for pl in polylines:
-        for i in range(1, len(pl) - 1):
-            a, c = pl[i - 1], pl[i + 1]
-            x = pl[i]
-            if not (np.all(np.isfinite(a)) and np.all(np.isfinite(c)) and np.all(np.isfinite(x))):
-                continue
-            if not (a1 + margin < x[0] < b1 - margin and a2 + margin < x[1] < b2 - margin):
-                continue
-            t = c - a
-            nt = np.linalg.norm(t)
-            if nt == 0 or nt > 0.05 * np.hypot(b1 - a1, b2 - a2):
-                continue
-            pts.append(x)
-            nrm.append(np.array([-t[1], t[0]]) / nt)
-    if not pts:
+        pl = np.asarray(pl, dtype=float)
+        if len(pl) < 3:
+            continue
+        a, x, c = pl[:-2], pl[1:-1], pl[2:]
+        t = c - a
+        nt = np.linalg.norm(t, axis=1)
+        with np.errstate(invalid="ignore"):
+            good = (np.all(np.isfinite(a), axis=1) & np.all(np.isfinite(c), axis=1)
+                    & np.all(np.isfinite(x), axis=1)
+                    & (a1 + margin < x[:, 0]) & (x[:, 0] < b1 - margin)
+                    & (a2 + margin < x[:, 1]) & (x[:, 1] < b2 - margin)
+                    & (nt != 0) & (nt <= limit))
+        pts.append(x[good])
+        nrm.append(np.column_stack((-t[good, 1], t[good, 0])) / nt[good, None])
+    pts = np.vstack(pts) if pts else np.empty((0, 2))
+    nrm = np.vstack(nrm) if nrm else np.empty((0, 2))
+    if not len(pts):
         return np.empty((0, 2)), np.empty((0, 2))
-    pts = np.array(pts)
-    nrm = np.array(nrm)
     if len(pts) > n:
         idx = rng.choice(len(pts), n, replace=False)
         pts, nrm = pts[idx], nrm[idx]

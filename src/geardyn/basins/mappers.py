@@ -57,11 +57,11 @@ from .._checks import as_count, as_real
 from ..kernels.cellmap import label_boundary, scm_solve, scm_taint
 from ..kernels.recurrence import UNRESOLVED as K_UNRESOLVED
 from ..model import GearModel
-from ..stroboscopic import DEFAULT_BOUND, strobe
+from ..stroboscopic import DEFAULT_BOUND
 from .attractors import CHAOS_HITS, DIVERGED, OUTCOME_NAMES, SINK, AttractorRegistry
 from .certify import fraction_errors, rate_interval
 from .grid import Grid
-from .maps import cell_destinations, recurrence
+from .maps import cell_destinations, cell_images, recurrence
 
 METHODS = ("scm", "recurrence")
 
@@ -272,23 +272,12 @@ class SCMMapper(AttractorMapper):
         if d == g:
             return dlab, np.where(self.dest < g.n_cells, self.dest, -1)
         t0 = time.perf_counter()
-        x = g.centres()
-        out = np.full(g.n_cells, SINK, dtype=np.int64)
-        cell = np.full(g.n_cells, -1, dtype=np.int64)
-        todo = np.arange(g.n_cells)
-        for _ in range(self.exterior + 1):
-            res = strobe(self.model, x[todo], periods=1, bound=self.bound)
-            self.kernel_maps += len(todo)
-            x[todo] = res.y
-            div = res.status != 0
-            out[todo[div]] = DIVERGED
-            c = d.locate(res.y)
-            inside = (c >= 0) & ~div
-            out[todo[inside]] = dlab[c[inside]]
-            cell[todo[inside]] = c[inside]
-            todo = todo[~inside & ~div]
-            if not len(todo):
-                break
+        dest = cell_images(self.model, g, d, self.bound, self.exterior)
+        self.kernel_maps += g.n_cells
+        inside = dest < d.n_cells
+        cell = np.where(inside, dest, -1)
+        out = np.where(dest == d.n_cells + 1, DIVERGED, SINK).astype(np.int64)
+        out[inside] = dlab[dest[inside]]
         self._tick("map_kernel", t0)
         return out, cell
 

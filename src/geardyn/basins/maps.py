@@ -8,7 +8,8 @@ each operation is its hand-unrolled compiled kernel (``geardyn.kernels.cellmap``
 ``strobe_flow`` for batches, ``orbit_flow`` for single trajectories with their monodromy,
 saltation matrices of crossings and impacts included):
 
-* ``cell_destinations``: the image cell of every cell centre (simple cell mapping's graph);
+* ``cell_images`` / ``cell_destinations``: the image cell of every cell centre in another grid
+  or its own (simple cell mapping's graph);
 * ``recurrence``: each initial condition's own trajectory until it lies in a verified region
   of a periodic attractor or stays ``chaos_hits`` periods in a chaotic cloud (or, given a
   trusted cell grid, lies in a trusted cell: the SCM certification's boundary step);
@@ -16,7 +17,8 @@ saltation matrices of crossings and impacts included):
   registry and the saddles need of an orbit;
 * ``periodic_points``: Newton on ``P^n(x) = x`` from many starts (the generic path shoots each
   start with ``geardyn.shooting.shoot_model``, the one Newton on ``P^n``);
-* ``preimage_path``: the inverse map ``P^-n`` along a path of targets (manifold growth);
+* ``preimage_path``: the inverse map ``P^-n`` along a path of targets (manifold growth), and
+  ``preimages``: many targets, each from its own anchor (the manifolds' refinement);
 * ``stable_projection``: points moved along a normal onto a saddle's stable manifold.
 """
 
@@ -27,8 +29,16 @@ import math
 import numpy as np
 
 from .. import _checks
-from ..flow import orbit_flow, require_pwl_model, strobe_flow
+from ..flow import lyapunov_flow, orbit_flow, require_pwl_model, strobe_flow
+from ..kernels.cellmap import cell_images as cell_images_kernel
+from ..kernels.invariant import lyapunov_batch, newton_periodic_batch, preimages_batch
+from ..kernels.invariant import preimage_path as preimage_path_kernel
+from ..kernels.invariant import preimage_paths as preimage_paths_kernel
+from ..kernels.manifolds import project_to_stable_batch
+from ..kernels.recurrence import recurrence_map
 from ..model import GearModel
+from ..shooting import characterise, newton_fixed_point, shoot_model
+from ..stroboscopic import propagators
 
 #: cells per batch of the generic cell map (bounds the memory of one ``strobe_flow`` call)
 CELL_BATCH = 65536
@@ -59,28 +69,27 @@ def require_planar(model):
 
 
 def _prop(model):
-    from ..stroboscopic import propagators
-
     return propagators(model).args
 
 
 # -- cell mapping -------------------------------------------------------------------------------
-def cell_destinations(model, grid, bound: float, exterior: int) -> np.ndarray:
-    """Image cell of every cell centre of ``grid`` after one period (``grid.n_cells`` = sink:
-    left the window or diverged); an image outside is followed up to ``exterior`` more periods
-    until it re-enters (``geardyn.kernels.cellmap.scm_destinations``, the same rule)."""
-    if is_fast(model):
-        from ..kernels.cellmap import scm_destinations
-
-        return scm_destinations(*_prop(model), *grid.kernel_args, bound, exterior)
+def cell_images(model, source, grid, bound: float, exterior: int) -> np.ndarray:
+    """Cell of ``grid`` that the image after one period of every cell centre of the grid
+    ``source`` lies in: ``grid.n_cells`` where it stayed outside, ``grid.n_cells + 1`` where
+    it diverged; an image outside is followed up to ``exterior`` more periods until it
+    re-enters (``geardyn.kernels.cellmap.cell_images``, the same rule on the generic flow)."""
     n = grid.n_cells
-    dest = np.full(n, n, dtype=np.int64)
-    for start in range(0, n, CELL_BATCH):
-        todo = np.arange(start, min(n, start + CELL_BATCH))
-        x = grid.centres(todo)
+    if is_fast(model):
+        return cell_images_kernel(*_prop(model), *source.kernel_args, *grid.kernel_args, bound,
+                                  exterior)
+    dest = np.full(source.n_cells, n, dtype=np.int64)
+    for start in range(0, source.n_cells, CELL_BATCH):
+        todo = np.arange(start, min(source.n_cells, start + CELL_BATCH))
+        x = source.centres(todo)
         for extra in range(exterior + 1):
             res = strobe_flow(model, x, 1, bound=bound)
             ok = res.status == 0
+            dest[todo[~ok]] = n + 1
             k = grid.locate(res.y)
             hit = ok & (k >= 0)
             dest[todo[hit]] = k[hit]
@@ -89,6 +98,12 @@ def cell_destinations(model, grid, bound: float, exterior: int) -> np.ndarray:
             if not len(todo) or extra == exterior:
                 break
     return dest
+
+
+def cell_destinations(model, grid, bound: float, exterior: int) -> np.ndarray:
+    """Image cell of every cell centre of ``grid`` after one period (``grid.n_cells`` = sink:
+    left the window or diverged): ``cell_images`` of the grid onto itself."""
+    return np.minimum(cell_images(model, grid, grid, bound, exterior), grid.n_cells)
 
 
 # -- recurrence -------------------------------------------------------------------------------
@@ -139,8 +154,6 @@ def recurrence(model, ics, pts, pt_att, pt_q, occ, occ_box, occ_att, chaos_hits:
     else:
         cgrid, cell_lab = cells[0], np.ascontiguousarray(cells[1], dtype=np.int32)
     if is_fast(model):
-        from ..kernels.recurrence import recurrence_map
-
         cargs = cgrid.kernel_args if cgrid is not None else (0.0, 0.0, 1.0, 1.0, 0, 0)
         return recurrence_map(*_prop(model), np.ascontiguousarray(ics), pts, pt_att, pt_q, occ,
                               occ_box, occ_att, chaos_hits, max_iter, bound, cell_lab, *cargs)
@@ -215,8 +228,6 @@ def recurrence(model, ics, pts, pt_att, pt_q, occ, occ_box, occ_att, chaos_hits:
 def monodromy(model, y, n: int) -> np.ndarray:
     """``D P^n`` at ``y`` (the exact monodromy, saltation matrices included)."""
     if is_fast(model):
-        from ..shooting import characterise
-
         return characterise(model, y, n).monodromy
     _, jac, _, _, _ = orbit_flow(model, np.asarray(y, dtype=float), int(n), monodromy=True,
                                  log_capacity=0)
@@ -228,9 +239,14 @@ def orbit_points(model, orbit) -> np.ndarray:
     ``y0`` first."""
     if is_fast(model):
         return orbit.poincare_points
-    from .slice import orbit_poincare
-
     return orbit_poincare(model, orbit.y0, orbit.period)
+
+
+def orbit_poincare(model, y0, n: int) -> np.ndarray:
+    """The n section points of the n-periodic orbit through ``y0`` on the generic flow (y0
+    first): ``P^k(y0)``, k = 0..n-1."""
+    res = strobe_flow(model, y0, n, record=n)
+    return np.vstack((y0[None, :], res.poincare[:-1]))
 
 
 def orbit_counts(model, orbit) -> tuple[float, float]:
@@ -250,12 +266,8 @@ def largest_lyapunov(model, start, periods: int, bound: float) -> tuple[float, f
     label counts per period (``orbit_counts``), NaN where the model has fewer."""
     start = np.ascontiguousarray(np.asarray(start, dtype=float).reshape(1, 2))
     if is_fast(model):
-        from ..kernels.invariant import lyapunov_batch
-
         lle, pm, qm = lyapunov_batch(*_prop(model), start, 0, periods, bound)
         return float(lle[0]), float(pm[0]), float(qm[0])
-    from ..flow import lyapunov_flow
-
     ex, status = lyapunov_flow(model, start[0], periods, 0, bound=bound)
     if status != 0:
         return float("nan"), float("nan"), float("nan")
@@ -271,11 +283,7 @@ def periodic_points(model, starts, n: int, tol: float, max_iter: int, bound: flo
     generic path shoots every start with ``shoot_model``)."""
     starts = np.ascontiguousarray(starts, dtype=float)
     if is_fast(model):
-        from ..kernels.invariant import newton_periodic_batch
-
         return newton_periodic_batch(*_prop(model), starts, n, tol, max_iter, bound)
-    from ..shooting import shoot_model
-
     xs = np.array(starts, copy=True)
     res = np.full(len(starts), math.inf)
     for i, s in enumerate(starts):
@@ -299,8 +307,6 @@ def _newton_to(model, x0, target, n, tol, max_iter, bound):
     failure.  The damped Newton is shooting's (``geardyn.shooting.newton_fixed_point``, the one
     Newton on ``P^n``): it solves ``G(x) = 0`` with the Jacobian ``J - I`` of the ``J`` it is
     handed, so ``G = P^n(x) - target`` comes with ``J = D P^n(x) + I``."""
-    from ..shooting import newton_fixed_point
-
     eye = np.eye(len(target))
 
     def residual_of(x):
@@ -327,10 +333,8 @@ def preimage_path(model, targets, x_start, y_start, jac_start, n: int, tol: floa
     ``max_halvings`` times, guesses ``x + M^-1 (y_new - y)``) with shooting's Newton."""
     targets = np.ascontiguousarray(targets, dtype=float)
     if is_fast(model):
-        from ..kernels.invariant import preimage_path as kernel
-
-        return kernel(*_prop(model), targets, x_start, y_start, jac_start, n, tol, bound,
-                      max_halvings)
+        return preimage_path_kernel(*_prop(model), targets, x_start, y_start, jac_start, n,
+                                    tol, bound, max_halvings)
     m = len(targets)
     out = np.full((m, 2), np.nan)
     ok = np.zeros(m, dtype=bool)
@@ -362,14 +366,54 @@ def preimage_path(model, targets, x_start, y_start, jac_start, n: int, tol: floa
     return out, ok, jacs
 
 
+def preimages(model, targets, xs, ys, jacs, ns, tol: float, bound: float, max_halvings: int):
+    """``x_j = P^-ns[j](targets[j])`` for every row of ``targets`` (m, 2), each continued from
+    its own anchor ``(xs[j], ys[j] = P^ns[j](xs[j]), jacs[j])``: ``preimage_path`` of that one
+    target from that anchor (``geardyn.kernels.invariant.preimages_batch``, in parallel, for
+    the ``GearModel``).  Returns ``(x (m, 2), ok (m,), jac (m, 2, 2))``."""
+    targets = np.ascontiguousarray(targets, dtype=float)
+    if is_fast(model):
+        return preimages_batch(*_prop(model), targets, *_anchors(xs, ys, jacs, ns), tol, bound,
+                               max_halvings)
+    # on the generic flow: one path of one target per row
+    return preimage_paths(model, targets, np.arange(len(targets) + 1), xs, ys, jacs, ns, tol,
+                          bound, max_halvings)
+
+
+def _anchors(xs, ys, jacs, ns):
+    return (np.ascontiguousarray(xs, dtype=float), np.ascontiguousarray(ys, dtype=float),
+            np.ascontiguousarray(jacs, dtype=float), np.ascontiguousarray(ns, dtype=np.int64))
+
+
+def preimage_paths(model, targets, starts, xs, ys, jacs, ns, tol: float, bound: float,
+                   max_halvings: int):
+    """Several ``preimage_path`` continuations at once: path ``k`` is
+    ``targets[starts[k]:starts[k + 1]]`` with ``P^ns[k]`` from the anchor ``(xs[k], ys[k],
+    jacs[k])`` (``geardyn.kernels.invariant.preimage_paths``, the paths in parallel, for the
+    ``GearModel``).  Returns ``(x (m, 2), ok (m,), jac (m, 2, 2))`` over all targets."""
+    targets = np.ascontiguousarray(targets, dtype=float)
+    starts = np.ascontiguousarray(starts, dtype=np.int64)
+    xs, ys, jacs, ns = _anchors(xs, ys, jacs, ns)
+    if is_fast(model):
+        return preimage_paths_kernel(*_prop(model), targets, starts, xs, ys, jacs, ns, tol,
+                                     bound, max_halvings)
+    m = len(targets)
+    out = np.full((m, 2), np.nan)
+    ok = np.zeros(m, dtype=bool)
+    jac = np.full((m, 2, 2), np.nan)
+    for k in range(len(ns)):
+        a, e = starts[k], starts[k + 1]
+        out[a:e], ok[a:e], jac[a:e] = preimage_path(model, targets[a:e], xs[k], ys[k], jacs[k],
+                                                    int(ns[k]), tol, bound, max_halvings)
+    return out, ok, jac
+
+
 def stable_projection(model, xs, normals, sp, u_left, k_max: int, iterations: int, max_shift,
                       bound: float):
     """Each ``xs[i]`` moved along ``normals[i]`` onto the stable manifold of the saddle orbit
     with points ``sp`` (n, 2) (``geardyn.kernels.manifolds.project_to_stable_batch``, the same
     rule): ``(proj (m, 2), ok (m,))``."""
     if is_fast(model):
-        from ..kernels.manifolds import project_to_stable_batch
-
         return project_to_stable_batch(*_prop(model), xs, normals, sp, u_left, int(k_max),
                                        int(iterations), max_shift, bound)
     n = len(sp)

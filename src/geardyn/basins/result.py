@@ -8,8 +8,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import xarray as xr
 
 from ..model import PARAMETERS, GearModel
+from ..models import model_class
 from ..storage import netcdf_engine, write_netcdf, write_zarr
 from .attractors import DIVERGED, OUTCOME_NAMES, SINK, UNRESOLVED, Attractor
 from .grid import Grid
@@ -36,8 +38,6 @@ def write_basin_file(ds, path) -> Path:
 
 def read_basin_file(path):
     """The Dataset of a basin result written by ``write_basin_file``, loaded into memory."""
-    import xarray as xr
-
     path = _basin_file(path)
     if path.suffix == ".zarr":
         return xr.open_zarr(path, consolidated=False).load()
@@ -121,8 +121,6 @@ class BasinResult:
     def to_dataset(self):
         """An ``xarray.Dataset``: ``labels (y1, y2)``, the attractor table (dim ``attractor``),
         saddles (dim ``saddle``) and manifold polylines (dim ``mpoint``, NaN-separated)."""
-        import xarray as xr
-
         g = self.grid
         na = len(self.attractors)
         npt = max([len(a.points) for a in self.attractors] + [1])
@@ -281,8 +279,6 @@ def _model_from_attrs(attrs):
     """The model ``_model_attrs`` described."""
     if "model_class" not in attrs:
         return GearModel(**{p: float(attrs[f"model_{p}"]) for p in PARAMETERS})
-    from ..models import model_class
-
     cls = model_class(str(attrs["model_class"]))
     fields = json.loads(attrs.get("model_fields", "{}"))
     fields = {k: tuple(tuple(x) if isinstance(x, list) else x for x in v)

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import GearModel
+from .attractors import AttractorRegistry
 from .continuation import BasinContinuation, basin_continuation
 from .core import DEFAULT_WINDOW, basins, exact_mapper
 from .grid import Grid
@@ -201,8 +202,6 @@ def run_basin_study(model: GearModel | None = None, omegas=SEED_OMEGAS, out_dir=
                      "resolution": f"{cross_check_resolution[0]}x{cross_check_resolution[1]}",
                      "recurrence_census": [(lab, f) for lab, f, _ in rc.census()],
                      "warnings": warn}
-        from .attractors import AttractorRegistry
-
         reg = AttractorRegistry(m)
         for a in r.attractors:
             if a.orbit is not None:

@@ -4,10 +4,11 @@ The window ``[lo1, lo1 + n1 d1) x [lo2, lo2 + n2 d2)`` is cut into ``N = n1 n2``
 index ``c = i1 n2 + i2``; index ``N`` is the *sink cell* (everything that leaves the window, or
 diverges, and the sink itself).
 
-* ``scm_destinations`` maps every cell centre over one excitation period with the exact
-  ``advance_period_lean`` (in parallel, the lean map mode: bitwise the image states of the
-  full map, no extrema statistics) and returns the image cell of each cell: the
-  cell-to-cell graph of simple cell mapping.
+* ``cell_images`` maps every cell centre of a source grid over one excitation period with the
+  exact ``advance_period_lean`` (in parallel, the lean map mode: bitwise the image states of
+  the full map, no extrema statistics) and returns the cell of a target grid its image lies
+  in; ``scm_destinations`` is that of a grid onto itself, the cell-to-cell graph of simple
+  cell mapping.
 * ``scm_solve`` unravels that graph in one O(N) sweep (Hsu's algorithm): every cell belongs to a
   *group*; group 1 is the sink; groups >= 2 are the periodic groups (cycles of the graph, the
   cell images of attractors, of pieces of attractors, and occasionally spurious cycles) and the
@@ -43,31 +44,40 @@ def cell_index(y1, y2, lo1, lo2, d1, d2, n1, n2):
     return i1 * n2 + i2
 
 
-@njit(parallel=True, cache=True)
-def scm_destinations(coef, endmap, h, b, lo1, lo2, d1, d2, n1, n2, bound, exterior):
-    """Image cell of every cell centre after one period (``N`` = sink: left the window or
-    diverged).  Runs in parallel over chunks of cells; the centres are never stored.
+@njit(cache=True)
+def lean_workspace():
+    """The work arrays of one thread's lean period maps (``advance_period_lean``): the state
+    ``x`` (2,), the tangent map ``jac`` (2, 2; not propagated), the statistics ``st`` and an
+    empty event log."""
+    return np.empty(2), np.eye(2), np.empty(N_STATS), np.empty((0, 4))
 
-    ``exterior`` > 0: an image outside the window is followed with the true map for up to
+
+@njit(parallel=True, cache=True)
+def cell_images(coef, endmap, h, b, s_lo1, s_lo2, s_d1, s_d2, s_n1, s_n2, lo1, lo2, d1, d2,
+                n1, n2, bound, exterior):
+    """Cell of the grid ``(lo1, lo2, d1, d2, n1, n2)`` (``N = n1 n2`` cells) in which the
+    image after one period of every cell centre of the *source* grid ``(s_lo1, ..., s_n2)``
+    lies: ``N`` where it stayed outside, ``N + 1`` where the trajectory diverged.  Runs in
+    parallel over chunks of source cells; the centres are never stored.
+
+    ``exterior`` > 0: an image outside the grid is followed with the true map for up to
     ``exterior`` more periods and the cell where it re-enters is the destination (a cell and
     its re-entry cell lie in the same basin, so the graph stays exact at cell level while the
     sink shrinks to the states that stay outside); ``exterior = 0`` is Hsu's classic sink.
     """
+    n_src = s_n1 * s_n2
     n_cells = n1 * n2
-    dest = np.empty(n_cells, dtype=np.int64)
-    n_chunks = (n_cells + CHUNK - 1) // CHUNK
+    dest = np.empty(n_src, dtype=np.int64)
+    n_chunks = (n_src + CHUNK - 1) // CHUNK
     bounds = chord_bounds(coef)
     for ch in prange(n_chunks):
-        x = np.empty(2)
-        jac = np.eye(2)
-        st = np.empty(N_STATS)
-        log = np.empty((0, 4))
-        stop = min(n_cells, (ch + 1) * CHUNK)
+        x, jac, st, log = lean_workspace()
+        stop = min(n_src, (ch + 1) * CHUNK)
         for c in range(ch * CHUNK, stop):
-            i1 = c // n2
-            i2 = c - i1 * n2
-            x[0] = lo1 + (i1 + 0.5) * d1
-            x[1] = lo2 + (i2 + 0.5) * d2
+            i1 = c // s_n2
+            i2 = c - i1 * s_n2
+            x[0] = s_lo1 + (i1 + 0.5) * s_d1
+            x[1] = s_lo2 + (i2 + 0.5) * s_d2
             reset_stats(st, x[0])
             r = region_of(x[0], b)
             r = advance_period_lean(coef, endmap, bounds, h, b, x, r, jac, False, st, log, 0.0,
@@ -83,8 +93,20 @@ def scm_destinations(coef, endmap, h, b, lo1, lo2, d1, d2, n1, n2, bound, exteri
                     if r < 0:
                         break
                     k = cell_index(x[0], x[1], lo1, lo2, d1, d2, n1, n2)
-            dest[c] = n_cells if k < 0 else k
+            if r < 0:
+                dest[c] = n_cells + 1
+            else:
+                dest[c] = n_cells if k < 0 else k
     return dest
+
+
+def scm_destinations(coef, endmap, h, b, lo1, lo2, d1, d2, n1, n2, bound, exterior):
+    """Image cell of every cell centre of the grid after one period (``N`` = sink: left the
+    window or diverged): the cell-to-cell graph of simple cell mapping (``cell_images`` of
+    the grid onto itself, divergence sent to the sink)."""
+    dest = cell_images(coef, endmap, h, b, lo1, lo2, d1, d2, n1, n2, lo1, lo2, d1, d2, n1, n2,
+                       bound, exterior)
+    return np.minimum(dest, n1 * n2)
 
 
 @njit(cache=True)

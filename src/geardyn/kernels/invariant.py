@@ -6,7 +6,9 @@
   Newton on ``P^n(x) - y = 0`` with continuation from the previous solution (the flow of the
   gear model is a homeomorphism -- Lipschitz vector field, unique solutions in both time
   directions -- so the solution is unique and *is* the backward-integrated state; each one is
-  verified to ``tol``).  Used to grow stable manifolds of saddles.
+  verified to ``tol``).  Used to grow stable manifolds of saddles; ``preimage_paths`` runs
+  several such paths in parallel (the branches of the manifolds) and ``preimages_batch``
+  solves many single targets, each from its own anchor, in parallel (their refinement).
 * ``lyapunov_batch``: largest Lyapunov exponent and mean impacts per period after a transient
   (``lyapunov.lyapunov_window``, the one implementation of the QR exponents).
 """
@@ -139,15 +141,67 @@ def newton_periodic_batch(coef, endmap, h, b, starts, n, tol, max_iter, bound):
 
 
 @njit(cache=True)
+def _continue_to(coef, endmap, h, b, target, xc, yc, jc, n, tol, bound, max_halvings):
+    """Continue the solution ``(xc, yc = P^n(xc), jc = D P^n(xc))`` of ``P^n(x) = y`` along
+    the straight segment from ``yc`` to ``target``, in sub-steps that are halved (at most
+    ``max_halvings`` times) when Newton fails; the guess for each sub-step is
+    ``x + M^-1 (y_new - y)``.  Updates ``xc, yc, jc`` in place (to the last solved sub-step)
+    and returns True when ``target`` was reached."""
+    guess = np.empty(2)
+    tgt = np.empty(2)
+    xn = np.empty(2)
+    jn = np.eye(2)
+    y00 = yc[0]
+    y01 = yc[1]
+    s_done = 0.0
+    ds = 1.0
+    while s_done < 1.0:
+        s_try = min(1.0, s_done + ds)
+        tgt[0] = y00 + s_try * (target[0] - y00)
+        tgt[1] = y01 + s_try * (target[1] - y01)
+        det = jc[0, 0] * jc[1, 1] - jc[0, 1] * jc[1, 0]
+        e0 = tgt[0] - yc[0]
+        e1 = tgt[1] - yc[1]
+        guess[0] = xc[0] + (jc[1, 1] * e0 - jc[0, 1] * e1) / det
+        guess[1] = xc[1] + (-jc[1, 0] * e0 + jc[0, 0] * e1) / det
+        res = _newton(coef, endmap, h, b, guess, tgt, False, n, tol, 30, bound, xn, jn)
+        if math.isfinite(res):
+            xc[0] = xn[0]
+            xc[1] = xn[1]
+            yc[0] = tgt[0]
+            yc[1] = tgt[1]
+            for a in range(2):
+                for c in range(2):
+                    jc[a, c] = jn[a, c]
+            s_done = s_try
+            ds = min(1.0, 2.0 * ds)
+        else:
+            ds *= 0.5
+            if ds < 0.5**max_halvings:
+                return False
+    return True
+
+
+@njit(cache=True)
+def _store(j, xc, jc, out, ok, jacs):
+    """Row ``j`` of a preimage result: the solution ``xc`` and its ``D P^n`` ``jc``."""
+    out[j, 0] = xc[0]
+    out[j, 1] = xc[1]
+    ok[j] = True
+    for a in range(2):
+        for c in range(2):
+            jacs[j, a, c] = jc[a, c]
+
+
+@njit(cache=True)
 def preimage_path(coef, endmap, h, b, targets, x_start, y_start, jac_start, n, tol, bound,
                   max_halvings):
     """Preimages ``x_j = P^-n(targets[j])`` along an ordered path of targets.
 
     ``(x_start, y_start = P^n(x_start), jac_start = D P^n(x_start))`` anchor the continuation.
-    Each target is reached from the last solved one along the straight segment between them,
-    in sub-steps that are halved (at most ``max_halvings`` times) when Newton fails; the guess
-    for each sub-step is ``x + M^-1 (y_new - y)``.  Returns ``(x (m, 2), ok (m,), jac (m, 2, 2))``
-    with ``jac[j] = D P^n(x_j)``; on failure the row is NaN and the anchor stays at the last
+    Each target is reached from the last solved one along the straight segment between them
+    (``_continue_to``).  Returns ``(x (m, 2), ok (m,), jac (m, 2, 2))`` with
+    ``jac[j] = D P^n(x_j)``; on failure the row is NaN and the anchor stays at the last
     solution.
     """
     m = targets.shape[0]
@@ -157,49 +211,52 @@ def preimage_path(coef, endmap, h, b, targets, x_start, y_start, jac_start, n, t
     xc = x_start.copy()
     yc = y_start.copy()
     jc = jac_start.copy()
-    guess = np.empty(2)
-    tgt = np.empty(2)
-    xn = np.empty(2)
-    jn = np.eye(2)
-    y0 = np.empty(2)
     for j in range(m):
-        y0[0] = yc[0]
-        y0[1] = yc[1]
-        s_done = 0.0
-        ds = 1.0
-        failed = False
-        while s_done < 1.0:
-            s_try = min(1.0, s_done + ds)
-            tgt[0] = y0[0] + s_try * (targets[j, 0] - y0[0])
-            tgt[1] = y0[1] + s_try * (targets[j, 1] - y0[1])
-            det = jc[0, 0] * jc[1, 1] - jc[0, 1] * jc[1, 0]
-            e0 = tgt[0] - yc[0]
-            e1 = tgt[1] - yc[1]
-            guess[0] = xc[0] + (jc[1, 1] * e0 - jc[0, 1] * e1) / det
-            guess[1] = xc[1] + (-jc[1, 0] * e0 + jc[0, 0] * e1) / det
-            res = _newton(coef, endmap, h, b, guess, tgt, False, n, tol, 30, bound, xn, jn)
-            if math.isfinite(res):
-                xc[0] = xn[0]
-                xc[1] = xn[1]
-                yc[0] = tgt[0]
-                yc[1] = tgt[1]
-                for a in range(2):
-                    for c in range(2):
-                        jc[a, c] = jn[a, c]
-                s_done = s_try
-                ds = min(1.0, 2.0 * ds)
-            else:
-                ds *= 0.5
-                if ds < 0.5**max_halvings:
-                    failed = True
-                    break
-        if not failed:
-            out[j, 0] = xc[0]
-            out[j, 1] = xc[1]
-            ok[j] = True
-            for a in range(2):
-                for c in range(2):
-                    jacs[j, a, c] = jc[a, c]
+        if _continue_to(coef, endmap, h, b, targets[j], xc, yc, jc, n, tol, bound,
+                        max_halvings):
+            _store(j, xc, jc, out, ok, jacs)
+    return out, ok, jacs
+
+
+@njit(parallel=True, cache=True)
+def preimages_batch(coef, endmap, h, b, targets, xs, ys, jac_s, ns, tol, bound, max_halvings):
+    """``x_j = P^-ns[j](targets[j])`` for every row, each continued from its own anchor
+    ``(xs[j], ys[j] = P^ns[j](xs[j]), jac_s[j])`` (``_continue_to``), in parallel: the same
+    solution as ``preimage_path`` of the one target from that anchor.  Returns
+    ``(x (m, 2), ok (m,), jac (m, 2, 2))``, NaN rows where it failed."""
+    m = targets.shape[0]
+    out = np.full((m, 2), np.nan)
+    ok = np.zeros(m, dtype=np.bool_)
+    jacs = np.full((m, 2, 2), np.nan)
+    for j in prange(m):
+        xc = xs[j].copy()
+        yc = ys[j].copy()
+        jc = jac_s[j].copy()
+        if _continue_to(coef, endmap, h, b, targets[j], xc, yc, jc, ns[j], tol, bound,
+                        max_halvings):
+            _store(j, xc, jc, out, ok, jacs)
+    return out, ok, jacs
+
+
+@njit(parallel=True, cache=True)
+def preimage_paths(coef, endmap, h, b, targets, starts, xs, ys, jac_s, ns, tol, bound,
+                   max_halvings):
+    """Several independent ``preimage_path`` continuations in parallel: path ``k`` is
+    ``targets[starts[k]:starts[k + 1]]``, continued with ``P^ns[k]`` from the anchor
+    ``(xs[k], ys[k], jac_s[k])``.  Returns ``(x (m, 2), ok (m,), jac (m, 2, 2))`` over all
+    targets: row for row what ``preimage_path`` gives for each path alone."""
+    m = targets.shape[0]
+    out = np.full((m, 2), np.nan)
+    ok = np.zeros(m, dtype=np.bool_)
+    jacs = np.full((m, 2, 2), np.nan)
+    for k in prange(ns.shape[0]):
+        xc = xs[k].copy()
+        yc = ys[k].copy()
+        jc = jac_s[k].copy()
+        for j in range(starts[k], starts[k + 1]):
+            if _continue_to(coef, endmap, h, b, targets[j], xc, yc, jc, ns[k], tol, bound,
+                            max_halvings):
+                _store(j, xc, jc, out, ok, jacs)
     return out, ok, jacs
 
 

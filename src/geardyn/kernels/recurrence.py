@@ -29,8 +29,7 @@ scheduling (nor does it with one: the trusted labels are fixed inputs).
 import numpy as np
 from numba import njit, prange
 
-from .cellmap import cell_index
-from .layout import N_STATS
+from .cellmap import cell_index, lean_workspace
 from .periodmap import advance_period_lean, reset_stats
 from .stepper import chord_bounds, region_of
 
@@ -90,10 +89,7 @@ def recurrence_map(coef, endmap, h, b, ics, pts, pt_att, pt_q, occ, occ_box, occ
     n_chunks = (m + CHUNK - 1) // CHUNK
     bounds = chord_bounds(coef)
     for ch in prange(n_chunks):
-        x = np.empty(2)
-        jac = np.eye(2)
-        st = np.empty(N_STATS)
-        log = np.empty((0, 4))
+        x, jac, st, log = lean_workspace()
         stop = min(m, (ch + 1) * CHUNK)
         for i in range(ch * CHUNK, stop):
             x[0] = ics[i, 0]
