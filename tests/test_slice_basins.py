@@ -54,10 +54,47 @@ def test_four_state_slice_labels_are_converged_fates():
 
 
 def test_bad_slice_input():
-    with pytest.raises(ValueError, match="two different state indices"):
+    names = list(TwoClearance().state_names)
+    with pytest.raises(ValueError, match="two different coordinates"):
         slice_basins(TwoClearance(), WINDOW, (4, 4), axes=(0, 0))
+    with pytest.raises(ValueError, match="two different coordinates"):
+        slice_basins(TwoClearance(), WINDOW, (4, 4), axes=(names[1], 1))
+    with pytest.raises(ValueError, match="two different coordinates"):
+        slice_basins(TwoClearance(), WINDOW, (4, 4), axes=(0, 4))
+    with pytest.raises(ValueError, match=r"axes: unknown coordinate 'x9'.*" + names[0]):
+        slice_basins(TwoClearance(), WINDOW, (4, 4), axes=("x9", names[1]))
+    with pytest.raises(TypeError, match="axes must be two coordinates"):
+        slice_basins(TwoClearance(), WINDOW, (4, 4), axes="y1")
+    with pytest.raises(ValueError, match=r"fixed: unknown coordinate 'q'"):
+        slice_basins(TwoClearance(), WINDOW, (4, 4), fixed={"q": 0.1})
     with pytest.raises(ValueError, match=r"shape \(4,\)"):
         slice_basins(TwoClearance(), WINDOW, (4, 4), fixed=[0.0, 0.0])
+    with pytest.raises(TypeError, match="progress must be None or a callable"):
+        slice_basins(TwoClearance(), WINDOW, (4, 4), progress=3)
+
+
+def test_slice_axes_and_fixed_coordinates_by_name_with_progress():
+    """Axes and fixed coordinates by name give the slice of the same indices; the progress
+    callback reports cells decided / total, rate and ETA after every batch, ending with every
+    cell decided."""
+    model = TwoClearance()
+    names = list(model.state_names)
+    by_index = slice_basins(model, WINDOW, (5, 5), axes=(0, 2), fixed=[0.0, 0.3, 0.0, 0.0],
+                            max_periods=300)
+    seen = []
+    by_name = slice_basins(model, WINDOW, (5, 5), axes=(names[0], names[2]),
+                           fixed={names[1]: 0.3}, max_periods=300, progress=seen.append)
+    np.testing.assert_array_equal(by_name.labels, by_index.labels)
+    assert by_name.axes == by_index.axes == (0, 2)
+    np.testing.assert_array_equal(by_name.fixed, by_index.fixed)
+    assert seen and all(p.total == 25 for p in seen)
+    done = [p.done for p in seen]
+    assert done == sorted(done) and 0 <= done[0]
+    last = seen[-1]
+    unresolved = int(np.sum(by_name.labels == UNRESOLVED))
+    assert last.done == 25 - unresolved or last.periods >= 300
+    assert all(p.rate >= 0 and p.eta >= 0 and p.elapsed >= 0 for p in seen)
+    assert "/25 cells" in str(last) and "ETA" in str(last)
 
 
 # -- coexisting attractors with the same label --------------------------------------------------

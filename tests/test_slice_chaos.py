@@ -138,13 +138,14 @@ def test_gear_pair_with_chaos_equals_the_recurrence_method_cell_by_cell():
 
 
 def test_a_state_in_the_cells_of_two_chaotic_sets_counts_for_neither():
-    from geardyn.basins.slice import ChaoticAttractor, FineCells, _Attractors
+    from geardyn.basins.slice import ChaoticAttractor, FineCells
+    from geardyn.basins.slice_attractors import SliceAttractors
 
     rng = np.random.default_rng(2)
     t = rng.uniform(0.0, 2.0 * np.pi, 4000)
     ring = np.column_stack((np.cos(t), np.sin(t), np.zeros_like(t), np.zeros_like(t)))
     shifted = ring + [1.0, 0.0, 0.0, 0.0]  # a second set that crosses the first
-    found = _Attractors(TwoClearance(), 16, 1e-7)
+    found = SliceAttractors(TwoClearance(), 16, 1e-7)
     for name, cloud in (("chaos", ring), ("chaos#2", shifted)):
         found.chaotic.append(len(found.attractors))
         found.attractors.append(ChaoticAttractor(name, cloud, FineCells.of_cloud(cloud), 0.03,

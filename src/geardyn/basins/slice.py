@@ -35,8 +35,9 @@ recurrence method with verified trapping regions, saddles, manifolds) are ``gear
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import json
+import math
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -45,162 +46,14 @@ import xarray as xr
 
 from .. import _checks
 from ..diagram.model_diagram import run_period
-from ..flow import as_model_states, lyapunov_flow, require_pwl_model, strobe_flow
-from ..shooting import shoot_model
-from .attractors import (
-    CHAOS_HITS,
-    CHAOS_LLE,
-    CLOUD_MATCH,
-    DIVERGED,
-    UNRESOLVED,
-    chaotic_label,
-    unique_label,
-)
+from ..flow import as_model_states, require_pwl_model, strobe_flow
+from ..shooting import characterise_model
+from .attractors import CHAOS_HITS, CLOUD_MATCH, DIVERGED, UNRESOLVED, unique_label
+from .finecells import FineCells
 from .grid import check_resolution, check_window
+from .maps import orbit_poincare
 from .result import _model_attrs, _model_from_attrs, read_basin_file, write_basin_file
-
-#: periods a candidate run for a chaotic attractor is followed before its record
-CHAOS_PERIODS = 2000
-#: Poincaré points recorded of a candidate chaotic attractor (its cloud)
-CHAOS_RECORD = 10000
-#: periods of the largest Lyapunov exponent of a chaotic attractor (the gear basins' 2000)
-CHAOS_LYAPUNOV = 2000
-#: candidate runs followed per call (one per batch at most)
-CHAOS_TRIALS = 8
-#: cells per coordinate tried for a chaotic set's fine cells, finest first
-CELL_RESOLUTIONS = (256, 128, 64, 32)
-#: share of each half of a record that the fine cells of the other half must hold
-CELL_COVERAGE = 0.995
-
-
-@dataclass(frozen=True)
-class FineCells:
-    """Occupied fine cells of a set of states in the full d-dimensional state space.
-
-    The box ``[lo, hi)`` is cut into ``m`` cells per coordinate; a state's cell is its quantised
-    full state (an exact integer key, no projection).  A state is *in* the cells when it lies
-    in the box, one of the ``3^d`` cells around its own (its cell included, the gear basins'
-    dilation by one cell) is occupied, and its own cell is not ``excluded``."""
-
-    lo: np.ndarray
-    hi: np.ndarray
-    m: int
-    keys: np.ndarray
-    excluded: np.ndarray
-
-    @classmethod
-    def of_points(cls, points, lo, hi, m: int) -> FineCells:
-        """The cells (box ``[lo, hi)``, ``m`` per coordinate) occupied by ``points``."""
-        cells = cls(np.asarray(lo, dtype=float), np.asarray(hi, dtype=float), int(m),
-                    np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64))
-        q, inside = cells._cells(points)
-        keys = np.unique(cells._key(q[inside]))
-        return cls(cells.lo, cells.hi, cells.m, keys, cells.excluded)
-
-    @classmethod
-    def of_cloud(cls, cloud, resolutions=CELL_RESOLUTIONS,
-                 coverage: float = CELL_COVERAGE) -> FineCells | None:
-        """The cells of the record ``cloud`` (k, d) at the finest of ``resolutions`` (cells
-        per coordinate) at which the record is *stationary*: the cells of its first half hold
-        at least ``coverage`` of its second half, and those of the second half as much of the
-        first (a transient drifting away, or spiralling into an orbit, fails one of the two).
-        The box is the record's, widened by 5 % (the gear basins' occupancy grid).  None when
-        no resolution passes."""
-        cloud = np.asarray(cloud, dtype=float)
-        k, d = cloud.shape
-        if k < 2 or not np.all(np.isfinite(cloud)):
-            return None
-        first, second = cloud[: k // 2], cloud[k // 2:]
-        lo, hi = cloud.min(axis=0), cloud.max(axis=0)
-        pad = 0.05 * (hi - lo) + 1e-9
-        lo, hi = lo - pad, hi + pad
-        for m in resolutions:
-            if d * np.log2(m + 2.0) >= 62.0:  # the integer key of a cell must fit int64
-                continue
-            if (cls.of_points(first, lo, hi, m).share(second) >= coverage
-                    and cls.of_points(second, lo, hi, m).share(first) >= coverage):
-                return cls.of_points(cloud, lo, hi, m)
-        return None
-
-    def _cells(self, y):
-        """``(q (k, d) int64, inside (k,))``: the cell of each state and whether it is in the
-        box."""
-        y = np.atleast_2d(np.asarray(y, dtype=float))
-        with np.errstate(invalid="ignore"):
-            inside = np.all((y >= self.lo) & (y < self.hi), axis=1)
-            t = np.where(inside[:, None], (y - self.lo) / (self.hi - self.lo) * self.m, 0.0)
-        q = np.clip(t.astype(np.int64), 0, self.m - 1)
-        return q, inside
-
-    def _weights(self) -> np.ndarray:
-        d = len(self.lo)
-        return (self.m + 2) ** np.arange(d - 1, -1, -1, dtype=np.int64)
-
-    def _key(self, q) -> np.ndarray:
-        """The integer key of cells ``q`` (k, d), ``-1 <= q <= m`` (neighbours included)."""
-        return (np.asarray(q, dtype=np.int64) + 1) @ self._weights()
-
-    @staticmethod
-    def _member(sorted_keys, key) -> np.ndarray:
-        if not len(sorted_keys):
-            return np.zeros(np.shape(key), dtype=bool)
-        pos = np.minimum(np.searchsorted(sorted_keys, key), len(sorted_keys) - 1)
-        return sorted_keys[pos] == key
-
-    def _neighbourhood(self, q):
-        """The keys (3^d, k) of the cells around each cell of ``q`` (k, d) (the key of a
-        neighbour is the cell's key plus the offset's)."""
-        d = q.shape[1]
-        offs = np.array(list(itertools.product((-1, 0, 1), repeat=d)), dtype=np.int64)
-        return self._key(q)[None, :] + (offs @ self._weights())[:, None]
-
-    def contains(self, y) -> np.ndarray:
-        """Whether each state (k, d) is in the cells (see the class docstring)."""
-        q, inside = self._cells(y)
-        out = np.zeros(len(q), dtype=bool)
-        idx = np.flatnonzero(inside)
-        if not len(idx):
-            return out
-        hit = self._member(self.keys, self._neighbourhood(q[idx])).any(axis=0)
-        hit &= ~self._member(self.excluded, self._key(q[idx]))
-        out[idx] = hit
-        return out
-
-    def share(self, y) -> float:
-        """Share of the states (k, d) that are in the cells."""
-        y = np.atleast_2d(y)
-        return float(np.mean(self.contains(y))) if len(y) else 0.0
-
-    def excluding(self, points) -> FineCells:
-        """These cells without the cells around ``points`` (k, d) (each point's cell and its
-        3^d - 1 neighbours)."""
-        q, inside = self._cells(points)
-        if not inside.any():
-            return self
-        near = self._neighbourhood(q[inside]).ravel()
-        ex = np.unique(np.concatenate((self.excluded, near)))
-        return FineCells(self.lo, self.hi, self.m, self.keys, ex)
-
-
-@dataclass
-class ChaoticAttractor:
-    """An attractor without a period <= ``max_period`` on a slice (module docstring, step 3).
-
-    label : ``"chaos"`` (largest exponent > ``CHAOS_LLE``) or ``"P>N"``, ``#2``, ... for a
-        second one with the same label; lyapunov : its largest Lyapunov exponent per unit tau;
-    points : the recorded cloud (CHAOS_RECORD, d) of Poincaré points; y0 : a state on it (the
-    last recorded point); cells : its ``FineCells`` in the full state space.  ``period`` is 0
-    and ``multipliers`` is None (as for the gear basins' chaotic attractors)."""
-
-    label: str
-    points: np.ndarray = field(repr=False)
-    cells: FineCells = field(repr=False)
-    lyapunov: float
-    y0: np.ndarray
-    kind: str = "chaotic"
-    period: int = 0
-    multipliers: None = None
-    stable: bool = True
+from .slice_attractors import CHAOS_TRIALS, ChaoticAttractor, SliceAttractors, _nearest
 
 
 @dataclass
@@ -315,8 +168,6 @@ class SliceBasins:
         counts); a chaotic set gets its stored cloud, exponent and state, and its fine cells
         again from the cloud (``FineCells.of_cloud``, the periodic orbits' points excluded:
         the same cells).  A file that lacks what is needed raises ``ValueError`` naming it."""
-        from ..shooting import characterise_model
-
         attrs = ds.attrs
         model = _slice_model(attrs, model)
         names = list(model.state_names)
@@ -421,27 +272,104 @@ def attractor_points(model, a) -> np.ndarray:
     return orbit_poincare(model, a.y0, int(a.period))
 
 
+@dataclass(frozen=True)
+class SliceProgress:
+    """Progress of ``slice_basins`` after a batch of periods: ``done`` of ``total`` cells
+    decided (converged or diverged), ``periods`` mapped so far, ``elapsed`` seconds, ``rate``
+    (cells decided per second) and ``eta`` (seconds left: the remaining cells at that rate, at
+    most the time the remaining periods up to ``max_periods`` take at the mean period rate)."""
+
+    done: int
+    total: int
+    periods: int
+    elapsed: float
+    rate: float
+    eta: float
+
+    def __str__(self) -> str:
+        return (f"{self.done}/{self.total} cells, {self.rate:.3g} cells/s, "
+                f"ETA {self.eta:.0f} s ({self.periods} periods)")
+
+
+def slice_axes(model, axes) -> tuple[int, int]:
+    """The two state indices of ``axes``: coordinate names (``model.state_names``, e.g.
+    ``("x1", "v1")``) or indices; a ValueError names an unknown name or a bad index."""
+    names = list(model.state_names)
+    d = model.dimension
+    if isinstance(axes, str) or not hasattr(axes, "__len__") or len(axes) != 2:
+        raise TypeError(f"axes must be two coordinates (names of {names} or indices), got "
+                        f"{axes!r}")
+    out = []
+    for a in axes:
+        if isinstance(a, str):
+            if a not in names:
+                raise ValueError(f"axes: unknown coordinate {a!r}; {type(model).__name__} has "
+                                 f"{names}")
+            out.append(names.index(a))
+            continue
+        try:
+            k = _checks.as_count(a, "axes", 0)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"axes must be two coordinates (names of {names} or indices), got "
+                            f"{axes!r}") from exc
+        out.append(k)
+    i, j = out
+    if not (0 <= i < d and 0 <= j < d and i != j):
+        raise ValueError(f"axes must be two different coordinates of {names} (indices "
+                         f"0..{d - 1}), got {axes!r}")
+    return i, j
+
+
+def slice_base(model, fixed) -> np.ndarray:
+    """The full state that the slice passes through: ``fixed`` None (zeros), a full state
+    (d values), or a mapping ``{name: value}`` of some coordinates (``model.state_names``; the
+    others 0); a ValueError names an unknown coordinate."""
+    d = model.dimension
+    if fixed is None:
+        return np.zeros(d)
+    if isinstance(fixed, dict):
+        names = list(model.state_names)
+        base = np.zeros(d)
+        for key, value in fixed.items():
+            if key not in names:
+                raise ValueError(f"fixed: unknown coordinate {key!r}; {type(model).__name__} "
+                                 f"has {names}")
+            base[names.index(key)] = _checks.as_real(value, f"fixed[{key!r}]")
+        return base
+    return as_model_states(model, fixed, "fixed")[0][0]
+
+
 def slice_basins(model, window, resolution=(100, 100), *, axes=(0, 1), fixed=None,
                  transient: int = 200, record: int = 32, max_periods: int = 5000,
                  max_period: int = 16, tol: float = 1e-7,
-                 chaos_hits: int = CHAOS_HITS) -> SliceBasins:
+                 chaos_hits: int = CHAOS_HITS, progress=None) -> SliceBasins:
     """Basins of ``model`` on the slice ``axes`` over ``window`` (see the module docstring).
 
-    ``tol``: a cell counts as converged to a periodic attractor once its state is within ``tol``
-    (max norm, relative to 1 + |y|) of one of the orbit's points; orbits within ``1000 tol`` are
-    one (a record's period itself is detected to 1e-6, the diagrams' rule).  A second distinct
-    attractor with a label another has is named ``label#2``, ... (``SliceBasins.names``)."""
+    Parameters
+    ----------
+    axes : the two coordinates of the slice, by name (``model.state_names``, e.g.
+        ``("x1", "v1")``) or index.
+    fixed : the other coordinates: ``{name: value}`` (unnamed ones 0) or a full state (the
+        values on the axes are ignored); None: all 0.
+    tol : a cell counts as converged to a periodic attractor once its state is within ``tol``
+        (max norm, relative to 1 + |y|) of one of the orbit's points; orbits within
+        ``1000 tol`` are one (a record's period itself is detected to 1e-6, the diagrams'
+        rule).
+    progress : None or a callable receiving a ``SliceProgress`` (cells done / total, rate,
+        ETA) after the transient and after every batch of ``record`` periods.
+
+    Returns
+    -------
+    SliceBasins
+        A second distinct attractor with a label another has is named ``label#2``, ...
+        (``SliceBasins.names``)."""
     require_pwl_model(model)
-    d = model.dimension
     window = check_window(window)
     n1, n2 = check_resolution(resolution)
-    try:
-        i, j = (int(a) for a in axes)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"axes must be two state indices, got {axes!r}") from exc
-    if not (0 <= i < d and 0 <= j < d and i != j):
-        raise ValueError(f"axes must be two different state indices in 0..{d - 1}, got {axes!r}")
-    base = np.zeros(d) if fixed is None else as_model_states(model, fixed, "fixed")[0][0]
+    i, j = slice_axes(model, axes)
+    base = slice_base(model, fixed)
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress must be None or a callable, got {progress!r}")
     transient = _checks.as_count(transient, "transient", 0)
     record = _checks.as_count(record, "record", 4)
     max_periods = _checks.as_count(max_periods, "max_periods", 1)
@@ -455,18 +383,34 @@ def slice_basins(model, window, resolution=(100, 100), *, axes=(0, 1), fixed=Non
     states[:, i] = np.repeat(g1, n2)
     states[:, j] = np.tile(g2, n1)
     labels = np.full(n1 * n2, UNRESOLVED, dtype=np.int64)
-    found = _Attractors(model, max_period, tol)
+    found = SliceAttractors(model, max_period, tol)
     cand = np.full(n1 * n2, -1, dtype=np.int64)  # the chaotic set each run is counting in
     hits = np.zeros(n1 * n2, dtype=np.int64)  # consecutive periods in it
     tried: set[int] = set()
     active = np.arange(n1 * n2)
     done = 0
     x = states
+    t_start = time.perf_counter()
+    last = max(max_periods, transient + record)
+
+    def report():
+        if progress is None:
+            return
+        elapsed = time.perf_counter() - t_start
+        decided = n1 * n2 - int(active.size)
+        rate = decided / elapsed if elapsed > 0 else 0.0
+        left = active.size / rate if rate > 0 else math.inf
+        if done:  # at most the periods left (the last batch may pass max_periods)
+            left = min(left, elapsed * max(0, last - done) / done)
+        progress(SliceProgress(decided, n1 * n2, int(done), elapsed, rate,
+                               0.0 if not active.size else left))
+
     if transient:
         res = strobe_flow(model, x, transient)
         x, done = res.y, transient
         labels[active[res.status != 0]] = DIVERGED
-    while active.size and done < max(max_periods, transient + record):
+        report()
+    while active.size and done < last:
         res = strobe_flow(model, x, record, record=record)
         done += record
         bad = res.status != 0
@@ -511,109 +455,8 @@ def slice_basins(model, window, resolution=(100, 100), *, axes=(0, 1), fixed=Non
         labels[active[stay]] = found.index_chaotic(chaotic[stay])
         keep = ~conv & ~bad & ~stay
         active, x = active[keep], res.y[keep]
+        report()
     settings = {"transient": transient, "record": record, "max_periods": max_periods,
                 "max_period": max_period, "tol": tol, "chaos_hits": chaos_hits}
     return SliceBasins(model, window, (i, j), base, labels.reshape(n1, n2), found.attractors,
                        done, settings)
-
-
-class _Attractors:
-    """The attractors met on a slice, in the order found: stable periodic orbits (their points
-    in ``orbit_points``) and chaotic sets (``chaotic``: their indices into ``attractors``)."""
-
-    def __init__(self, model, max_period: int, tol: float):
-        self.model = model
-        self.max_period = max_period
-        self.tol = tol
-        self.attractors: list = []
-        self.orbit_points: list[np.ndarray] = []
-        self.periodic: list[int] = []
-        self.chaotic: list[int] = []
-
-    def unique_label(self, label: str) -> str:
-        """``label``, or ``label#2``, ... when an attractor found before has it."""
-        return unique_label(label, {a.label for a in self.attractors})
-
-    def index_periodic(self, k) -> np.ndarray:
-        return np.asarray(self.periodic, dtype=np.int64)[k]
-
-    def index_chaotic(self, c) -> np.ndarray:
-        return np.asarray(self.chaotic, dtype=np.int64)[c]
-
-    def add_periodic(self, guess, n: int) -> bool:
-        """Shoot the n-periodic orbit from ``guess``; keep it when it converges, is stable and
-        is new (then its points are excluded from every chaotic set's cells)."""
-        orb = shoot_model(self.model, guess, n)
-        if not (orb.converged and orb.stable):
-            return False
-        pts = orbit_poincare(self.model, orb.y0, n)
-        if any(_nearest([p], orb.y0, 1e3 * self.tol) >= 0 for p in self.orbit_points):
-            return False
-        self.periodic.append(len(self.attractors))
-        self.attractors.append(dataclasses.replace(orb, label=self.unique_label(orb.label)))
-        self.orbit_points.append(pts)
-        for c in self.chaotic:
-            a = self.attractors[c]
-            a.cells = a.cells.excluding(pts)
-        return True
-
-    def cloud_of(self, y):
-        """``(index, any)``: index (into ``chaotic``) of the one chaotic set whose cells hold
-        each state (k, d), -1 where none or more than one does; whether any set's do."""
-        inn = np.array([self.attractors[c].cells.contains(y) for c in self.chaotic])
-        one = inn.sum(axis=0) == 1
-        return np.where(one, np.argmax(inn, axis=0), -1), inn.any(axis=0)
-
-    def on_known_set(self, rec) -> bool:
-        """Whether the record (k, d) lies on a known chaotic set (share >= ``CLOUD_MATCH``)."""
-        return any(self.attractors[c].cells.share(rec) >= CLOUD_MATCH for c in self.chaotic)
-
-    def try_chaotic(self, y) -> None:
-        """Follow a copy of the run at ``y`` for a new attractor (module docstring, step 3)."""
-        m = self.model
-        res = strobe_flow(m, y, CHAOS_PERIODS + CHAOS_RECORD, record=CHAOS_RECORD)
-        if res.status != 0:
-            return
-        rec = res.poincare
-        if _nearest(self.orbit_points, rec[-1], 1e3 * self.tol) >= 0:
-            return  # a long transient to a known orbit
-        n = run_period(rec[-64:], self.max_period, 1e-6)
-        if n:
-            self.add_periodic(rec[-1], n)
-            return
-        if self.on_known_set(rec):
-            return
-        cells = FineCells.of_cloud(rec)
-        if cells is None:
-            return  # not stationary: a transient
-        for pts in self.orbit_points:
-            cells = cells.excluding(pts)
-        ex, status = lyapunov_flow(m, rec[-1], CHAOS_LYAPUNOV, 0)
-        lle = float(ex[0]) if status == 0 else float("nan")
-        if not np.isfinite(lle):
-            return
-        if lle < -CHAOS_LLE:
-            # contracting: an orbit not yet converged (to 1e-6), not a chaotic set
-            for n in range(1, self.max_period + 1):
-                if self.add_periodic(rec[-1], n):
-                    break
-            return
-        name = self.unique_label(chaotic_label(lle, self.max_period))
-        self.chaotic.append(len(self.attractors))
-        self.attractors.append(ChaoticAttractor(name, rec, cells, lle, rec[-1].copy()))
-
-
-def orbit_poincare(model, y0, n: int) -> np.ndarray:
-    """The n section points of the n-periodic orbit through ``y0`` (y0 first)."""
-    res = strobe_flow(model, y0, n, record=n)
-    return np.vstack((y0[None, :], res.poincare[:-1]))
-
-
-def _nearest(orbit_points, y, tol) -> int:
-    """Index of the attractor one of whose orbit points lies within ``tol`` (max norm, relative
-    to 1 + |y|) of ``y``, or -1."""
-    scale = tol * (1.0 + float(np.max(np.abs(y))))
-    for k, pts in enumerate(orbit_points):
-        if np.min(np.max(np.abs(pts - y), axis=1)) <= scale:
-            return k
-    return -1

@@ -257,8 +257,9 @@ def _slice(model, window, resolution, axes, base, options, out, progress, as_jso
     sx, sy = names[axes[0]], names[axes[1]]
     n1, n2 = resolution
     with CommandProgress("basins", progress, as_json) as pg, \
-            pg.stage(f"basins on {n1}x{n2} cells (slice {sx}, {sy})"):
-        r = slice_basins(model, window, resolution, axes=axes, fixed=base, **options)
+            pg.stage(f"basins on {n1}x{n2} cells (slice {sx}, {sy})") as st:
+        r = slice_basins(model, window, resolution, axes=axes, fixed=base, **options,
+                         progress=lambda p: st.update(p.done, p.total))
     labels = r.names
     codes = list(range(len(r.attractors))) + [UNRESOLVED, DIVERGED]
     fr = fractions(r.labels, codes)
