@@ -65,18 +65,21 @@ def basins(model: GearModel, window=DEFAULT_WINDOW, resolution=(200, 200), metho
 
     Parameters
     ----------
-    model : the ``GearModel`` (its compiled fast path) or any 2-state ``PiecewiseLinearModel``
-        (``one_sided_stop``, ``impact_pair``, ``MultiHarmonicGear``, a user's model): the same
-        methods, saddles and manifolds on the exact generic flow (``geardyn.basins.maps``).
-        A model with more states (or ``mapper_options`` with ``axes`` / ``fixed``) is labelled
-        on a 2-D slice by ``geardyn.basins.slice_basins`` (``mapper_options`` go there:
-        ``axes``, ``fixed``, ``transient``, ``record``, ``max_periods``, ``tol``) and gives a
-        ``SliceBasins``.
-    window : ``((y1_min, y1_max), (y2_min, y2_max))`` on the section tau = 0.
-    resolution : ``(n1, n2)`` cells (an int for a square grid), each >= 2; grids that would
-        not fit in memory are refused before anything is allocated.
-    method : ``"scm"`` (simple cell mapping on a dynamics window that holds the attractors,
-        with true-map refinement, *certified*: the cells whose chain of image cells meets a
+    model : PiecewiseLinearModel
+        The ``GearModel`` (its compiled fast path) or any 2-state model (``one_sided_stop``,
+        ``impact_pair``, ``MultiHarmonicGear``, a user's model): the same methods, saddles and
+        manifolds on the exact generic flow (``geardyn.basins.maps``).  A model with more
+        states (or ``mapper_options`` with ``axes`` / ``fixed``) is labelled on a 2-D slice by
+        ``geardyn.basins.slice_basins`` (``mapper_options`` go there: ``axes``, ``fixed``,
+        ``transient``, ``record``, ``max_periods``, ``tol``) and gives a ``SliceBasins``.
+    window : tuple of tuple of float
+        ``((y1_min, y1_max), (y2_min, y2_max))`` on the section tau = 0.
+    resolution : int or tuple of int
+        ``(n1, n2)`` cells (an int for a square grid), each >= 2; grids that would not fit in
+        memory are refused before anything is allocated.
+    method : str
+        ``"scm"`` (simple cell mapping on a dynamics window that holds the attractors, with
+        true-map refinement, *certified*: the cells whose chain of image cells meets a
         boundary cell are followed with the exact map, an exact sample of the others bounds
         the error of every basin fraction at 95 % confidence, and a grid whose bound exceeds
         ``tol = 0.005`` is relabelled with each cell's own fate; ``stats["certification"]``
@@ -84,25 +87,55 @@ def basins(model: GearModel, window=DEFAULT_WINDOW, resolution=(200, 200), metho
         (each cell centre's own trajectory, run until it has converged to an attractor); see
         ``geardyn.basins.mappers``.  Problems the result should not hide (a large sink share,
         uncertified labels) are listed in ``result.warnings``.
-    saddles : search the saddle orbits in the window (periods ``saddle_periods``, default 1, 2
-        and the periods <= 4 of the attractors found; ``saddle_guesses`` adds starting points,
-        e.g. from continuation branches).
-    manifolds : grow the saddles' stable manifolds (``manifold_options`` go to
-        ``stable_manifolds``: every branch of every saddle grown together); ``check_boundary``
-        measures for each saddle the share of manifold points whose two sides go to different
+    saddles : bool
+        Search the saddle orbits in the window.
+    manifolds : bool
+        Grow the saddles' stable manifolds (every branch of every saddle grown together).
+    saddle_periods : sequence of int, optional
+        The saddles' periods (default 1, 2 and the periods <= 4 of the attractors found).
+    saddle_guesses : array_like, optional
+        Extra starting points of the saddle search (e.g. from continuation branches).
+    seeds : array_like, optional
+        Extra initial conditions for attractor identification (e.g. the previous parameter
+        value's attractors).
+    registry : AttractorRegistry, optional
+        Shares attractors between calls (a parameter sweep of basins).
+    check_boundary : bool
+        Measure for each saddle the share of manifold points whose two sides go to different
         attractors.
-    seeds : extra initial conditions for attractor identification (e.g. the previous
-        parameter value's attractors); ``registry`` shares attractors between calls.
-    entropy_box : box side (cells) of the basin entropy.
-    mapper_options : options of the mapper (``SCMMapper``: ``certify``, ``sample``, ``tol``,
+    entropy_box : int
+        Box side (cells) of the basin entropy.
+    mapper_options : dict, optional
+        Options of the mapper (``SCMMapper``: ``certify``, ``sample``, ``tol``,
         ``confidence``, ``exact_limit``, ``exterior``, ...; ``RecurrenceMapper``:
         ``max_iter``, ``chaos_hits``).
+    manifold_options : dict, optional
+        Options of ``stable_manifolds``.
+    seed : int
+        The seed of the certification sample.
 
     Returns
     -------
     BasinResult
         labels per cell, the attractor table with fractions, saddles, outcomes, entropy,
         timings, ``stats`` (``certification`` for SCM) and ``warnings``.
+
+    Raises
+    ------
+    ValueError, TypeError
+        A bad window, resolution, method or model (the message names the rule), or a grid
+        above ``max_memory``.
+
+    Examples
+    --------
+    Interval A of the seed study, where three period-1 orbits coexist:
+
+    >>> import geardyn
+    >>> res = geardyn.basins(geardyn.GearModel.seed_study(Omega=0.61),
+    ...                      window=((-1.5, 2.5), (-2, 2)), resolution=(24, 24),
+    ...                      saddles=False, manifolds=False)
+    >>> sorted(a.label for a in res.attractors), round(sum(a.fraction for a in res.attractors), 6)
+    (['1-0-0', '1-1-0', '1-1-1'], 1.0)
     """
     if not isinstance(model, GearModel) and (
             getattr(model, "dimension", 2) != 2
