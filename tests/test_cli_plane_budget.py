@@ -76,8 +76,8 @@ def test_the_estimates_are_the_apis(gear, x_param, y_param, nx, ny, runs, limit)
     """The same plane refused by the CLI's check and by the API's names the same figures."""
     from geardyn import limits
     from geardyn.diagram.plane import check_plane
-    from geardyn.model import GearModel
     from geardyn.models import model_class
+    from geardyn.models.gear import GearModel
 
     model = GearModel.seed_study(b=0.6, Omega=1.2) if gear else \
         model_class("one_sided_stop")()

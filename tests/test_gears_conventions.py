@@ -10,7 +10,7 @@ from click.testing import CliRunner
 
 from geardyn.gears import HelicalPair, OperatingPoint, response, simulate
 from geardyn.gears.outputs import measured_te
-from geardyn.model import GearModel
+from geardyn.models.gear import GearModel
 
 PAIR = HelicalPair.seed_table2()
 

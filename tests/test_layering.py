@@ -5,7 +5,7 @@ Layers, lowest first (a module may import its own layer and the layers below, ne
 0. ``kernels``, ``_version``                               compiled kernels, the version
 1. ``_checks``, ``limits``, ``storage``, ``scaleout``       argument checks, resource limits,
                                                            atomic files, dask helpers
-2. ``models``, ``model``, ``flow``, ``stroboscopic``, ``trajectory``, ``reference``, ``floquet``
+2. ``models``, ``flow``, ``stroboscopic``, ``trajectory``, ``reference``, ``floquet``
                                                            models and their exact flow
 3. ``shooting``, ``lyapunov``, ``runup``, ``continuation``, ``hb``, ``plots``
                                                            analyses of one orbit / one branch
@@ -33,7 +33,7 @@ PACKAGE = "geardyn"
 LAYERS = (
     ("kernels", "_version"),
     ("_checks", "limits", "storage", "scaleout"),
-    ("models", "model", "flow", "stroboscopic", "trajectory", "reference", "floquet"),
+    ("models", "flow", "stroboscopic", "trajectory", "reference", "floquet"),
     ("shooting", "lyapunov", "runup", "continuation", "hb", "plots"),
     ("diagram", "basins", "identify", "nvh", "gears"),
     ("study", "report"),
@@ -120,8 +120,8 @@ def test_no_import_circle(graph):
 
 def test_a_planted_upward_import_and_circle_are_caught(graph):
     """The checks fail on a planted import: the kernels' layout importing the gear model
-    (upward, and a circle: ``model`` imports ``kernels.layout``)."""
-    low, high = "geardyn.kernels.layout", "geardyn.model"
+    (upward, and a circle: ``models.gear`` imports ``kernels.layout``)."""
+    low, high = "geardyn.kernels.layout", "geardyn.models.gear"
     graph.add_import(importer=low, imported=high)
     try:
         assert any(line.startswith(f"{low} (layer 0) imports {high} (layer 2)")

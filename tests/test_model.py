@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from geardyn import GearModel
-from geardyn.model import PARAMETERS
+from geardyn.models.gear import PARAMETERS
 
 
 def test_defaults_are_table_1():

@@ -23,8 +23,8 @@ from geardyn.continuation import ContinuationOptions, continuation, load_branch
 from geardyn.continuation.problem import GearProblem, ModelProblem
 from geardyn.continuation.sliding import sliding_surfaces
 from geardyn.flow import strobe_flow
-from geardyn.model import GearModel
 from geardyn.models import TwoClearance, clutch_drivetrain, coulomb_oscillator
+from geardyn.models.gear import GearModel
 from support.belt_friction import BeltFriction, grazing_sliding_amplitude
 from support.sliding_reference import crossing_sliding_mu
 

@@ -38,7 +38,7 @@ _LAZY = {
     "parameter_plane": ("geardyn.diagram", "parameter_plane"),
     "identify": ("geardyn.identify", "identify"),
     "lyapunov": ("geardyn.lyapunov", "lyapunov"),
-    "GearModel": ("geardyn.model", "GearModel"),
+    "GearModel": ("geardyn.models.gear", "GearModel"),
     "reference_flow": ("geardyn.reference", "reference_flow"),
     "SpeedRamp": ("geardyn.runup", "SpeedRamp"),
     "run_up": ("geardyn.runup", "run_up"),

@@ -40,8 +40,8 @@ from . import _checks, limits
 from .flow import lyapunov_flow
 from .kernels import layout as L
 from .kernels.lyapunov import lyapunov_batch, lyapunov_run, two_trajectory_lle
-from .model import GearModel
 from .models.base import PiecewiseLinearModel
+from .models.gear import GearModel
 from .stroboscopic import DEFAULT_BOUND, propagators
 
 #: default cap on transient and averaging periods; lift it with ``max_periods=``

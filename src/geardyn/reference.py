@@ -18,7 +18,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from .model import GearModel
+from .models.gear import GearModel
 
 
 def _region(y1: float, b: float) -> int:

@@ -16,7 +16,7 @@ from . import _checks
 from .floquet import is_stable, multipliers
 from .flow import STATUS_TEXT, as_model_states, orbit_flow, require_pwl_model
 from .kernels import layout as L
-from .model import GearModel
+from .models.gear import GearModel
 from .stroboscopic import DEFAULT_BOUND, map_orbit
 
 

@@ -24,7 +24,7 @@ from .flow import (
 from .kernels import layout as L
 from .kernels.periodmap import orbit_map, strobe_batch
 from .kernels.tables import build_tables
-from .model import GearModel
+from .models.gear import GearModel
 
 
 @dataclass(frozen=True, eq=False)

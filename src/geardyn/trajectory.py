@@ -14,7 +14,7 @@ from . import _checks, limits
 from .flow import require_pwl_model
 from .kernels import layout as L
 from .kernels.periodmap import sample_trajectory
-from .model import GearModel
+from .models.gear import GearModel
 from .stroboscopic import DEFAULT_BOUND, propagators, strobe
 
 EVENT_NAMES = {

@@ -30,7 +30,7 @@ import numpy as np
 from scipy.linalg import solve_discrete_lyapunov
 
 from ..diagram.classify import detect_period
-from ..model import GearModel
+from ..models.gear import GearModel
 from ..shooting import PeriodicOrbit, shoot
 from ..stroboscopic import DEFAULT_BOUND, strobe
 from .maps import largest_lyapunov, monodromy, orbit_counts, orbit_points

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from ..model import GearModel
+from ..models.gear import GearModel
 from .core import DEFAULT_WINDOW, basins
 from .maps import require_planar
 from .result import BasinResult

@@ -8,7 +8,7 @@ import time
 import numpy as np
 
 from .._checks import as_choice
-from ..model import GearModel
+from ..models.gear import GearModel
 from .attractors import DIVERGED, SINK, UNRESOLVED, AttractorRegistry
 from .grid import Grid, check_resolution, check_window
 from .manifolds import project_to_stable_points, sample_manifold, stable_manifolds

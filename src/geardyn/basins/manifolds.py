@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import GearModel
+from ..models.gear import GearModel
 from ..stroboscopic import DEFAULT_BOUND
 from .maps import monodromy, preimage_paths, preimages, stable_projection
 from .saddles import Saddle

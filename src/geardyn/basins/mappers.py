@@ -56,7 +56,7 @@ import numpy as np
 from .._checks import as_count, as_real
 from ..kernels.cellmap import label_boundary, scm_solve, scm_taint
 from ..kernels.recurrence import UNRESOLVED as K_UNRESOLVED
-from ..model import GearModel
+from ..models.gear import GearModel
 from ..stroboscopic import DEFAULT_BOUND
 from .attractors import CHAOS_HITS, DIVERGED, OUTCOME_NAMES, SINK, AttractorRegistry
 from .certify import fraction_errors, rate_interval

@@ -36,7 +36,7 @@ from ..kernels.invariant import preimage_path as preimage_path_kernel
 from ..kernels.invariant import preimage_paths as preimage_paths_kernel
 from ..kernels.manifolds import project_to_stable_batch
 from ..kernels.recurrence import recurrence_map
-from ..model import GearModel
+from ..models.gear import GearModel
 from ..shooting import characterise, newton_fixed_point, shoot_model
 from ..stroboscopic import propagators
 

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ..model import PARAMETERS, GearModel
 from ..models import model_class
+from ..models.gear import PARAMETERS, GearModel
 from ..storage import netcdf_engine, write_netcdf, write_zarr
 from .attractors import DIVERGED, OUTCOME_NAMES, SINK, UNRESOLVED, Attractor
 from .grid import Grid

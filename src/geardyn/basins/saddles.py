@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
-from ..model import GearModel
+from ..models.gear import GearModel
 from ..shooting import PeriodicOrbit, shoot
 from ..stroboscopic import DEFAULT_BOUND, strobe
 from .grid import Grid

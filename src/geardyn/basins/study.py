@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import GearModel
+from ..models.gear import GearModel
 from .attractors import AttractorRegistry
 from .continuation import BasinContinuation, basin_continuation
 from .core import DEFAULT_WINDOW, basins, exact_mapper

@@ -168,7 +168,7 @@ def model_options(f):
 
     @functools.wraps(f)
     def wrapper(*args, **kwargs):
-        from ..model import GearModel
+        from ..models.gear import GearModel
 
         changes = {}
         for flag, fld, _ in MODEL_FLAGS:
@@ -264,7 +264,7 @@ def gear_engine(model) -> bool:
     of ``bifurcation_diagram`` / ``parameter_plane``, ``geardyn.lyapunov``, ``strobe``), which
     the analyses choose by class and whose options (the default box of ``--grid``, ``--chunk``)
     only it takes: the one place the command line asks."""
-    from ..model import GearModel
+    from ..models.gear import GearModel
 
     return isinstance(model, GearModel)
 
@@ -413,8 +413,8 @@ def build_any_model(name, gear_flags: dict, settings: dict):
     flags given (``Omega`` applies to every model) and the ``--set`` settings."""
     import dataclasses
 
-    from ..model import GearModel
     from ..models import model_class
+    from ..models.gear import GearModel
 
     try:
         cls = model_class(name or "gear_pair")

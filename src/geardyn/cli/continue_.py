@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from ..model import PARAMETERS
+from ..models.gear import PARAMETERS
 from . import common
 from .export import branch_rows, check_csv_path, csv_option, write_csv
 from .progress import CommandProgress, progress_option

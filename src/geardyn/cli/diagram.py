@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import click
 
-from ..model import PARAMETERS
+from ..models.gear import PARAMETERS
 from . import common
 from .export import check_csv_path, csv_option, diagram_rows, write_csv
 from .options import slice_options

@@ -105,7 +105,7 @@ def identify_cmd(model, up, down, csv_path, params, sigma, rel_sigma, omega_rang
     jumps in up and down sweeps: each jump is matched to a fold of the period-1 branch and the
     fold speeds are fitted (least squares, 95 % intervals, a status saying whether the data
     separate the parameters)."""
-    from ..model import PARAMETERS
+    from ..models.gear import PARAMETERS
 
     jumps = [("up", v) for v in ([] if up is None else _speeds(up, "--up"))]
     jumps += [("down", v) for v in ([] if down is None else _speeds(down, "--down"))]

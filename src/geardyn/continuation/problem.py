@@ -29,7 +29,7 @@ from ..floquet import is_stable, multipliers
 from ..flow import STATUS_TEXT, orbit_flow, require_pwl_model
 from ..kernels import layout as L
 from ..kernels.pwl import flow as K
-from ..model import PARAMETERS, GearModel
+from ..models.gear import PARAMETERS, GearModel
 from ..shooting import PeriodicOrbit, characterise, characterise_model, counts_label
 from ..stroboscopic import DEFAULT_BOUND, map_orbit
 

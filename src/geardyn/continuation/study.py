@@ -13,7 +13,7 @@ import os
 import time
 from dataclasses import dataclass, field
 
-from ..model import GearModel
+from ..models.gear import GearModel
 from .branch import Branch
 from .front import continuation
 from .switching import follow_cascade

@@ -16,7 +16,7 @@ import xarray as xr
 
 from .._version import __version__
 from ..kernels import sweep as K
-from ..model import PARAMETERS
+from ..models.gear import PARAMETERS
 from ..storage import canonical
 from . import census as C
 from .classify import CHAOS_MARGIN, motion_codes, motion_names, run_labels

@@ -28,7 +28,7 @@ import xarray as xr
 
 from .. import _checks, limits, scaleout
 from ..flow import as_model_states, require_pwl_model
-from ..model import GearModel
+from ..models.gear import GearModel
 from ..storage import ChunkStore, canonical
 from ..stroboscopic import DEFAULT_BOUND
 from . import census as C

@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import _checks, limits
 from .._checks import as_choice, as_real
-from ..model import PARAMETERS, GearModel
+from ..models.gear import PARAMETERS, GearModel
 from ..stroboscopic import DEFAULT_BOUND, check_lean
 from .classify import PERIOD_TOL
 

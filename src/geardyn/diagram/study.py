@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..model import GearModel
+from ..models.gear import GearModel
 from ..plots.diagram import plot_diagram, save_figure
 from ..storage import atomic_path, atomic_write_text, write_zarr
 from .census import _intervals, census_table, hysteresis_intervals

@@ -34,7 +34,7 @@ import time
 
 from .. import _checks, scaleout
 from .._checks import as_real
-from ..model import GearModel
+from ..models.gear import GearModel
 from ..storage import ChunkStore
 from ..stroboscopic import DEFAULT_BOUND, check_lean
 from . import census as C

@@ -59,7 +59,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model import GearModel
+from ..models.gear import GearModel
 from . import _validate as V
 from .geometry import HelicalPair
 

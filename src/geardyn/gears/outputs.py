@@ -41,7 +41,7 @@ import numpy as np
 from .. import _checks
 from ..diagram.classify import detect_period
 from ..kernels import layout as L
-from ..model import GearModel
+from ..models.gear import GearModel
 from ..nvh.contact import contact_fractions
 from ..stroboscopic import DEFAULT_BOUND
 from ..trajectory import Trajectory

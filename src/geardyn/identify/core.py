@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from ..continuation.sensitivity import _check_params
-from ..model import GearModel
+from ..models.gear import GearModel
 from . import fit as _fit
 from . import intervals as _iv
 from .assess import alternatives_message, assess, result

@@ -10,7 +10,7 @@ import numpy as np
 from .. import continuation as _continuation
 from ..continuation.problem import GearProblem
 from ..continuation.sensitivity import EventSolveError, event_system
-from ..model import GearModel
+from ..models.gear import GearModel
 from ..shooting import shoot
 from ..stroboscopic import strobe
 

@@ -1,13 +1,13 @@
 """Models: forced piecewise-linear systems behind one interface (``PiecewiseLinearModel``).
 
 The extension contract is stated in ``geardyn.models.base``; each shipped model is one small
-file.  The seed's gear pair is ``geardyn.GearModel`` (``geardyn.model``), which implements the
-same interface.
+file; the seed's gear pair ``GearModel`` (``geardyn.models.gear``) is one of them.
 """
 
 from .base import Description, LinearField, PiecewiseLinearModel, Reset, Surface, describe
 from .clutch_drivetrain import ClutchDrivetrain, clutch_drivetrain
 from .coulomb_oscillator import CoulombOscillator, coulomb_oscillator
+from .gear import GearModel
 from .gear_pair import MultiHarmonicGear
 from .impact_pair import ImpactPair, impact_pair
 from .lateral_torsional import AxialLateralTorsionalGear, LateralTorsionalGear
@@ -27,7 +27,7 @@ from .one_sided_stop import OneSidedStop, one_sided_stop
 from .two_clearance import TwoClearance
 
 __all__ = ["AxialLateralTorsionalGear", "Clearance", "Clutch", "ClutchDrivetrain",
-           "CoulombOscillator", "Description", "Force", "Friction", "ImpactPair",
+           "CoulombOscillator", "Description", "Force", "Friction", "GearModel", "ImpactPair",
            "LateralTorsionalGear", "LinearField", "MechanicalModel", "Modulation",
            "MultiHarmonicGear", "OneSidedStop", "PiecewiseLinearModel", "Reset", "Spring", "Stop",
            "Surface", "TwoClearance", "assemble", "clutch_drivetrain", "coulomb_oscillator",
@@ -38,8 +38,6 @@ __all__ = ["AxialLateralTorsionalGear", "Clearance", "Clutch", "ClutchDrivetrain
 def shipped_models() -> dict:
     """The shipped models by name (the CLI's ``--model`` and a study file's ``[model] kind``):
     ``gear_pair`` is the seed's ``GearModel`` (with the seed study's phi = pi preset)."""
-    from ..model import GearModel
-
     return {"gear_pair": GearModel, "multi_harmonic_gear": MultiHarmonicGear,
             "one_sided_stop": OneSidedStop, "impact_pair": ImpactPair,
             "two_clearance": TwoClearance, "lateral_torsional": LateralTorsionalGear,

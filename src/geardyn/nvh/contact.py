@@ -22,7 +22,7 @@ import numpy as np
 
 from ..kernels import layout as L
 from ..kernels.pwl.flow import EV_CROSSING
-from ..model import GearModel
+from ..models.gear import GearModel
 from .observable import flank_levels
 from .steady import period_of, speeds_to_omega, start_state, steady_trajectory
 from .units import Units

@@ -45,7 +45,7 @@ CHAOS_MERGE = 0.005
 
 
 def _model(settings, **changes):
-    from ..model import GearModel
+    from ..models.gear import GearModel
 
     m = settings["model"]
     return GearModel(**{**m, **changes})

@@ -12,8 +12,8 @@ import inspect
 from pathlib import Path
 
 from .. import limits
-from ..model import GearModel
 from ..models import model_class
+from ..models.gear import GearModel
 from .convert import SpecError, _Bad, _convert, _tname, parse_number
 from .schema import (
     _AXES,

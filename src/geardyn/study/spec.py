@@ -48,7 +48,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..model import GearModel
+from ..models.gear import GearModel
 from .convert import Key, SpecError, parse_number
 from .resolve import build_model, defaults, model_settings, resolve
 from .schema import (

@@ -28,10 +28,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import as_real
-from .kernels.layout import N_PARAMS, P_B, P_CHI, P_COSB, P_OMEGA, P_PHI, P_WE, P_WM, P_ZETA
-from .models.base import PiecewiseLinearModel
-from .models.gear_pair import GEAR_LABEL_EVENTS, gear_pair_field, gear_surfaces
+from .._checks import as_real
+from ..kernels.layout import N_PARAMS, P_B, P_CHI, P_COSB, P_OMEGA, P_PHI, P_WE, P_WM, P_ZETA
+from .base import PiecewiseLinearModel
+from .gear_pair import GEAR_LABEL_EVENTS, gear_pair_field, gear_surfaces
 
 #: validation rules: field -> (predicate, rule text)
 _RULES = {
