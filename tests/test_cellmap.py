@@ -41,7 +41,7 @@ def test_cell_images_of_a_window_in_a_larger_grid():
         np.testing.assert_array_equal(got, ref)
         assert np.any(got == grid.n_cells) and np.any(got < grid.n_cells)
     # a small bound: trajectories that leave it are diverged (N + 1)
-    got = cell_images_kernel(*geardyn.propagators(model).args, *source.kernel_args,
+    got = cell_images_kernel(*geardyn.stroboscopic.propagators(model).args, *source.kernel_args,
                              *grid.kernel_args, 2.0, 0)
     ref = _reference(model, source, grid, 2.0, 0)
     np.testing.assert_array_equal(got, ref)

@@ -27,7 +27,7 @@ def runup_views(model, runup, *, window: float, observable="dte", scaling=None,
     ----------
     model : GearModel or PiecewiseLinearModel
         The model ``runup`` was computed for.
-    runup : geardyn.RunUp
+    runup : geardyn.runup.RunUp
         ``geardyn.run_up(model, ramp, ...)``.
     window : float
         Waterfall window length (s with ``scaling``, else tau); see ``waterfall``.
