@@ -6,10 +6,10 @@ from scipy.optimize import brentq
 
 from conftest import linear_contact_orbit
 from geardyn import GearModel, shoot, strobe
-from geardyn.reference import reference_map
 from geardyn.kernels.layout import EV_ENTER_BACK, EV_ENTER_CONTACT, EV_TURNING, ST_GPLUS
 from geardyn.kernels.periodmap import strobe_batch
 from geardyn.kernels.tables import build_tables
+from geardyn.reference import reference_map
 from geardyn.stroboscopic import map_orbit, propagators
 
 SEED = GearModel.seed_study()
