@@ -54,7 +54,7 @@ field agree where the normal acceleration vanishes).  The stuck state stays on t
 the normal acceleration of the free field, ``a(tau)``, turns away from it; that release time is
 a root of ``a`` located by bracketing on 8 sub-intervals per step and the Illinois method.
 
-Sliding.  A sliding region (``Description``, ``models.base._sliding_regions``) is a constrained
+Sliding.  A sliding region (``Description``, ``models.description._sliding_regions``) is a constrained
 region like sticking: its field is ``P f-`` with ``P = I - u n^T / (n . u)`` for a field jump
 ``f+ - f- = u phi`` along a constant direction, Filippov's convex combination.  A crossing of
 its surface enters it when the new side's field points back into the surface by more than the
