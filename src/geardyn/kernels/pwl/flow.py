@@ -54,19 +54,18 @@ field agree where the normal acceleration vanishes).  The stuck state stays on t
 the normal acceleration of the free field, ``a(tau)``, turns away from it; that release time is
 a root of ``a`` located by bracketing on 8 sub-intervals per step and the Illinois method.
 
-Sliding.  A sliding region (``Description``, ``models.description._sliding_regions``) is a constrained
-region like sticking: its field is ``P f-`` with ``P = I - u n^T / (n . u)`` for a field jump
-``f+ - f- = u phi`` along a constant direction, Filippov's convex combination.  A crossing of
+Sliding. A sliding region (``Description``, ``models.description._sliding_regions``) is a
+constrained region like sticking: its field is ``P f-`` with ``P = I - u n^T / (n . u)`` for a field
+jump ``f+ - f- = u phi`` along a constant direction, Filippov's convex combination. A crossing of
 its surface enters it when the new side's field points back into the surface by more than the
-rounding of the normal rates, ``sigma n . f_new < -NOISE_KAPPA eps sum_a |n_a| (|f-_a| +
-|f+_a|)``; the crossing is then not counted, the state is put on the surface and the
-state-transition matrix jumps by the entry saltation ``S = I + (f_s - f-) n^T / (n . f-)``,
-which for such a jump is ``P`` itself (``(f_s - f-) / (n . f-) = -u / (n . u)`` from either
-side), so ``P`` is used: exact, and bounded at a tangential entry.  Sliding ends at the first
-root of ``max(-n . f-, n . f+)`` along the sliding flow (``release_function``, located like a
-release) into the side whose field then points away, with ``S = I``.  A crossing whose new side
-points back on a surface with ``slide_map`` -2 stops the trajectory with
-``STATUS_SLIDING_UNSUPPORTED``.
+rounding of the normal rates, ``sigma n . f_new < -NOISE_KAPPA eps sum_a |n_a| (|f-_a| + |f+_a|)``;
+the crossing is then not counted, the state is put on the surface and the state-transition matrix
+jumps by the entry saltation ``S = I + (f_s - f-) n^T / (n . f-)``, which for such a jump is ``P``
+itself (``(f_s - f-) / (n . f-) = -u / (n . u)`` from either side), so ``P`` is used: exact, and
+bounded at a tangential entry. Sliding ends at the first root of ``max(-n . f-, n . f+)`` along the
+sliding flow (``release_function``, located like a release) into the side whose field then points
+away, with ``S = I``. A crossing whose new side points back on a surface with ``slide_map`` -2 stops
+the trajectory with ``STATUS_SLIDING_UNSUPPORTED``.
 
 Cost.  A resolved step allocates nothing: every scratch array lives in the trajectory's workspace
 (``step.make_workspace``, allocated once per trajectory by the batch and orbit kernels;
