@@ -26,7 +26,6 @@ SLOW_TESTS = (
     "tests/test_cli_errors.py::test_real_entry_point_one_line",
     "tests/test_lateral_torsional.py::test_continuation_finds_a_bearing_grazing",
     "tests/test_diagram_resume.py::test_killed_subprocess_resumes_bit_identical",
-    "tests/test_identify.py::test_noisy_data_inside_the_95_percent_intervals_20_trials",
     "tests/test_curves.py::test_curves_lie_on_the_region_boundaries_of_the_brute_force_plane",
     "tests/test_curves.py::test_bifurcation_set_figure_in_physical_units_over_the_plane",
     "tests/test_curves.py::test_bifurcation_set_numbers_curves_by_rule_and_lists_each_codim2_"
