@@ -42,11 +42,11 @@ def _probe(argv):
 
 
 def test_the_sizes_are_the_engines():
-    from geardyn import flow
-    from geardyn.diagram import sweep
+    from geardyn import limits
+    from geardyn.diagram import settings
 
-    assert (S.RECORD_BYTES, S.RUN_BYTES) == (sweep.RECORD_BYTES, sweep.RUN_BYTES)
-    assert (S.MAX_STEP, S.MIN_STEPS) == (flow.MAX_STEP, flow.MIN_STEPS)
+    assert (S.RECORD_BYTES, S.RUN_BYTES) == (settings.RECORD_BYTES, settings.RUN_BYTES)
+    assert (S.MAX_STEP, S.MIN_STEPS) == (limits.MAX_STEP, limits.MIN_STEPS)
 
 
 def test_a_huge_plane_is_refused_before_the_numerics_load():

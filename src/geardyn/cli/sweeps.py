@@ -8,14 +8,15 @@ import math
 
 import click
 
+from ..limits import MAX_STEP, MIN_STEPS
+
 SWEEPS = {"both": ("up", "down"), "up": ("up",), "down": ("down",), "none": ()}
 
 #: the engine's sizes the whole-plane check reads, here without importing the engine (the
-#: numerics): bytes per recorded Poincare point and per run (``geardyn.diagram.sweep``), the
-#: default grid's largest step and fewest steps per period (``geardyn.flow``);
-#: tests/test_cli_plane_budget.py pins them to those modules and this check to theirs
+#: numerics): bytes per recorded Poincare point and per run (``geardyn.diagram.settings``);
+#: tests/test_cli_plane_budget.py pins them to that module and this check to its; the grid
+#: rule (MAX_STEP, MIN_STEPS) comes from ``geardyn.limits``, which loads no numerics
 RECORD_BYTES, RUN_BYTES = 32, 256
-MAX_STEP, MIN_STEPS = 0.25, 16
 
 
 def check_param(model, flag: str, name: str) -> str:
