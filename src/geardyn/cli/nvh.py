@@ -129,8 +129,8 @@ def waterfall_cmd(pair, op, scaling, model, observable, rpm_from, rpm_to, rate, 
     or mesh force against speed with the mesh-order lines k z1 rpm / 60, its order cuts and
     the order-tracked order spectrum."""
     from .. import nvh as N
-    from ..plots.nvh import plot_contact_loss
-    from ..runup import SpeedRamp, plot_order_cuts, plot_waterfall, run_up
+    from ..plots.nvh import plot_contact_loss, plot_order_cuts, plot_waterfall
+    from ..runup import SpeedRamp, run_up
 
     for name, v in (("--from", rpm_from), ("--to", rpm_to), ("--rate", rate),
                     ("--window", window)):
