@@ -85,10 +85,11 @@ def test_study_part_reports_both_models_danger_zones(tmp_path):
 
     from geardyn.gears import design as D
     from geardyn.gears.compare import compare_with_seed
+    from geardyn.report import build_report
     from geardyn.study.runner import run_study
     from geardyn.study.spec import load_text
 
-    run_study(load_text(STUDY), tmp_path / "run", progress="quiet")
+    run_study(load_text(STUDY), tmp_path / "run", progress="quiet", report=build_report)
     res = json.loads((tmp_path / "run" / "parts" / "seed_vs_geometry" / "results.json")
                      .read_text())
     rpm = np.linspace(5000.0, 8000.0, 7)
