@@ -175,7 +175,8 @@ def place_labels(ax, labels, *, fontsize: float = 7.0, avoid=()) -> list[dict]:
     missed = [lab for lab in unplaced if lab["kind"] == "point"]
     if missed:
         text = "not labelled in the plot (crowded):\n" + "\n".join(
-            f"{lab['text']}  ({lab['value']:.4f})" for lab in missed)
+            lab["text"] + (f"  ({lab['value']:.4f})" if "value" in lab else "")
+            for lab in missed)
         fig.text(0.99, 0.01, text, ha="right", va="bottom", fontsize=6,
                  transform=fig.transFigure)
     return unplaced

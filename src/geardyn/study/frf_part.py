@@ -178,11 +178,11 @@ def _sweep_piece(s, model, work):
 
 
 def pair_folds(hb_points, exact_points) -> list[dict]:
-    """Each HB fold (SN) with the nearest exact fold (kinds SN and GR-SN) and their distance
+    """Each HB fold (SN or GR-SN) with the nearest exact fold (the same kinds) and their distance
     in the parameter; agrees within ``FOLD_TOLERANCE``."""
     exact = [e for e in exact_points if e["kind"] in ("SN", "GR-SN")]
     out = []
-    for f in (h for h in hb_points if h["kind"] == "SN"):
+    for f in (h for h in hb_points if h["kind"] in ("SN", "GR-SN")):
         e = min(exact, key=lambda x: abs(x["value"] - f["value"]), default=None)
         d = abs(e["value"] - f["value"]) if e is not None else None
         out.append({"hb": f["name"], "hb_value": f["value"],
